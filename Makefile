@@ -1,0 +1,27 @@
+# Two entry points (see README): `make demo` (main job) and `make test`.
+VENV ?= .venv
+BIN := $(VENV)/bin
+OUT ?= out
+DEMO_SPP ?= 1024
+
+.PHONY: demo test lint setup clean
+
+$(VENV)/.ready: pyproject.toml tools/setup.sh
+	VENV=$(VENV) bash tools/setup.sh
+	touch $@
+
+setup: $(VENV)/.ready
+
+# Build the default Snyder (2005) room, path-trace the reference at 512x512.
+demo: $(VENV)/.ready
+	$(BIN)/scene-ir snyder2005 -o $(OUT)/snyder2005.json
+	$(BIN)/scene-ir render $(OUT)/snyder2005.json -o $(OUT)/ref --spp $(DEMO_SPP)
+
+test: $(VENV)/.ready
+	$(BIN)/python -m pytest
+
+lint: $(VENV)/.ready
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+clean:
+	rm -rf $(OUT) .pytest_cache

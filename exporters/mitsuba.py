@@ -1,0 +1,370 @@
+"""Mitsuba 3: IR -> scene dict / XML file, and the physically based reference render.
+
+* :func:`to_mitsuba_dict` is a pure function of the IR: the dict that
+  ``mitsuba.load_dict`` takes.
+* :func:`write_xml` writes the same scene as an XML file (``mitsuba.load_file``
+  renders it to the same image for the same seed) with each check grid as a
+  small float32 EXR beside it.
+* :func:`render_reference` renders linear luminance in independent batches and
+  returns the image, a per-pixel standard error and per-region statistics.
+
+Check grids reach Mitsuba exactly: the (rows, cols) array itself, as a
+``bitmap`` texture with nearest filtering and ``raw`` (no gamma), mapped with
+the rectangle's uv — never an upsampled image. Mitsuba stores it as float32,
+its working precision.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
+from scene_ir.raycast import id_map
+from scene_ir.regions import legend, pixel_stats, region_stats
+
+__all__ = [
+    "VARIANTS",
+    "choose_variant",
+    "llvm_library",
+    "to_mitsuba_dict",
+    "write_xml",
+    "render_reference",
+    "ReferenceRender",
+]
+
+#: Variants this exporter supports (monochrome scenes: rgb and mono give the same luminance).
+VARIANTS = ("scalar_rgb", "llvm_ad_rgb", "llvm_ad_mono", "cuda_ad_rgb", "cuda_ad_mono")
+MIN_LLVM = 16
+_LLVM_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib", "/usr/local/lib", "/usr/lib64")
+
+
+def _import_mitsuba():
+    try:
+        import drjit as dr
+        import mitsuba as mi
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise SceneError("mitsuba", f"not installed ({exc}); run: pip install mitsuba") from None
+    return mi, dr
+
+
+def llvm_library() -> str | None:
+    """Path of a libLLVM ≥ 16 that Dr.Jit's llvm backend can use, or None.
+
+    ``DRJIT_LIBLLVM_PATH`` wins when it is set. Older libLLVM (Debian 12's
+    14/15) make llvm renders abort the process (``Cannot select ... fminimum``),
+    so they are not offered.
+    """
+    env = os.environ.get("DRJIT_LIBLLVM_PATH")
+    if env:
+        return env if os.path.exists(env) else None
+    best: tuple[int, str] | None = None
+    for d in _LLVM_DIRS:
+        for path in glob.glob(os.path.join(d, "libLLVM*.so*")):
+            m = re.search(r"libLLVM(?:-|\.so\.)(\d+)", os.path.basename(path))
+            if m and int(m.group(1)) >= MIN_LLVM and (best is None or int(m.group(1)) > best[0]):
+                best = (int(m.group(1)), path)
+    return best[1] if best else None
+
+
+def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None) -> str:
+    """Pick and activate a Mitsuba variant.
+
+    ``auto`` takes ``llvm_ad_rgb`` when a libLLVM ≥ 16 is present (about 2.7×
+    faster than ``scalar_rgb`` on 2 cores, same expected image), else
+    ``scalar_rgb`` with a one-line notice. Asking for an llvm variant without
+    the library is an error, not a crash.
+    """
+    if requested != "auto" and requested not in VARIANTS:
+        raise SceneError("variant", f"unknown variant {requested!r}; choose auto or one of {', '.join(VARIANTS)}")
+    lib = llvm_library()
+    if requested == "auto":
+        requested = "llvm_ad_rgb" if lib else "scalar_rgb"
+        if not lib and notice:
+            notice("notice: no libLLVM >= 16 found; rendering with scalar_rgb (slower). apt-get install libllvm19")
+    if requested.startswith("llvm"):
+        if not lib:
+            raise SceneError("variant", f"{requested} needs libLLVM >= {MIN_LLVM} (apt-get install libllvm19)")
+        os.environ.setdefault("DRJIT_LIBLLVM_PATH", lib)
+    mi, _ = _import_mitsuba()
+    if requested not in mi.variants():
+        raise SceneError("variant", f"{requested} is not in this Mitsuba build ({', '.join(mi.variants())})")
+    try:
+        mi.set_variant(requested)
+    except Exception as exc:  # e.g. cuda without a GPU
+        raise SceneError("variant", f"{requested} cannot be used here: {exc}") from None
+    return requested
+
+
+def _ensure_variant(variant: str | None) -> Any:
+    mi, _ = _import_mitsuba()
+    if variant:
+        if mi.variant() != variant:
+            choose_variant(variant)
+    elif mi.variant() is None:
+        choose_variant("auto")
+    return mi
+
+
+def _rect_to_world(r: Rectangle) -> np.ndarray:
+    """4×4 matrix taking Mitsuba's rectangle ([−1, 1]² in z=0, normal +z) onto c ± u ± v."""
+    m = np.eye(4)
+    m[:3, 0] = r.u
+    m[:3, 1] = r.v
+    m[:3, 2] = r.normal
+    m[:3, 3] = r.center
+    return m
+
+
+def _bsdf(mat: Diffuse | Plastic, mi: Any, texture: str | np.ndarray | None) -> dict[str, Any]:
+    if isinstance(mat, Plastic):
+        return {
+            "type": "plastic",
+            "diffuse_reflectance": {"type": "rgb", "value": float(mat.diffuse_reflectance)},
+            "int_ior": float(mat.int_ior),
+            "ext_ior": float(mat.ext_ior),
+        }
+    if mat.is_uniform:
+        refl: Any = {"type": "rgb", "value": float(mat.reflectance)}
+    else:
+        refl = {"type": "bitmap", "filter_type": "nearest", "wrap_mode": "clamp", "raw": True}
+        if isinstance(texture, str):
+            refl["filename"] = texture
+        else:
+            # Bitmap row 0 maps to uv v in [0, 1/rows): the rectangle's −v edge,
+            # which is where the IR puts grid row 0. No flip needed.
+            refl["bitmap"] = mi.Bitmap(np.ascontiguousarray(mat.grid, dtype=np.float32))
+    d = {"type": "diffuse", "reflectance": refl}
+    return {"type": "twosided", "bsdf": d} if mat.two_sided else d
+
+
+def to_mitsuba_dict(
+    scene: Scene,
+    *,
+    spp: int | None = None,
+    max_depth: int | None = None,
+    sampler: str = "independent",
+    rfilter: str = "gaussian",
+    variant: str | None = None,
+    textures: dict[str, str] | None = None,
+) -> dict[str, Any]:
+    """The Mitsuba scene dict for ``scene``.
+
+    Parameters
+    ----------
+    spp, max_depth
+        Override the scene's render hints.
+    sampler
+        Mitsuba sampler plugin (the published stimulus used ``independent``).
+    rfilter
+        Film reconstruction filter: ``gaussian`` (Mitsuba's default, used by
+        the published stimulus) or ``box`` (per-pixel estimates independent).
+    variant
+        Mitsuba variant to activate if none is (or another is) active.
+    textures
+        Rectangle name -> file path for check grids (used by :func:`write_xml`);
+        absent names get in-memory bitmaps.
+    """
+    mi = _ensure_variant(variant)
+    cam = scene.camera
+    hints = scene.render
+    d: dict[str, Any] = {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": int(hints.max_depth if max_depth is None else max_depth)},
+        "sensor": {
+            "type": "perspective",
+            "fov": float(cam.fov_deg),
+            "fov_axis": cam.fov_axis,
+            "near_clip": 1e-3,
+            "to_world": mi.ScalarTransform4f().look_at(
+                origin=[float(x) for x in cam.origin],
+                target=[float(x) for x in cam.target],
+                up=[float(x) for x in cam.up],
+            ),
+            "film": {
+                "type": "hdrfilm",
+                "width": int(cam.width),
+                "height": int(cam.height),
+                "pixel_format": "luminance",
+                "component_format": "float32",
+                "rfilter": {"type": rfilter},
+            },
+            "sampler": {"type": sampler, "sample_count": int(hints.spp if spp is None else spp)},
+        },
+    }
+    if scene.environment is not None:
+        d["environment"] = {"type": "constant", "radiance": {"type": "rgb", "value": float(scene.environment.radiance)}}
+    textures = textures or {}
+    for obj in scene.shapes:
+        if isinstance(obj, Rectangle):
+            entry: dict[str, Any] = {
+                "type": "rectangle",
+                "to_world": mi.ScalarTransform4f(_rect_to_world(obj)),
+            }
+        else:
+            assert isinstance(obj, Sphere)
+            entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
+        entry["bsdf"] = _bsdf(obj.material, mi, textures.get(obj.name))
+        d[obj.name] = entry
+    for light in scene.lights:
+        d[light.name] = {
+            "type": "sphere",
+            "center": [float(x) for x in light.center],
+            "radius": float(light.radius),
+            "emitter": {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}},
+            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
+        }
+    return d
+
+
+def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None = None, **options: Any) -> list[Path]:
+    """Write ``scene`` as a Mitsuba XML file; check grids go to ``<stem>_textures/<name>.exr``.
+
+    All files appear together or not at all. Returns the paths written.
+    """
+    from scene_ir.outputs import atomic_outputs
+
+    mi = _ensure_variant(variant)
+    path = Path(path)
+    tex_dir = path.with_name(path.stem + "_textures")
+    grids = [s for s in scene.shapes if isinstance(s.material, Diffuse) and not s.material.is_uniform]
+    rel = {s.name: f"{tex_dir.name}/{s.name}.exr" for s in grids}
+    written: list[Path] = []
+    with atomic_outputs() as outs:
+        for s in grids:
+            arr = np.ascontiguousarray(s.material.grid, dtype=np.float32)
+            written.append(outs.write(tex_dir / f"{s.name}.exr", lambda p, a=arr: _write_exr_mi(mi, a, p)))
+        d = to_mitsuba_dict(scene, textures=rel, **options)
+        parsed = mi.parser.parse_dict(mi.parser.ParserConfig(mi.variant()), d)
+        written.append(outs.write(path, lambda p: mi.parser.write_file(parsed, str(p))))
+    return written
+
+
+def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:
+    # Mitsuba picks the format from the extension: write to a .exr name, then move.
+    tmp = p.with_name(p.name + ".exr")
+    mi.Bitmap(arr).write(str(tmp))
+    os.replace(tmp, p)
+
+
+@dataclass
+class ReferenceRender:
+    """Result of :func:`render_reference`.
+
+    Attributes
+    ----------
+    luminance
+        (H, W) float32 linear luminance, mean of the batches.
+    stderr
+        (H, W) float32 per-pixel standard error of ``luminance`` (NaN with one batch).
+    batches
+        (B, H, W) float32 independent renders of ``spp_per_batch`` samples each.
+    ids
+        (H, W) int32 object ids (0 = nothing, k = ``scene.objects[k-1]``).
+    regions
+        Per-object and per-group mean luminance ± standard error and pixel count.
+    meta
+        Renderer, versions, variant, spp, seeds, timings.
+    """
+
+    luminance: np.ndarray
+    stderr: np.ndarray
+    batches: np.ndarray
+    ids: np.ndarray
+    regions: dict[str, dict[str, Any]]
+    legend: dict[str, dict[str, Any]]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def render_reference(
+    scene: Scene,
+    *,
+    spp: int | None = None,
+    seed: int | None = None,
+    batches: int = 8,
+    variant: str = "auto",
+    threads: int | None = None,
+    sampler: str = "independent",
+    rfilter: str = "gaussian",
+    progress: bool = False,
+    notice: Callable[[str], None] | None = None,
+) -> ReferenceRender:
+    """Path-trace ``scene`` with Mitsuba 3 and attach Monte Carlo error bars.
+
+    The ``spp`` samples per pixel are split into ``batches`` independent
+    renders (seeds ``seed·batches + b``) of ``ceil(spp / batches)`` samples; the
+    spread of the batches gives the per-pixel and per-region standard errors.
+    """
+    notice = notice or (lambda msg: print(msg, file=sys.stderr))
+    spp = scene.render.spp if spp is None else spp
+    seed = scene.render.seed if seed is None else seed
+    if spp < 1:
+        raise SceneError("render", f"spp must be >= 1 (got {spp})")
+    if batches < 1:
+        raise SceneError("render", f"batches must be >= 1 (got {batches})")
+    batches = min(batches, spp)
+    per_batch = -(-spp // batches)
+    used_variant = choose_variant(variant, notice=notice)
+    mi, dr = _import_mitsuba()
+    n_threads = threads or os.cpu_count() or 1
+    dr.set_thread_count(n_threads)
+
+    t0 = time.perf_counter()
+    mscene = mi.load_dict(to_mitsuba_dict(scene, spp=per_batch, sampler=sampler, rfilter=rfilter))
+    t_load = time.perf_counter() - t0
+    cam = scene.camera
+    out = np.empty((batches, cam.height, cam.width), dtype=np.float32)
+    times = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False)
+    try:
+        for b in range(batches):
+            tb = time.perf_counter()
+            img = mi.render(mscene, seed=seed * batches + b, spp=per_batch)
+            out[b] = np.asarray(img, dtype=np.float32)[..., 0]  # forces evaluation
+            times.append(time.perf_counter() - tb)
+            if bar:
+                bar.update(per_batch)
+    finally:
+        if bar:
+            bar.close()
+    mean, se = pixel_stats(out)
+    ids, _ = id_map(scene)
+    regions = region_stats(scene, ids, out)
+    meta = {
+        "renderer": "mitsuba",
+        "mitsuba_version": mi.__version__,
+        "drjit_version": dr.__version__,
+        "variant": used_variant,
+        "threads": n_threads,
+        "integrator": "path",
+        "max_depth": scene.render.max_depth,
+        "sampler": sampler,
+        "rfilter": rfilter,
+        "spp": per_batch * batches,
+        "spp_requested": spp,
+        "batches": batches,
+        "spp_per_batch": per_batch,
+        "seeds": [seed * batches + b for b in range(batches)],
+        "width": cam.width,
+        "height": cam.height,
+        "load_s": t_load,
+        "batch_s": times,
+        "first_batch_s": times[0],
+        "render_s": sum(times),
+        "wall_s": time.perf_counter() - t0,
+    }
+    return ReferenceRender(mean.astype(np.float32), se.astype(np.float32), out, ids, regions, legend(scene), meta)

@@ -1,0 +1,282 @@
+"""The ``scene-ir`` command line.
+
+Every failure caused by input (missing or broken files, invalid values,
+unwritable outputs, bad options) prints one line ``error: <where>: <what>``
+on stderr and exits with status 2, leaving no partial output. The CLI sits on
+top of both ``scene_ir`` and ``exporters``; exporters are imported only by the
+commands that need them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from . import __version__
+from .errors import SceneError
+from .ir import Scene, replace
+from .outputs import atomic_outputs, check_writable
+from .scenefile import dumps, json_schema, load, scene_hash, to_data
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, no usage dump
+        raise SceneError(self.prog, message)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (got {n})")
+    return n
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {n})")
+    return n
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number (got {text!r})") from None
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def cmd_snyder2005(args: argparse.Namespace) -> int:
+    from .snyder2005 import snyder2005
+
+    scene = snyder2005(
+        standard_depth=args.standard_depth,
+        spheres=not args.no_spheres,
+        seed=args.seed,
+        width=args.width,
+        height=args.height,
+        spp=args.spp,
+    )
+    out = Path(args.output)
+    with atomic_outputs() as outs:
+        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+    print(
+        f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
+        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
+    )
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    scene = load(args.scene)
+    print(
+        f"ok: {args.scene}: scene '{scene.name}', {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
+        f"camera {scene.camera.width}x{scene.camera.height}, sha256 {scene_hash(scene)[:12]}"
+    )
+    return 0
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    text = json.dumps(json_schema(), indent=1) + "\n"
+    if args.output:
+        with atomic_outputs() as outs:
+            outs.write(Path(args.output), lambda p: p.write_text(text, encoding="utf-8"))
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _apply_overrides(scene: Scene, args: argparse.Namespace) -> Scene:
+    cam = scene.camera
+    if args.width or args.height:
+        cam = replace(cam, width=args.width or cam.width, height=args.height or cam.height)
+    hints = scene.render
+    if args.spp or args.seed is not None:
+        hints = replace(hints, spp=args.spp or hints.spp, seed=hints.seed if args.seed is None else args.seed)
+    return replace(scene, camera=cam, render=hints)
+
+
+def _prefix(path: str) -> Path:
+    p = Path(path)
+    return p.with_suffix("") if p.suffix.lower() in (".exr", ".png", ".json") else p
+
+
+def _region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> list[str]:
+    lines = []
+    for name, r in regions.items():
+        if r["role"] in roles and r["kind"] == "object":
+            if r["mean"] is None:
+                lines.append(f"  {name:<12} ({r['role']}): not visible")
+                continue
+            se = f" ± {r['se']:.5f}" if r["se"] is not None else ""
+            lines.append(f"  {name:<12} ({r['role']}): L = {r['mean']:.5f}{se}  ({r['pixels']} px)")
+    return lines
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    scene = _apply_overrides(load(args.scene), args)
+    prefix = _prefix(args.output)
+    paths = {
+        k: Path(f"{prefix}{ext}")
+        for k, ext in (("exr", ".exr"), ("se", ".se.exr"), ("png", ".png"), ("ids", ".ids.png"), ("json", ".json"))
+    }
+    for p in paths.values():
+        check_writable(p)
+    from exporters.mitsuba import render_reference
+
+    progress = sys.stderr.isatty() and not args.quiet
+    result = render_reference(
+        scene,
+        batches=args.batches,
+        variant=args.variant,
+        threads=args.threads,
+        rfilter=args.rfilter,
+        progress=progress,
+        notice=None if not args.quiet else (lambda m: None),
+    )
+    from .images import write_exr, write_ids_png, write_png
+
+    sidecar = {
+        "tool": f"scene-ir {__version__}",
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "scene_file": str(args.scene),
+        "scene_sha256": scene_hash(scene),
+        "units": "linear luminance, same scale as the scene's radiances",
+        **result.meta,
+        "files": {k: p.name for k, p in paths.items()},
+        "file_contents": {
+            "exr": "float32 linear luminance (channel Y)",
+            "se": "float32 per-pixel standard error of the luminance (channel Y), from the batches' spread",
+            "png": "8-bit sRGB-encoded luminance, clipped at 1",
+            "ids": "object id per pixel (0 = nothing); see ids_legend",
+        },
+        "ids_legend": result.legend,
+        "regions": result.regions,
+    }
+    with atomic_outputs() as outs:
+        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
+        outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
+        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
+        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
+        outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
+    m = result.meta
+    print(
+        f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
+        f"in {m['batches']} batches, {m['wall_s']:.1f} s"
+    )
+    print("wrote " + " ".join(str(p) for p in paths.values()))
+    print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    scene = load(args.scene)
+    out = Path(args.output)
+    ext = out.suffix.lower()
+    check_writable(out)
+    if ext == ".xml":
+        from exporters.mitsuba import write_xml
+
+        written = write_xml(scene, out, variant=args.variant)
+    elif ext == ".json":
+        with atomic_outputs() as outs:
+            written = [outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))]
+    else:
+        raise SceneError(str(out), f"unknown export format {ext or '(no extension)'!r}; supported: .xml, .json")
+    print("wrote " + " ".join(str(p) for p in written))
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="scene-ir", description="Describe a stimulus scene once; render, preview and export it.")
+    p.add_argument("--version", action="version", version=f"scene-ir {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("snyder2005", help="write the Snyder et al. (2005) room as a scene file")
+    s.add_argument("-o", "--output", required=True, help="scene file to write (.json)")
+    s.add_argument("--standard-depth", type=_float, default=-8.5, help="z of the standard patch (-10 < z < 0)")
+    s.add_argument("--no-spheres", action="store_true", help="leave out the mirror-like spheres")
+    s.add_argument("--seed", type=_nonneg_int, default=19, help="random seed of the room's draws (default 19)")
+    s.add_argument("--width", type=_positive_int, default=512)
+    s.add_argument("--height", type=_positive_int, default=512)
+    s.add_argument("--spp", type=_positive_int, default=4096, help="samples per pixel stored as the render hint")
+    s.set_defaults(func=cmd_snyder2005)
+
+    s = sub.add_parser("validate", help="check a scene file")
+    s.add_argument("scene")
+    s.set_defaults(func=cmd_validate)
+
+    s = sub.add_parser("schema", help="print (or write) the JSON Schema of scene files")
+    s.add_argument("-o", "--output")
+    s.set_defaults(func=cmd_schema)
+
+    s = sub.add_parser("render", help="path-trace the reference with Mitsuba 3")
+    s.add_argument("scene")
+    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.exr/.png/.ids.png/.json")
+    s.add_argument("--spp", type=_positive_int, help="samples per pixel (default: the scene's hint)")
+    s.add_argument("--seed", type=_nonneg_int, help="base seed (default: the scene's hint)")
+    s.add_argument("--width", type=_positive_int)
+    s.add_argument("--height", type=_positive_int)
+    s.add_argument("--variant", default="auto", help="auto (fastest available), scalar_rgb, llvm_ad_rgb, ...")
+    s.add_argument("--batches", type=_positive_int, default=8, help="independent batches for error bars (default 8)")
+    s.add_argument("--threads", type=_positive_int, help="render threads (default: all cores)")
+    s.add_argument("--rfilter", choices=("gaussian", "box"), default="gaussian", help="film reconstruction filter")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or notices")
+    s.set_defaults(func=cmd_render)
+
+    s = sub.add_parser("export", help="write the scene in another format, chosen by the extension (.xml)")
+    s.add_argument("scene")
+    s.add_argument("-o", "--output", required=True)
+    s.add_argument("--variant", default="auto", help="Mitsuba variant used to write .xml")
+    s.set_defaults(func=cmd_export)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except SceneError as exc:
+        _say(f"error: {exc}")
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        where = exc.filename or "output"
+        _say(f"error: {where}: {exc.strerror or exc}")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        _say("error: interrupted")
+        return 130
+
+
+def _console() -> NoReturn:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    _console()
+
+
+__all__ = ["main", "build_parser", "to_data"]

@@ -1,0 +1,93 @@
+"""Analytic ray casting of the IR: camera rays and object-id maps.
+
+Pure numpy, float64, renderer-neutral. The id map is the ground truth of
+which object each pixel centre sees; renderers' own id buffers are checked
+against it, and per-region statistics use it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
+
+__all__ = ["camera_rays", "project", "id_map", "EDGE_TOL"]
+
+#: Rectangle hits are accepted up to this far outside [−1, 1] in local
+#: coordinates, so that rays through a seam where two walls meet hit one of
+#: them instead of slipping through the crack between two float64 tests.
+EDGE_TOL = 1e-9
+
+
+def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Rays through the pixel centres.
+
+    Returns ``(origin, directions)``: origin (3,), directions (H, W, 3) unit
+    vectors. Row 0 is the top of the image, column 0 the left; the field of
+    view spans pixel edges (Mitsuba's and OpenGL's convention).
+    """
+    right, up, fwd = camera.basis()
+    w, h = camera.width, camera.height
+    tx = np.tan(np.radians(camera.fov_x_deg) / 2)
+    ty = np.tan(np.radians(camera.fov_y_deg) / 2)
+    x = (2 * (np.arange(w) + 0.5) / w - 1) * tx
+    y = (1 - 2 * (np.arange(h) + 0.5) / h) * ty
+    d = fwd[None, None, :] + x[None, :, None] * right[None, None, :] + y[:, None, None] * up[None, None, :]
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.asarray(camera.origin, dtype=np.float64), d
+
+
+def project(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """Continuous pixel coordinates (x right, y down; pixel centres at +0.5) of world ``points`` (N, 3)."""
+    right, up, fwd = camera.basis()
+    p = np.asarray(points, dtype=np.float64) - np.asarray(camera.origin)
+    z = p @ fwd
+    tx = np.tan(np.radians(camera.fov_x_deg) / 2)
+    ty = np.tan(np.radians(camera.fov_y_deg) / 2)
+    xn = (p @ right) / (z * tx)
+    yn = (p @ up) / (z * ty)
+    return np.stack([(xn + 1) / 2 * camera.width, (1 - yn) / 2 * camera.height], axis=-1)
+
+
+def _hit_rectangle(o: np.ndarray, d: np.ndarray, r: Rectangle) -> np.ndarray:
+    c, u, v = (np.asarray(a, dtype=np.float64) for a in (r.center, r.u, r.v))
+    n = np.asarray(r.normal)
+    denom = d @ n
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = ((c - o) @ n) / denom  # ±inf or nan for rays parallel to the plane
+        p = o + t[..., None] * d - c
+        s = (p @ u) / (u @ u)
+        q = (p @ v) / (v @ v)
+    ok = (np.abs(s) <= 1 + EDGE_TOL) & (np.abs(q) <= 1 + EDGE_TOL) & (t > 0) & np.isfinite(t)
+    return np.where(ok, t, np.inf)
+
+
+def _hit_sphere(o: np.ndarray, d: np.ndarray, sph: Sphere | SphereLight) -> np.ndarray:
+    oc = o - np.asarray(sph.center, dtype=np.float64)
+    b = d @ oc
+    cc = oc @ oc - sph.radius**2
+    disc = b * b - cc
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t0, t1 = -b - root, -b + root
+    t = np.where(t0 > 0, t0, t1)
+    return np.where((disc >= 0) & (t > 0), t, np.inf)
+
+
+def id_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Which object each pixel centre sees first.
+
+    Returns ``(ids, depth)``: ids (H, W) int32 with 0 = nothing and
+    ``k`` = ``scene.objects[k - 1]``; depth (H, W) float64 distance along the
+    ray (inf where nothing is hit). Back faces count as hits: a one-sided
+    wall seen from behind still blocks the view.
+    """
+    cam = camera or scene.camera
+    o, d = camera_rays(cam)
+    best = np.full(d.shape[:2], np.inf)
+    ids = np.zeros(d.shape[:2], dtype=np.int32)
+    for k, obj in enumerate(scene.objects, start=1):
+        t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
+        closer = t < best
+        best = np.where(closer, t, best)
+        ids[closer] = k
+    return ids, best

@@ -1,0 +1,118 @@
+"""Scene files: versioned JSON, validated against the IR (and its JSON Schema).
+
+``dumps``/``loads`` are exact inverses: floats are written with the shortest
+repr that reads back to the same float64 (``json`` uses ``repr``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from .errors import SceneError
+from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
+
+__all__ = ["dumps", "loads", "load", "save", "json_schema", "scene_hash", "MAX_FILE_BYTES"]
+
+#: Scene files larger than this are refused before parsing (a Snyder room is ~30 kB).
+MAX_FILE_BYTES = 64 * 1024 * 1024
+
+
+def to_data(scene: Scene) -> dict[str, Any]:
+    """The scene as plain JSON-ready data (dicts, lists, floats, ints, strings)."""
+    return scene.model_dump(mode="json", exclude_none=True)
+
+
+def dumps(scene: Scene, indent: int | None = 1) -> str:
+    """Serialise ``scene`` to JSON text (exact: every float round-trips)."""
+    return json.dumps(to_data(scene), indent=indent, allow_nan=False) + "\n"
+
+
+def _reject_constant(token: str) -> float:
+    raise ValueError(f"{token} is not allowed in a scene file")
+
+
+def loads(text: str | bytes, source: str = "scene") -> Scene:
+    """Parse and validate JSON scene text; raises :class:`SceneError` with a one-line message."""
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise SceneError(source, f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+    except ValueError as exc:  # NaN / Infinity, or undecodable bytes
+        raise SceneError(source, str(exc)) from None
+    return from_data(data, source)
+
+
+def from_data(data: Any, source: str = "scene") -> Scene:
+    """Validate already-parsed JSON data into a :class:`Scene` (strict types)."""
+    if not isinstance(data, dict):
+        raise SceneError(source, f"top level must be a JSON object (got {type(data).__name__})")
+    if data.get("format") != FORMAT_NAME:
+        raise SceneError(source, f"format: expected {FORMAT_NAME!r} (got {data.get('format')!r})")
+    if data.get("version") != FORMAT_VERSION:
+        raise SceneError(source, f"version: this scene-ir reads version {FORMAT_VERSION} (got {data.get('version')!r})")
+    try:
+        # strict: no "1.0" -> 1.0 or 1.0 -> True coercions from a file;
+        # validating JSON-compatible data keeps arrays valid for tuple fields.
+        return Scene.model_validate_json(json.dumps(data, allow_nan=True), strict=True)
+    except ValidationError as exc:
+        raise SceneError(source, format_validation_error(exc, data)) from None
+
+
+def load(path: str | os.PathLike[str]) -> Scene:
+    """Read a scene file."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise SceneError(str(p), f"file is {size} bytes; scene files are limited to {MAX_FILE_BYTES}")
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise SceneError(str(p), exc.strerror or str(exc)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise SceneError(str(p), "not a UTF-8 text file (is it a scene-ir JSON file?)") from None
+    return loads(text, source=str(p))
+
+
+def save(scene: Scene, path: str | os.PathLike[str]) -> None:
+    """Write ``scene`` to ``path`` atomically (a temporary file, then a rename)."""
+    from .outputs import atomic_write_text
+
+    atomic_write_text(Path(path), dumps(scene))
+
+
+def json_schema() -> dict[str, Any]:
+    """JSON Schema (2020-12) of the scene file format."""
+    schema = Scene.model_json_schema(mode="validation")
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["$id"] = f"https://scene-ir.invalid/schema/scene-v{FORMAT_VERSION}.json"
+    schema["title"] = f"scene-ir scene file, version {FORMAT_VERSION}"
+    schema.setdefault("required", [])
+    for key in ("format", "version"):
+        if key not in schema["required"]:
+            schema["required"].append(key)
+    return schema
+
+
+def scene_hash(scene: Scene) -> str:
+    """SHA-256 of the canonical (compact, key-sorted) JSON of ``scene``."""
+    canon = json.dumps(to_data(scene), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
+def _finite_tree(x: Any) -> bool:  # used by tests
+    if isinstance(x, float):
+        return math.isfinite(x)
+    if isinstance(x, dict):
+        return all(_finite_tree(v) for v in x.values())
+    if isinstance(x, list):
+        return all(_finite_tree(v) for v in x)
+    return True

@@ -1,0 +1,161 @@
+"""The checkerboard room of Snyder, Doerschner & Maloney (2005).
+
+:func:`snyder2005` with its defaults reproduces the room specified in
+SNYDER2005.md value for value, including the order of the random draws: one
+``numpy.random.RandomState(seed)`` stream gives first the sphere centres,
+then each wall's check grid (floor, roof, back, left, right, mid_left,
+mid_right, mid_top), each quantised to 8 bits (``round(x·255)/255``) and
+read as linear reflectance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import SceneError
+from .ir import (
+    Camera,
+    Diffuse,
+    Plastic,
+    Rectangle,
+    RenderHints,
+    Scene,
+    Sphere,
+    SphereLight,
+    UniformEnvironment,
+)
+
+__all__ = ["snyder2005", "WALLS", "CHECK_SIZE", "ROOM_HALF_WIDTH", "ROOM_DEPTH"]
+
+#: Edge length of one check, scene units.
+CHECK_SIZE = 0.5
+ROOM_HALF_WIDTH = 2.5
+ROOM_DEPTH = 10.0
+
+#: name: (center, u, v, two_sided). Rows × cols of the check grid follow from
+#: the half-edges: (2|v|/0.5, 2|u|/0.5).
+WALLS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float], bool]] = {
+    "floor": ((0.0, -2.5, -5.0), (2.5, 0.0, 0.0), (0.0, 0.0, -5.0), False),
+    "roof": ((0.0, 2.5, -5.0), (2.5, 0.0, 0.0), (0.0, 0.0, 5.0), False),
+    "back": ((0.0, 0.0, -10.0), (2.5, 0.0, 0.0), (0.0, 2.5, 0.0), False),
+    "left": ((-2.5, 0.0, -5.0), (0.0, 0.0, -5.0), (0.0, 2.5, 0.0), False),
+    "right": ((2.5, 0.0, -5.0), (0.0, 0.0, 5.0), (0.0, 2.5, 0.0), False),
+    "mid_left": ((-1.75, 0.0, -5.0), (0.75, 0.0, 0.0), (0.0, 2.5, 0.0), True),
+    "mid_right": ((1.75, 0.0, -5.0), (0.75, 0.0, 0.0), (0.0, 2.5, 0.0), True),
+    "mid_top": ((0.0, 2.0, -5.0), (1.0, 0.0, 0.0), (0.0, 0.5, 0.0), True),
+}
+
+PATCH_HALF = 0.375
+COMPARISON_CENTER = (1.625, 0.0, -4.99)
+LIGHT_CENTERS = ((-1.875, 1.875, -6.625), (1.875, 1.875, -6.625))
+SPHERE_LOW = (-2.0, -2.0, -9.5)
+SPHERE_HIGH = (2.0, 2.0, 1.0)
+
+
+def _grid_shape(u: tuple[float, ...], v: tuple[float, ...]) -> tuple[int, int]:
+    lu = float(np.linalg.norm(u))
+    lv = float(np.linalg.norm(v))
+    return round(2 * lv / CHECK_SIZE), round(2 * lu / CHECK_SIZE)
+
+
+def snyder2005(
+    standard_depth: float = -8.5,
+    spheres: bool = True,
+    sphere_count: int = 10,
+    sphere_radius: float = 0.25,
+    seed: int = 19,
+    light_radiance: float = 3.0,
+    ambient_radiance: float = 0.05,
+    width: int = 512,
+    height: int = 512,
+    spp: int = 4096,
+    render_seed: int = 0,
+) -> Scene:
+    """Build the Snyder et al. (2005) room.
+
+    Parameters
+    ----------
+    standard_depth
+        z of the standard patch's centre (scene units), inside the room:
+        −10 < z < 0. The experiment's main variable.
+    spheres
+        Include the dark plastic spheres. Their centres are drawn from the
+        random stream either way, so the walls are the same with and without.
+    sphere_count, sphere_radius
+        Number and radius (scene units) of the spheres. A count other than 10
+        shifts the random stream, so the walls' checks change too.
+    seed
+        Seed of the ``numpy.random.RandomState`` stream (19 in the study).
+    light_radiance, ambient_radiance
+        Linear radiance of the two sphere lights and of the uniform environment.
+    width, height, spp, render_seed
+        Image size (pixels), samples per pixel and base seed for renders.
+    """
+    where = "snyder2005"
+    if not (isinstance(standard_depth, (int, float)) and -ROOM_DEPTH < standard_depth < 0.0):
+        raise SceneError(where, f"standard_depth must lie in (-10, 0), inside the room (got {standard_depth})")
+    if not (isinstance(sphere_count, int) and sphere_count >= 0):
+        raise SceneError(where, f"sphere_count must be an integer >= 0 (got {sphere_count})")
+    if not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise SceneError(where, f"seed must be an integer in [0, 2^32) (got {seed})")
+
+    rng = np.random.RandomState(seed)
+    centres = rng.uniform(low=SPHERE_LOW, high=SPHERE_HIGH, size=(sphere_count, 3))
+    shapes: list[Rectangle | Sphere] = []
+    for name, (c, u, v, two_sided) in WALLS.items():
+        rows, cols = _grid_shape(u, v)
+        codes = np.round(rng.uniform(low=0.25, high=1.0, size=(rows, cols)) * 255.0)
+        grid = tuple(tuple(float(k) / 255.0 for k in row) for row in codes)
+        shapes.append(
+            Rectangle(name=name, role="wall", center=c, u=u, v=v, material=Diffuse(checks=grid, two_sided=two_sided))
+        )
+    white = Diffuse(reflectance=1.0)
+    half_x, half_y = (PATCH_HALF, 0.0, 0.0), (0.0, PATCH_HALF, 0.0)
+    shapes.append(
+        Rectangle(
+            name="comparison", role="comparison_patch", center=COMPARISON_CENTER, u=half_x, v=half_y, material=white
+        )
+    )
+    shapes.append(
+        Rectangle(
+            name="standard",
+            role="standard_patch",
+            center=(0.0, 0.0, float(standard_depth)),
+            u=half_x,
+            v=half_y,
+            material=white,
+        )
+    )
+    if spheres:
+        plastic = Plastic(diffuse_reflectance=0.0, int_ior=1.49, ext_ior=1.000277)
+        for i, c in enumerate(centres):
+            shapes.append(
+                Sphere(
+                    name=f"sphere{i + 1}",
+                    role="sphere",
+                    center=tuple(float(x) for x in c),
+                    radius=sphere_radius,
+                    material=plastic,
+                )
+            )
+    lights = tuple(
+        SphereLight(name=name, center=c, radius=0.625, radiance=light_radiance)
+        for name, c in zip(("light_left", "light_right"), LIGHT_CENTERS, strict=False)
+    )
+    camera = Camera(
+        origin=(0.0, 0.0, 2.5),
+        target=(0.0, 0.0, -10.0),
+        up=(0.0, 1.0, 0.0),
+        fov_deg=45.0,
+        fov_axis="x",
+        width=width,
+        height=height,
+    )
+    return Scene(
+        name="snyder2005",
+        shapes=tuple(shapes),
+        lights=lights,
+        environment=UniformEnvironment(radiance=ambient_radiance),
+        camera=camera,
+        render=RenderHints(spp=spp, max_depth=-1, seed=render_seed),
+    )

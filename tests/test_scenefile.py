@@ -1,0 +1,208 @@
+"""Scene files: exact JSON round trip, published JSON Schema, loader errors."""
+
+import json
+import math
+from pathlib import Path
+
+import jsonschema
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import scene_ir.scenefile as sf
+from scene_ir import (
+    Camera,
+    Diffuse,
+    Plastic,
+    Rectangle,
+    RenderHints,
+    Scene,
+    SceneError,
+    Sphere,
+    SphereLight,
+    UniformEnvironment,
+    dumps,
+    load,
+    loads,
+    scene_hash,
+)
+
+SCHEMA_FILE = Path(__file__).resolve().parents[1] / "scene_ir" / "schema" / "scene-v1.schema.json"
+
+finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
+unit = st.floats(min_value=0.0, max_value=1.0)
+positive = st.floats(min_value=1e-6, max_value=1e3)
+vec = st.tuples(finite, finite, finite)
+
+
+@st.composite
+def rectangles(draw, name):
+    # axis-aligned pairs of half-edges are exactly perpendicular
+    a, b = draw(st.sampled_from([(0, 1), (0, 2), (1, 2)]))
+    u = [0.0, 0.0, 0.0]
+    v = [0.0, 0.0, 0.0]
+    u[a] = draw(positive) * draw(st.sampled_from([-1, 1]))
+    v[b] = draw(positive) * draw(st.sampled_from([-1, 1]))
+    if draw(st.booleans()):
+        rows, cols = draw(st.integers(1, 4)), draw(st.integers(1, 4))
+        mat = Diffuse(
+            checks=tuple(tuple(draw(unit) for _ in range(cols)) for _ in range(rows)), two_sided=draw(st.booleans())
+        )
+    else:
+        mat = Diffuse(reflectance=draw(unit), two_sided=draw(st.booleans()))
+    role = draw(st.sampled_from([None, "wall", "standard_patch", "comparison_patch"]))
+    return Rectangle(name=name, role=role, center=draw(vec), u=tuple(u), v=tuple(v), material=mat)
+
+
+@st.composite
+def spheres(draw, name):
+    if draw(st.booleans()):
+        mat = Plastic(
+            diffuse_reflectance=draw(unit), int_ior=draw(st.floats(1.0, 3.0)), ext_ior=draw(st.floats(1.0, 1.1))
+        )
+    else:
+        mat = Diffuse(reflectance=draw(unit))
+    return Sphere(name=name, role="sphere", center=draw(vec), radius=draw(positive), material=mat)
+
+
+@st.composite
+def scenes(draw):
+    n = draw(st.integers(0, 4))
+    shapes = tuple(draw(st.one_of(rectangles(f"s{i}"), spheres(f"s{i}"))) for i in range(n))
+    lights = tuple(
+        SphereLight(name=f"l{i}", center=draw(vec), radius=draw(positive), radiance=draw(st.floats(0, 1e4)))
+        for i in range(draw(st.integers(0, 2)))
+    )
+    env = draw(st.one_of(st.none(), st.builds(UniformEnvironment, radiance=st.floats(0, 10))))
+    cam = Camera(
+        origin=(0.0, 0.0, 1.0),
+        target=draw(st.tuples(finite, finite, st.just(-3.0))),
+        up=(0.0, 1.0, 0.0),
+        fov_deg=draw(st.floats(1, 170)),
+        fov_axis=draw(st.sampled_from(["x", "y"])),
+        width=draw(st.integers(1, 4096)),
+        height=draw(st.integers(1, 4096)),
+    )
+    hints = RenderHints(
+        spp=draw(st.integers(1, 100000)),
+        max_depth=draw(st.sampled_from([-1, 1, 5])),
+        seed=draw(st.integers(0, 2**31 - 1)),
+    )
+    return Scene(name="gen", shapes=shapes, lights=lights, environment=env, camera=cam, render=hints)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_round_trip_is_exact(scene):
+    text = dumps(scene)
+    back = loads(text)
+    assert back == scene
+    assert dumps(back) == text
+    assert scene_hash(back) == scene_hash(scene)
+
+
+def test_round_trip_default_room(room, tmp_path):
+    p = tmp_path / "room.json"
+    sf.save(room, p)
+    assert load(p) == room
+    # bit-exact floats, e.g. the 8-bit check values k/255
+    assert load(p).get("floor").material.checks == room.get("floor").material.checks
+
+
+def test_published_schema_is_current():
+    """The committed schema file is what the code generates (regenerate with `scene-ir schema -o`)."""
+    assert json.loads(SCHEMA_FILE.read_text()) == sf.json_schema()
+
+
+def test_schema_accepts_room_and_rejects_bad(room):
+    schema = json.loads(SCHEMA_FILE.read_text())
+    data = json.loads(dumps(room))
+    jsonschema.validate(data, schema)
+    bad = json.loads(dumps(room))
+    bad["shapes"][0]["colour"] = 1
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, schema)
+    bad = json.loads(dumps(room))
+    bad["lights"][0]["radius"] = "big"
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, schema)
+
+
+def mutate(room, fn):
+    data = json.loads(dumps(room))
+    fn(data)
+    return json.dumps(data)
+
+
+@pytest.mark.parametrize(
+    "fn,fragments",
+    [
+        (lambda d: d["shapes"][3].__setitem__("foo", 1), ["shapes[3] rectangle 'left'", "foo", "Extra inputs"]),
+        (lambda d: d["shapes"][3]["center"].__setitem__(1, "x"), ["shapes[3] rectangle 'left'", "center[1]", "'x'"]),
+        (lambda d: d["shapes"][0]["u"].__setitem__(0, True), ["rectangle 'floor'", "u[0]"]),
+        (lambda d: d["camera"].__setitem__("width", 1.5), ["camera.width", "1.5"]),
+        (lambda d: d["camera"].__setitem__("width", "64"), ["camera.width", "'64'"]),
+        (lambda d: d["environment"].__setitem__("radiance", "0.1"), ["environment.radiance"]),
+        (lambda d: d["lights"][1].__setitem__("radius", -1), ["lights[1] sphere_light 'light_right'", "radius"]),
+        (lambda d: d["lights"][1].__setitem__("name", "floor"), ["name is used twice"]),
+        (lambda d: d["shapes"][0].__setitem__("type", "box"), ["shapes[0]", "'box'"]),
+        (lambda d: d["shapes"][0].__delitem__("center"), ["rectangle 'floor'", "center", "Field required"]),
+        (lambda d: d.__setitem__("shapes", 5), ["shapes", "array"]),
+        (
+            lambda d: d["shapes"][5]["material"]["checks"][0].__setitem__(0, 1.5),
+            ["shapes[5] rectangle 'mid_left'", "material", "checks[0][0]"],
+        ),
+        (lambda d: d.__setitem__("version", 2), ["version"]),
+        (lambda d: d.__setitem__("format", "gltf"), ["format"]),
+    ],
+)
+def test_loader_errors_name_the_place(room, fn, fragments):
+    with pytest.raises(SceneError) as info:
+        loads(mutate(room, fn), source="room.json")
+    msg = str(info.value)
+    assert msg.startswith("room.json: ") and "\n" not in msg
+    for f in fragments:
+        assert f in msg, (f, msg)
+
+
+@pytest.mark.parametrize(
+    "text,frag",
+    [
+        ("", "not valid JSON"),
+        ('{"a": NaN}', "NaN is not allowed"),
+        ('{"a": Infinity}', "Infinity"),
+        ("[1, 2]", "JSON object"),
+        ('{"format": "scene-ir", "version": 1', "not valid JSON"),
+    ],
+)
+def test_loader_rejects_broken_text(text, frag):
+    with pytest.raises(SceneError, match=frag):
+        loads(text)
+
+
+def test_truncated_file(room, tmp_path):
+    p = tmp_path / "cut.json"
+    p.write_text(dumps(room)[:5000])
+    with pytest.raises(SceneError, match="not valid JSON"):
+        load(p)
+
+
+def test_huge_and_binary_files(tmp_path, monkeypatch):
+    p = tmp_path / "big.json"
+    p.write_text(" " * 2000)
+    monkeypatch.setattr(sf, "MAX_FILE_BYTES", 1000)
+    with pytest.raises(SceneError, match="limited to 1000"):
+        load(p)
+    b = tmp_path / "x.json"
+    b.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
+    with pytest.raises(SceneError, match="not a UTF-8"):
+        load(b)
+    with pytest.raises(SceneError, match="No such file"):
+        load(tmp_path / "missing.json")
+
+
+def test_non_finite_never_written(room):
+    text = dumps(room)
+    assert "NaN" not in text and "Infinity" not in text
+    assert sf._finite_tree(json.loads(text))
+    assert math.isfinite(json.loads(text)["environment"]["radiance"])

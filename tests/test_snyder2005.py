@@ -1,0 +1,94 @@
+"""The builder against the facts of SNYDER2005.md."""
+
+import numpy as np
+import pytest
+
+from scene_ir import Diffuse, Plastic, Rectangle, SceneError, Sphere, snyder2005
+from scene_ir.snyder2005 import WALLS
+
+SPEC = {  # name: c, u, v, rows, cols, two_sided  (SNYDER2005.md, "Room surfaces")
+    "floor": ((0, -2.5, -5), (2.5, 0, 0), (0, 0, -5), 20, 10, False),
+    "roof": ((0, 2.5, -5), (2.5, 0, 0), (0, 0, 5), 20, 10, False),
+    "back": ((0, 0, -10), (2.5, 0, 0), (0, 2.5, 0), 10, 10, False),
+    "left": ((-2.5, 0, -5), (0, 0, -5), (0, 2.5, 0), 10, 20, False),
+    "right": ((2.5, 0, -5), (0, 0, 5), (0, 2.5, 0), 10, 20, False),
+    "mid_left": ((-1.75, 0, -5), (0.75, 0, 0), (0, 2.5, 0), 10, 3, True),
+    "mid_right": ((1.75, 0, -5), (0.75, 0, 0), (0, 2.5, 0), 10, 3, True),
+    "mid_top": ((0, 2, -5), (1, 0, 0), (0, 0.5, 0), 2, 4, True),
+}
+
+
+def test_facts(room):
+    np.testing.assert_allclose(room.get("sphere1").center, (-1.609866, 1.044999, -6.907151), atol=5e-7)
+    codes = lambda n: np.asarray(room.get(n).material.grid) * 255  # noqa: E731
+    assert np.allclose(codes("floor"), np.round(codes("floor")), atol=1e-9)
+    assert int(round(codes("floor").sum())) == 30774
+    assert int(round(codes("back").sum())) == 15111
+    assert room.get("sphere3").center[2] > 0.8  # in front of the opening
+
+
+@pytest.mark.parametrize("name", list(SPEC))
+def test_walls(room, name):
+    c, u, v, rows, cols, two = SPEC[name]
+    w = room.get(name)
+    assert isinstance(w, Rectangle) and w.role == "wall"
+    assert (w.center, w.u, w.v) == (c, u, v)
+    assert w.material.grid.shape == (rows, cols)
+    assert w.material.two_sided is two
+    g = w.material.grid
+    assert g.min() >= 0.25 - 1e-12 and g.max() <= 1.0
+
+
+def test_normals_face_into_the_room(room):
+    inward = {"floor": (0, 1, 0), "roof": (0, -1, 0), "back": (0, 0, 1), "left": (1, 0, 0), "right": (-1, 0, 0)}
+    for name, n in inward.items():
+        assert room.get(name).normal == n
+
+
+def test_random_draw_order(room):
+    """Sphere centres first, then the walls in table order, from one RandomState(19)."""
+    rng = np.random.RandomState(19)
+    centres = rng.uniform(low=(-2.0, -2.0, -9.5), high=(2.0, 2.0, 1.0), size=(10, 3))
+    for i in range(10):
+        assert room.get(f"sphere{i + 1}").center == tuple(centres[i])
+    for name in WALLS:
+        rows, cols = SPEC[name][3:5]
+        expect = np.round(rng.uniform(0.25, 1.0, size=(rows, cols)) * 255) / 255
+        assert np.array_equal(room.get(name).material.grid, expect)
+
+
+def test_patches_spheres_lights_camera(room):
+    comp, std = room.get("comparison"), room.get("standard")
+    assert (comp.center, comp.u, comp.v) == ((1.625, 0, -4.99), (0.375, 0, 0), (0, 0.375, 0))
+    assert (std.center, std.role, comp.role) == ((0, 0, -8.5), "standard_patch", "comparison_patch")
+    for p in (comp, std):
+        assert p.material == Diffuse(reflectance=1.0) and p.normal == (0, 0, 1)
+    spheres = [s for s in room.shapes if isinstance(s, Sphere)]
+    assert len(spheres) == 10 and all(s.radius == 0.25 for s in spheres)
+    assert all(s.material == Plastic(diffuse_reflectance=0, int_ior=1.49, ext_ior=1.000277) for s in spheres)
+    assert [(lt.center, lt.radius, lt.radiance) for lt in room.lights] == [
+        ((-1.875, 1.875, -6.625), 0.625, 3.0),
+        ((1.875, 1.875, -6.625), 0.625, 3.0),
+    ]
+    assert room.environment.radiance == 0.05
+    cam = room.camera
+    assert (cam.origin, cam.target, cam.up, cam.fov_deg, cam.fov_axis) == ((0, 0, 2.5), (0, 0, -10), (0, 1, 0), 45, "x")
+    assert (cam.width, cam.height, room.render.spp, room.render.max_depth) == (512, 512, 4096, -1)
+
+
+def test_parameters():
+    s = snyder2005(
+        standard_depth=-3.0, spheres=False, width=64, height=32, spp=16, light_radiance=5, ambient_radiance=0.1
+    )
+    assert s.get("standard").center == (0, 0, -3.0)
+    assert not [x for x in s.shapes if isinstance(x, Sphere)]
+    assert s.get("floor") == snyder2005().get("floor")  # same walls without spheres
+    assert (s.camera.width, s.camera.height, s.render.spp) == (64, 32, 16)
+    assert s.lights[0].radiance == 5 and s.environment.radiance == 0.1
+    assert snyder2005(seed=20).get("floor") != snyder2005().get("floor")
+
+
+@pytest.mark.parametrize("depth", [0.0, -10.0, 1.0, float("nan")])
+def test_bad_standard_depth(depth):
+    with pytest.raises(SceneError, match="standard_depth"):
+        snyder2005(standard_depth=depth)

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Create the project's virtual environment (.venv) with everything the main
+# job and the tests need. Idempotent; safe to run again.
+#  - libLLVM >= 16 for Mitsuba's fast llvm variants: installed with apt-get
+#    (Debian's libllvm19) when missing and we are root; otherwise rendering
+#    falls back to scalar_rgb with a notice.
+#  - Python packages: pip install -e '.[test]' into .venv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV=${VENV:-.venv}
+PY=${PYTHON:-python3}
+
+have_llvm() {
+  ls /usr/lib/*/libLLVM-1[6-9]*.so* /usr/lib/*/libLLVM.so.1[6-9]* /usr/lib/*/libLLVM-2[0-9]*.so* \
+     /usr/lib/*/libLLVM.so.2[0-9]* >/dev/null 2>&1
+}
+if ! have_llvm; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "setup: installing libllvm19 for Mitsuba's llvm variants" >&2
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libllvm19 >/dev/null) \
+      || echo "setup: notice: could not install libllvm19; renders will use scalar_rgb" >&2
+  else
+    echo "setup: notice: no libLLVM >= 16 and not root; renders will use scalar_rgb (apt-get install libllvm19)" >&2
+  fi
+fi
+
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PY" -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
+"$VENV/bin/python" -m pip install -q -e '.[test]'
+echo "setup: environment ready in $VENV" >&2
