@@ -6,7 +6,7 @@ DEMO_SPP ?= 1024
 
 .PHONY: demo test lint setup clean
 
-$(VENV)/.ready: pyproject.toml tools/setup.sh
+$(VENV)/.ready: pyproject.toml tools/setup.sh tools/node/package-lock.json
 	VENV=$(VENV) bash tools/setup.sh
 	touch $@
 

@@ -2,10 +2,48 @@
 
 One module per target (trimesh style); each imports its heavy dependency
 when used and says what to install if it is missing. They depend on
-``scene_ir`` and never on each other.
+``scene_ir`` and never on each other (``usd`` borrows the pure-numpy
+geometry helpers of ``gltf``'s module-level functions only).
 
 * :mod:`exporters.mitsuba` — Mitsuba 3 dict/XML and the reference renderer.
+* :mod:`exporters.gltf` — glTF 2.0 (.glb, .gltf), export and import.
+* :mod:`exporters.usd` — USD (.usda, .usdc, .usdz), export and import.
 """
 
-#: File extension -> module that writes it (``scene-ir export`` dispatches on this).
-EXPORT_FORMATS = {".xml": "exporters.mitsuba"}
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+from scene_ir.errors import SceneError
+
+#: File extension -> module with ``write(scene, path) -> approximations`` (and ``read(path)`` if importable).
+FORMATS = {
+    ".xml": "exporters.mitsuba",
+    ".glb": "exporters.gltf",
+    ".gltf": "exporters.gltf",
+    ".usda": "exporters.usd",
+    ".usdc": "exporters.usd",
+    ".usdz": "exporters.usd",
+}
+IMPORTABLE = (".glb", ".gltf", ".usda", ".usdc", ".usdz")
+
+
+def _module(path: Path, allowed: tuple[str, ...]) -> Any:
+    ext = path.suffix.lower()
+    if ext not in allowed:
+        raise SceneError(str(path), f"unknown format {ext or '(no extension)'!r}; supported: {', '.join(allowed)}")
+    return importlib.import_module(FORMATS[ext])
+
+
+def export(scene: Any, path: str | Path) -> list[dict[str, str]]:
+    """Write ``scene`` in the format named by ``path``'s extension; returns the approximations record."""
+    p = Path(path)
+    return _module(p, tuple(FORMATS)).write(scene, p)
+
+
+def import_scene(path: str | Path) -> Any:
+    """Read a glTF or USD file back into a :class:`scene_ir.Scene`."""
+    p = Path(path)
+    return _module(p, IMPORTABLE).read(p)

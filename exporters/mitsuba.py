@@ -39,6 +39,7 @@ __all__ = [
     "llvm_library",
     "to_mitsuba_dict",
     "write_xml",
+    "write",
     "render_reference",
     "ReferenceRender",
 ]
@@ -248,6 +249,19 @@ def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None
         parsed = mi.parser.parse_dict(mi.parser.ParserConfig(mi.variant()), d)
         written.append(outs.write(path, lambda p: mi.parser.write_file(parsed, str(p))))
     return written
+
+
+def write(scene: Scene, path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """Write the Mitsuba XML scene (see :func:`write_xml`); returns the approximations record."""
+    write_xml(scene, path)
+    return [
+        {
+            "item": "check grids",
+            "approximation": "float32 EXR textures beside the XML (Mitsuba's precision)",
+            "error": "float32 rounding, relative error < 6e-8",
+        },
+        {"item": "transforms", "approximation": "Mitsuba stores transforms as float32", "error": "float32 rounding"},
+    ]
 
 
 def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:

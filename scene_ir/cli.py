@@ -188,21 +188,45 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_approximations(approx: list[dict[str, str]]) -> None:
+    if approx:
+        print("approximations:")
+        for a in approx:
+            print(f"  - {a['item']}: {a['approximation']} ({a['error']})")
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     scene = load(args.scene)
     out = Path(args.output)
-    ext = out.suffix.lower()
     check_writable(out)
-    if ext == ".xml":
-        from exporters.mitsuba import write_xml
-
-        written = write_xml(scene, out, variant=args.variant)
-    elif ext == ".json":
+    if out.suffix.lower() == ".json":
         with atomic_outputs() as outs:
-            written = [outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))]
+            outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+        approx: list[dict[str, str]] = []
     else:
-        raise SceneError(str(out), f"unknown export format {ext or '(no extension)'!r}; supported: .xml, .json")
-    print("wrote " + " ".join(str(p) for p in written))
+        import exporters
+
+        if out.suffix.lower() == ".xml" and args.variant != "auto":
+            from exporters.mitsuba import choose_variant
+
+            choose_variant(args.variant)
+        approx = exporters.export(scene, out)
+    print(f"wrote {out}")
+    _print_approximations(approx)
+    return 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    import exporters
+
+    out = Path(args.output)
+    check_writable(out)
+    scene = exporters.import_scene(args.input)
+    with atomic_outputs() as outs:
+        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+    print(
+        f"wrote {out}: scene '{scene.name}', {len(scene.shapes)} shapes, {len(scene.lights)} lights (from {args.input})"
+    )
     return 0
 
 
@@ -246,11 +270,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar or notices")
     s.set_defaults(func=cmd_render)
 
-    s = sub.add_parser("export", help="write the scene in another format, chosen by the extension (.xml)")
+    s = sub.add_parser(
+        "export",
+        help="write the scene in another format, chosen by the extension "
+        "(.xml .glb .gltf .usda .usdc .usdz .json); prints the approximations made",
+    )
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--variant", default="auto", help="Mitsuba variant used to write .xml")
     s.set_defaults(func=cmd_export)
+
+    s = sub.add_parser("import", help="rebuild a scene file from a glTF or USD file (.glb .gltf .usda .usdc .usdz)")
+    s.add_argument("input")
+    s.add_argument("-o", "--output", required=True, help="scene file to write (.json)")
+    s.set_defaults(func=cmd_import)
     return p
 
 

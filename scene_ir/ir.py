@@ -192,6 +192,12 @@ class Diffuse(IRModel):
                 for j, x in enumerate(row):
                     if not math.isfinite(x) or not 0.0 <= x <= 1.0:
                         raise self._fail(f"checks[{i}][{j}] must be a finite value in [0, 1] (got {x})")
+            if len(rows) == 1 and cols == 1:
+                # A 1×1 grid is a uniform reflectance: keep one canonical form so
+                # that every format round-trips to the same IR. (Done while the
+                # object is being built, before anyone can see it.)
+                object.__setattr__(self, "reflectance", rows[0][0])
+                object.__setattr__(self, "checks", None)
         return self
 
     @cached_property
@@ -213,7 +219,7 @@ class Plastic(IRModel):
     """Smooth dielectric coating over a diffuse base (Mitsuba's ``plastic``).
 
     ``int_ior`` / ``ext_ior`` are the refractive indices inside the coating
-    and of the surrounding medium; ``diffuse_reflectance`` is the linear
+    and of the surrounding medium (int_ior ≥ ext_ior ≥ 1); ``diffuse_reflectance`` is the linear
     albedo of the base (0 = black, leaving pure Fresnel reflection).
     """
 
@@ -232,6 +238,10 @@ class Plastic(IRModel):
         for f in ("int_ior", "ext_ior"):
             if getattr(self, f) < 1.0:
                 raise self._fail(f"{f} must be >= 1 (got {getattr(self, f)})")
+        if self.int_ior < self.ext_ior:
+            raise self._fail(
+                f"int_ior ({self.int_ior}) must be >= ext_ior ({self.ext_ior}): the coating is the denser medium"
+            )
         return self
 
     @property

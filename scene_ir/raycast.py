@@ -11,7 +11,7 @@ import numpy as np
 
 from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
 
-__all__ = ["camera_rays", "project", "id_map", "EDGE_TOL"]
+__all__ = ["camera_rays", "project", "id_map", "clip_range", "EDGE_TOL"]
 
 #: Rectangle hits are accepted up to this far outside [−1, 1] in local
 #: coordinates, so that rays through a seam where two walls meet hit one of
@@ -91,3 +91,31 @@ def id_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.n
         best = np.where(closer, t, best)
         ids[closer] = k
     return ids, best
+
+
+def _corners(obj: Rectangle | Sphere | SphereLight) -> np.ndarray:
+    if isinstance(obj, Rectangle):
+        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
+        return np.array([c + a * u + b * v for a in (-1, 1) for b in (-1, 1)])
+    c = np.asarray(obj.center, dtype=np.float64)
+    r = obj.radius
+    return np.array([c + np.array([x, y, z]) * r for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+
+
+def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float]:
+    """(near, far) clip distances for a rasterizer that keep the whole scene and its depth precision.
+
+    ``far`` is 1.01 × the largest distance from the camera to any object's
+    bounding box; ``near`` is 0.5 × the smallest distance from the camera to
+    the nearest visible surface (from the analytic id map at 64×64), bounded
+    below by far·1e-6.
+    """
+    cam = camera or scene.camera
+    o = np.asarray(cam.origin, dtype=np.float64)
+    pts = np.concatenate([_corners(ob) for ob in scene.objects]) if scene.objects else o[None] + 1.0
+    far = float(np.linalg.norm(pts - o, axis=1).max()) * 1.01
+    small = cam.model_copy(update={"width": 64, "height": max(1, round(64 * cam.height / cam.width))})
+    _, depth = id_map(scene, small)
+    finite = depth[np.isfinite(depth)]
+    near = 0.5 * float(finite.min()) if finite.size else far * 1e-3
+    return max(near, far * 1e-6), max(far, near * 2)

@@ -164,3 +164,27 @@ def test_failure_mid_write_leaves_nothing(tmp_path, monkeypatch):
         outs.write(tmp_path / "c.txt", lambda p: p.write_text("c"))
     assert (tmp_path / "c.txt").read_text() == "c"
     assert oct(os.stat(tmp_path / "c.txt").st_mode & 0o777) != oct(0o600)
+
+
+@pytest.mark.parametrize("ext", [".glb", ".gltf", ".usda", ".usdc", ".usdz"])
+def test_export_import_round_trip_cli(rendered, tmp_path, ext):
+    from tests.helpers import assert_scene_close
+
+    d, _ = rendered
+    r = run_cli("export", d / "s.json", "-o", tmp_path / f"room{ext}")
+    assert r.returncode == 0, r.stderr
+    assert "approximations:" in r.stdout
+    if ext in (".glb", ".gltf"):  # glTF has no environment light; USD has a DomeLight
+        assert "environment" in r.stdout
+    r = run_cli("import", tmp_path / f"room{ext}", "-o", tmp_path / "back.json")
+    assert r.returncode == 0, r.stderr
+    assert_scene_close(load(tmp_path / "back.json"), load(d / "s.json"))
+
+
+@pytest.mark.parametrize("ext", [".glb", ".usda"])
+def test_import_bad_file_exit_2(tmp_path, ext):
+    bad = tmp_path / f"x{ext}"
+    bad.write_bytes(b"\x00\x01garbage")
+    r = run_cli("import", bad, "-o", tmp_path / "out.json")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and r.stderr.startswith("error: ")
+    assert not (tmp_path / "out.json").exists()

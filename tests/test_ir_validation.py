@@ -102,6 +102,7 @@ def test_plastic_rules():
     expect(lambda: Plastic(int_ior=0.9), "plastic material", "int_ior must be >= 1")
     expect(lambda: Plastic(ext_ior=math.nan), "ext_ior", "not finite")
     expect(lambda: Plastic(diffuse_reflectance=1.5), "diffuse_reflectance")
+    expect(lambda: Plastic(int_ior=1.2, ext_ior=1.3), "int_ior (1.2) must be >= ext_ior (1.3)")
 
 
 def test_plastic_fresnel_matches_spec():
@@ -211,3 +212,8 @@ def test_rectangle_geometry_helpers():
     assert r.area == 24
     assert r.point(1, 1) == (2, 0, -3)
     np.testing.assert_allclose(r.cell_center(0, 0, 2, 2), (-1, 0, 1.5))
+
+
+def test_one_cell_grid_is_uniform():
+    assert Diffuse(checks=((0.25,),)) == Diffuse(reflectance=0.25)
+    assert Diffuse(checks=((0.25,),)).is_uniform

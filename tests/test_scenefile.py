@@ -58,7 +58,7 @@ def rectangles(draw, name):
 def spheres(draw, name):
     if draw(st.booleans()):
         mat = Plastic(
-            diffuse_reflectance=draw(unit), int_ior=draw(st.floats(1.0, 3.0)), ext_ior=draw(st.floats(1.0, 1.1))
+            diffuse_reflectance=draw(unit), int_ior=draw(st.floats(1.1, 3.0)), ext_ior=draw(st.floats(1.0, 1.1))
         )
     else:
         mat = Diffuse(reflectance=draw(unit))

@@ -24,6 +24,18 @@ if ! have_llvm; then
   fi
 fi
 
+# Node.js tools the tests use (the Khronos glTF validator), pinned in tools/node/package-lock.json.
+if ! command -v npm >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "setup: installing nodejs and npm" >&2
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nodejs npm >/dev/null
+  else
+    echo "setup: error: npm is needed for the glTF validator (apt-get install nodejs npm)" >&2
+    exit 1
+  fi
+fi
+npm ci --prefix tools/node --no-audit --no-fund --loglevel=error >/dev/null
+
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi

@@ -1,0 +1,700 @@
+"""glTF 2.0 (``.glb`` / ``.gltf``): IR -> document, document -> IR.
+
+Exactness:
+
+* Rectangles are unit squares ([−1, 1]² in z = 0) placed by a node ``matrix``
+  whose columns are u, v, normalize(u × v) and the centre: JSON numbers, so
+  the IR's float64 geometry is kept exactly.
+* Check reflectances are per-vertex ``COLOR_0`` (linear float32, one quad per
+  check) — glTF's base-colour textures are 8-bit sRGB and could not hold
+  k/255 linear values exactly. Uniform reflectances are ``baseColorFactor``
+  (float64 JSON).
+* Spheres and sphere lights share one unit UV-sphere mesh, placed by node
+  ``translation`` (centre) and ``scale`` (radius): exact values, tessellated
+  surface (the error is recorded).
+
+What glTF cannot express goes to ``extras.scene_ir`` and is listed in the
+document's approximations record (``extras.scene_ir.approximations``),
+which the CLI prints.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import struct
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.ir import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    Camera,
+    Diffuse,
+    Plastic,
+    Rectangle,
+    RenderHints,
+    Scene,
+    Sphere,
+    SphereLight,
+    UniformEnvironment,
+)
+from scene_ir.raycast import clip_range
+
+__all__ = ["to_gltf", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
+
+#: UV-sphere tessellation (longitude segments, latitude rings) for spheres and lights.
+SPHERE_SEGMENTS = (64, 32)
+
+FLOAT, UINT32 = 5126, 5125
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def unit_sphere(n_lon: int, n_lat: int) -> tuple[np.ndarray, np.ndarray]:
+    """UV sphere of radius 1: float32 vertices (exactly on the sphere up to float32) and uint32 triangles (CCW, outward)."""
+    lat = np.linspace(0.0, math.pi, n_lat + 1)
+    lon = np.linspace(0.0, 2 * math.pi, n_lon + 1)
+    th, ph = np.meshgrid(lat, lon, indexing="ij")
+    pos = np.stack([np.sin(th) * np.cos(ph), np.cos(th), -np.sin(th) * np.sin(ph)], axis=-1).reshape(-1, 3)
+    idx = []
+    w = n_lon + 1
+    for i in range(n_lat):
+        for j in range(n_lon):
+            a, b, c, d = i * w + j, i * w + j + 1, (i + 1) * w + j, (i + 1) * w + j + 1
+            if i != 0:
+                idx.append((a, c, b))
+            if i != n_lat - 1:
+                idx.append((b, c, d))
+    return pos.astype(np.float32), np.asarray(idx, dtype=np.uint32)
+
+
+def sphere_tessellation_error(n_lon: int, n_lat: int) -> float:
+    """Largest relative radial gap between the tessellated and the true sphere (at face centroids)."""
+    pos, tri = unit_sphere(n_lon, n_lat)
+    cen = pos[tri].astype(np.float64).mean(axis=1)
+    return float(1.0 - np.linalg.norm(cen, axis=1).min())
+
+
+def grid_quads(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Local positions (z = 0), cell index per vertex, and triangles: one 4-vertex quad per check cell."""
+    s = -1.0 + 2.0 * np.arange(cols + 1) / cols
+    t = -1.0 + 2.0 * np.arange(rows + 1) / rows
+    pos, cell, tri = [], [], []
+    for i in range(rows):
+        for j in range(cols):
+            k = len(pos)
+            pos += [(s[j], t[i], 0.0), (s[j + 1], t[i], 0.0), (s[j + 1], t[i + 1], 0.0), (s[j], t[i + 1], 0.0)]
+            cell += [(i, j)] * 4
+            tri += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
+    return np.asarray(pos, dtype=np.float32), np.asarray(cell, dtype=np.int64), np.asarray(tri, dtype=np.uint32)
+
+
+def rect_matrix(r: Rectangle) -> np.ndarray:
+    """4×4 world matrix of a rectangle's unit square: columns u, v, n, centre."""
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = r.u, r.v, r.normal, r.center
+    return m
+
+
+def camera_matrix(cam: Camera) -> np.ndarray:
+    """4×4 camera-to-world matrix in the glTF/USD/OpenGL convention (looks down −Z, +Y up)."""
+    right, up, fwd = cam.basis()
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, up, -fwd, cam.origin
+    return m
+
+
+def _snap(x: float) -> float:
+    """Clear float noise around exact small integers and zero (|x| < 1e-15 -> 0)."""
+    return 0.0 if abs(x) < 1e-15 else float(x)
+
+
+def _col_major(m: np.ndarray) -> list[float]:
+    return [_snap(x) for x in m.T.reshape(-1)]
+
+
+# --------------------------------------------------------------------------- approximations
+
+
+def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[dict[str, str]]:
+    """What the glTF file cannot hold exactly, and what was done instead."""
+    out: list[dict[str, str]] = []
+    if any(
+        isinstance(s, Rectangle) and not s.material.is_uniform for s in scene.shapes if isinstance(s.material, Diffuse)
+    ):
+        out.append(
+            {
+                "item": "check grids",
+                "approximation": "linear reflectances as float32 COLOR_0 (one quad per check)",
+                "error": "float32 rounding, relative error < 6e-8",
+            }
+        )
+    if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
+        err = sphere_tessellation_error(*segments)
+        out.append(
+            {
+                "item": "spheres",
+                "approximation": f"UV sphere mesh, {segments[0]}x{segments[1]} segments; "
+                "centre and radius exact in node translation/scale",
+                "error": f"surface up to {err:.3%} of the radius inside the true sphere",
+            }
+        )
+    if scene.lights:
+        out.append(
+            {
+                "item": "sphere lights",
+                "approximation": "emissive sphere (emissiveStrength = radiance, nits) plus "
+                "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
+                "error": "exact at distances where the whole sphere is visible; viewers cast no shadows unless "
+                "enabled, so lights hidden behind walls may light through them",
+            }
+        )
+    if scene.environment is not None:
+        out.append(
+            {
+                "item": "environment",
+                "approximation": "glTF has no ambient or environment light: uniform radiance "
+                f"{scene.environment.radiance} kept in extras.scene_ir.environment only",
+                "error": "viewers show no ambient light",
+            }
+        )
+    if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
+        out.append(
+            {
+                "item": "plastic",
+                "approximation": "metallic 0, roughness 0, KHR_materials_ior = int_ior/ext_ior; ext_ior in extras",
+                "error": "viewers' dielectric model (GGX at roughness 0) instead of Mitsuba's plastic",
+            }
+        )
+    if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
+        out.append(
+            {
+                "item": "one-sided surfaces",
+                "approximation": "doubleSided false: back faces are culled",
+                "error": "seen from behind they vanish instead of showing black",
+            }
+        )
+    out.append(
+        {
+            "item": "diffuse surfaces",
+            "approximation": "metallic 0, roughness 1, KHR_materials_specular specularFactor 0",
+            "error": "viewers without that extension add about 4% specular",
+        }
+    )
+    out.append(
+        {
+            "item": "roles, render hints, image size, camera target distance",
+            "approximation": "kept in extras.scene_ir",
+            "error": "not used by viewers",
+        }
+    )
+    return out
+
+
+# --------------------------------------------------------------------------- export
+
+
+class _Buffer:
+    def __init__(self) -> None:
+        self.data = bytearray()
+        self.views: list[dict[str, Any]] = []
+        self.accessors: list[dict[str, Any]] = []
+
+    def add(self, arr: np.ndarray, type_: str, target: int, minmax: bool = False) -> int:
+        raw = np.ascontiguousarray(arr).tobytes()
+        while len(self.data) % 4:
+            self.data.append(0)
+        self.views.append({"buffer": 0, "byteOffset": len(self.data), "byteLength": len(raw), "target": target})
+        self.data += raw
+        comp = UINT32 if arr.dtype == np.uint32 else FLOAT
+        acc: dict[str, Any] = {
+            "bufferView": len(self.views) - 1,
+            "componentType": comp,
+            "count": int(arr.shape[0]),
+            "type": type_,
+        }
+        if minmax:
+            acc["min"] = [float(x) for x in arr.min(axis=0)]
+            acc["max"] = [float(x) for x in arr.max(axis=0)]
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+
+def _diffuse_material(name: str, mat: Diffuse) -> dict[str, Any]:
+    rho = 1.0 if not mat.is_uniform else float(mat.reflectance)
+    return {
+        "name": name,
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [rho, rho, rho, 1.0],
+            "metallicFactor": 0.0,
+            "roughnessFactor": 1.0,
+        },
+        "doubleSided": bool(mat.two_sided),
+        "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}},
+    }
+
+
+def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[dict[str, Any], bytes]:
+    """The glTF document (JSON-ready dict, without the buffer's ``uri``) and its binary buffer."""
+    buf = _Buffer()
+    materials: list[dict[str, Any]] = []
+    meshes: list[dict[str, Any]] = []
+    nodes: list[dict[str, Any]] = []
+    lights: list[dict[str, Any]] = []
+    used = {"KHR_materials_specular"}
+    sphere_acc: tuple[int, int, int] | None = None
+    roots: list[int] = []
+
+    def sphere_accessors() -> tuple[int, int, int]:
+        nonlocal sphere_acc
+        if sphere_acc is None:
+            pos, tri = unit_sphere(*segments)
+            nrm = (pos / np.linalg.norm(pos, axis=1, keepdims=True)).astype(np.float32)
+            sphere_acc = (
+                buf.add(pos, "VEC3", ARRAY_BUFFER, True),
+                buf.add(nrm, "VEC3", ARRAY_BUFFER),
+                buf.add(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
+            )
+        return sphere_acc
+
+    for obj in scene.shapes:
+        extras = {"scene_ir": {"type": obj.type, "role": obj.role}}
+        if isinstance(obj, Rectangle):
+            mat = obj.material
+            assert isinstance(mat, Diffuse)
+            rows, cols = mat.grid.shape
+            pos, cell, tri = grid_quads(rows, cols)
+            nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (len(pos), 1))
+            attrs = {"POSITION": buf.add(pos, "VEC3", ARRAY_BUFFER, True), "NORMAL": buf.add(nrm, "VEC3", ARRAY_BUFFER)}
+            if not mat.is_uniform:
+                col = np.repeat(mat.grid[cell[:, 0], cell[:, 1]][:, None], 3, axis=1).astype(np.float32)
+                attrs["COLOR_0"] = buf.add(col, "VEC3", ARRAY_BUFFER)
+            materials.append(_diffuse_material(obj.name, mat))
+            meshes.append(
+                {
+                    "name": obj.name,
+                    "primitives": [
+                        {
+                            "attributes": attrs,
+                            "indices": buf.add(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
+                            "material": len(materials) - 1,
+                            "mode": 4,
+                        }
+                    ],
+                }
+            )
+            # Parent: rotation + translation (orthonormal, so every validator decomposes it
+            # into TRS); child: the half-edge lengths as an exact scale.
+            frame = rect_matrix(obj)
+            lu, lv = float(np.linalg.norm(obj.u)), float(np.linalg.norm(obj.v))
+            frame[:3, 0] /= lu
+            frame[:3, 1] /= lv
+            nodes.append(
+                {"name": obj.name, "matrix": _col_major(frame), "children": [len(nodes) + 1], "extras": extras}
+            )
+            roots.append(len(nodes) - 1)
+            nodes.append({"name": f"{obj.name}.quads", "mesh": len(meshes) - 1, "scale": [lu, lv, 1.0]})
+            continue
+        else:
+            assert isinstance(obj, Sphere)
+            mat = obj.material
+            if isinstance(mat, Plastic):
+                rho = float(mat.diffuse_reflectance)
+                materials.append(
+                    {
+                        "name": obj.name,
+                        "pbrMetallicRoughness": {
+                            "baseColorFactor": [rho, rho, rho, 1.0],
+                            "metallicFactor": 0.0,
+                            "roughnessFactor": 0.0,
+                        },
+                        "extensions": {"KHR_materials_ior": {"ior": mat.eta}},
+                        "extras": {"scene_ir": {"material": "plastic", "ext_ior": mat.ext_ior}},
+                    }
+                )
+                used.add("KHR_materials_ior")
+            else:
+                materials.append(_diffuse_material(obj.name, mat))
+            p, n, i = sphere_accessors()
+            meshes.append(
+                {
+                    "name": obj.name,
+                    "primitives": [
+                        {
+                            "attributes": {"POSITION": p, "NORMAL": n},
+                            "indices": i,
+                            "material": len(materials) - 1,
+                            "mode": 4,
+                        }
+                    ],
+                }
+            )
+            roots.append(len(nodes))
+            nodes.append(
+                {
+                    "name": obj.name,
+                    "mesh": len(meshes) - 1,
+                    "translation": [float(x) for x in obj.center],
+                    "scale": [float(obj.radius)] * 3,
+                    "extras": extras,
+                }
+            )
+    for light in scene.lights:
+        emissive: dict[str, Any] = {"KHR_materials_specular": {"specularFactor": 0.0}}
+        if light.radiance > 0:
+            emissive["KHR_materials_emissive_strength"] = {"emissiveStrength": float(light.radiance)}
+            used.add("KHR_materials_emissive_strength")
+        materials.append(
+            {
+                "name": light.name,
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": [0.0, 0.0, 0.0, 1.0],
+                    "metallicFactor": 0.0,
+                    "roughnessFactor": 1.0,
+                },
+                "emissiveFactor": [1.0, 1.0, 1.0] if light.radiance > 0 else [0.0, 0.0, 0.0],
+                "extensions": emissive,
+            }
+        )
+        p, n, i = sphere_accessors()
+        meshes.append(
+            {
+                "name": light.name,
+                "primitives": [
+                    {
+                        "attributes": {"POSITION": p, "NORMAL": n},
+                        "indices": i,
+                        "material": len(materials) - 1,
+                        "mode": 4,
+                    }
+                ],
+            }
+        )
+        lights.append({"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity})
+        used.add("KHR_lights_punctual")
+        roots.append(len(nodes))
+        nodes.append(
+            {
+                "name": light.name,
+                "mesh": len(meshes) - 1,
+                "translation": [float(x) for x in light.center],
+                "scale": [float(light.radius)] * 3,
+                "extensions": {"KHR_lights_punctual": {"light": len(lights) - 1}},
+                "extras": {"scene_ir": {"type": "sphere_light", "role": light.role}},
+            }
+        )
+    cam = scene.camera
+    near, far = clip_range(scene)
+    roots.append(len(nodes))
+    nodes.append({"name": "camera", "camera": 0, "matrix": _col_major(camera_matrix(cam))})
+    doc: dict[str, Any] = {
+        "asset": {"version": "2.0", "generator": "scene-ir"},
+        "extensionsUsed": sorted(used),
+        "scene": 0,
+        "scenes": [{"name": scene.name, "nodes": roots}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
+        "cameras": [
+            {
+                "name": "camera",
+                "type": "perspective",
+                "perspective": {
+                    "yfov": math.radians(cam.fov_y_deg),
+                    "aspectRatio": cam.width / cam.height,
+                    "znear": near,
+                    "zfar": far,
+                },
+            }
+        ],
+        "accessors": buf.accessors,
+        "bufferViews": buf.views,
+        "buffers": [{"byteLength": len(buf.data)}],
+        "extras": {
+            "scene_ir": {
+                "format": FORMAT_NAME,
+                "version": FORMAT_VERSION,
+                "name": scene.name,
+                "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
+                "render": scene.render.model_dump(mode="json"),
+                "camera": {
+                    "width": cam.width,
+                    "height": cam.height,
+                    "fov_axis": cam.fov_axis,
+                    "fov_deg": cam.fov_deg,
+                    "up": list(cam.up),
+                    "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
+                },
+                "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela",
+                "approximations": approximations(scene, segments),
+            }
+        },
+    }
+    if lights:
+        doc["extensions"] = {"KHR_lights_punctual": {"lights": lights}}
+    for key in ("meshes", "materials", "accessors", "bufferViews", "extensionsUsed"):
+        if not doc[key]:
+            del doc[key]  # glTF forbids empty arrays
+    if not buf.data:
+        del doc["buffers"]
+    return doc, bytes(buf.data)
+
+
+def encode_glb(doc: dict[str, Any], binary: bytes) -> bytes:
+    """Pack a document and its buffer as GLB bytes."""
+    js = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+    js += b" " * (-len(js) % 4)
+    bn = binary + b"\0" * (-len(binary) % 4)
+    total = 12 + 8 + len(js) + (8 + len(bn) if bn else 0)
+    out = struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
+    if bn:
+        out += struct.pack("<I4s", len(bn), b"BIN\0") + bn
+    return out
+
+
+def encode_gltf(doc: dict[str, Any], binary: bytes) -> bytes:
+    """A self-contained ``.gltf``: JSON with the buffer as a base64 data URI."""
+    d = json.loads(json.dumps(doc))
+    if not binary:
+        return (json.dumps(d, indent=1, allow_nan=False) + "\n").encode()
+    d["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(binary).decode()
+    return (json.dumps(d, indent=1, allow_nan=False) + "\n").encode()
+
+
+def write(scene: Scene, path: str | Path) -> list[dict[str, str]]:
+    """Write ``.glb`` or ``.gltf`` (by extension) atomically; returns the approximations record."""
+    from scene_ir.outputs import atomic_outputs
+
+    path = Path(path)
+    doc, binary = to_gltf(scene)
+    data = encode_glb(doc, binary) if path.suffix.lower() == ".glb" else encode_gltf(doc, binary)
+    with atomic_outputs() as outs:
+        outs.write(path, lambda p: p.write_bytes(data))
+    return doc["extras"]["scene_ir"]["approximations"]
+
+
+# --------------------------------------------------------------------------- import
+
+
+def decode(data: bytes, source: str = "glTF", base_dir: Path | None = None) -> tuple[dict[str, Any], bytes]:
+    """Parse GLB or glTF bytes into (document, buffer 0 bytes)."""
+    try:
+        if data[:4] == b"glTF":
+            _, version, total = struct.unpack_from("<4sII", data, 0)
+            if version != 2:
+                raise SceneError(source, f"GLB version {version}; only glTF 2.0 is read")
+            jlen, jtype = struct.unpack_from("<I4s", data, 12)
+            doc = json.loads(data[20 : 20 + jlen])
+            off = 20 + jlen
+            binary = b""
+            if off + 8 <= len(data):
+                blen, _ = struct.unpack_from("<I4s", data, off)
+                binary = data[off + 8 : off + 8 + blen]
+        else:
+            doc = json.loads(data)
+            binary = b""
+            uri = (doc.get("buffers") or [{}])[0].get("uri", "")
+            if uri.startswith("data:"):
+                binary = base64.b64decode(uri.split(",", 1)[1])
+            elif uri:
+                binary = ((base_dir or Path(".")) / uri).read_bytes()
+    except SceneError:
+        raise
+    except (ValueError, struct.error, IndexError, KeyError, OSError, UnicodeDecodeError) as exc:
+        raise SceneError(source, f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})") from None
+    if not isinstance(doc, dict) or doc.get("asset", {}).get("version") != "2.0":
+        raise SceneError(source, "not a glTF 2.0 document (asset.version is not '2.0')")
+    return doc, binary
+
+
+def _accessor(doc: dict[str, Any], binary: bytes, index: int) -> np.ndarray:
+    acc = doc["accessors"][index]
+    view = doc["bufferViews"][acc["bufferView"]]
+    n = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}[acc["type"]]
+    dtype = {FLOAT: np.float32, UINT32: np.uint32, 5123: np.uint16, 5121: np.uint8}[acc["componentType"]]
+    start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+    arr = np.frombuffer(binary, dtype=dtype, count=acc["count"] * n, offset=start)
+    return arr.reshape(acc["count"], n) if n > 1 else arr
+
+
+def _node_matrix(node: dict[str, Any]) -> np.ndarray:
+    if "matrix" in node:
+        return np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T
+    m = np.eye(4)
+    if "rotation" in node:
+        x, y, z, w = node["rotation"]
+        m[:3, :3] = [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    m[:3, :3] = m[:3, :3] * np.asarray(node.get("scale", [1.0, 1.0, 1.0]))[None, :]
+    m[:3, 3] = node.get("translation", [0.0, 0.0, 0.0])
+    return m
+
+
+def _vec(a: np.ndarray) -> tuple[float, float, float]:
+    return tuple(_snap(float(x)) for x in a)  # type: ignore[return-value]
+
+
+def _grid_from_mesh(doc: dict[str, Any], binary: bytes, prim: dict[str, Any]) -> tuple[tuple[float, ...], ...]:
+    pos = _accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
+    col = _accessor(doc, binary, prim["attributes"]["COLOR_0"]).astype(np.float64)
+    tri = _accessor(doc, binary, prim["indices"]).reshape(-1, 3)
+    cols = len(np.unique(np.round(pos[:, 0], 5))) - 1
+    rows = len(np.unique(np.round(pos[:, 1], 5))) - 1
+    grid = np.full((rows, cols), np.nan)
+    cen = pos[tri].mean(axis=1)
+    j = np.clip(np.floor((cen[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
+    i = np.clip(np.floor((cen[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
+    grid[i, j] = col[tri[:, 0], 0]
+    if np.isnan(grid).any():
+        raise SceneError("glTF", f"mesh '{prim.get('name', '?')}': check grid has cells without triangles")
+    return tuple(tuple(float(x) for x in row) for row in grid)
+
+
+def from_gltf(doc: dict[str, Any], binary: bytes, source: str = "glTF") -> Scene:
+    """Rebuild the IR from a glTF document written by :func:`to_gltf` (or one shaped like it).
+
+    Geometry, materials, lights and the camera come from the glTF content;
+    ``extras.scene_ir`` supplies only what glTF cannot hold (roles, the
+    environment, render hints, image size, camera target distance).
+    """
+    try:
+        return _from_gltf(doc, binary)
+    except SceneError as exc:
+        raise SceneError(source, str(exc)) from None
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        raise SceneError(source, f"unexpected glTF content ({type(exc).__name__}: {exc})") from None
+
+
+def _walk(doc: dict[str, Any]):
+    """(index, node, world matrix, owner) for every node with a mesh or camera, depth first.
+
+    ``owner`` is the outermost node on the path: it carries the object's
+    name and extras (a rectangle is a frame node with a scaled mesh child).
+    """
+    stack = [(ni, np.eye(4), None) for ni in reversed(doc["scenes"][doc.get("scene", 0)]["nodes"])]
+    seen = set()
+    while stack:
+        ni, parent, owner = stack.pop()
+        if ni in seen:
+            raise SceneError(f"nodes[{ni}]", "node graph has a cycle or a shared node")
+        seen.add(ni)
+        node = doc["nodes"][ni]
+        m = parent @ _node_matrix(node)
+        own = owner if owner is not None else node
+        if "mesh" in node or "camera" in node:
+            yield ni, node, m, own
+        for child in reversed(node.get("children", [])):
+            stack.append((child, m, own))
+
+
+def _from_gltf(doc: dict[str, Any], binary: bytes) -> Scene:
+    meta = doc.get("extras", {}).get("scene_ir", {})
+    lights_ext = doc.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+    shapes: list[Rectangle | Sphere] = []
+    lights: list[SphereLight] = []
+    camera = None
+    for ni, node, m, owner in _walk(doc):
+        extras = owner.get("extras", {}).get("scene_ir", {})
+        role = extras.get("role")
+        name = owner.get("name") or f"node{ni}"
+        if "camera" in node:
+            cdoc = doc["cameras"][node["camera"]]["perspective"]
+            cm = meta.get("camera", {})
+            aspect = cdoc.get("aspectRatio", 1.0)
+            width = int(cm.get("width", 512))
+            height = int(cm.get("height", round(width / aspect)))
+            fov_y = math.degrees(cdoc["yfov"])
+            axis = cm.get("fov_axis", "y")
+            fov = fov_y if axis == "y" else math.degrees(2 * math.atan(math.tan(cdoc["yfov"] / 2) * aspect))
+            origin = m[:3, 3]
+            fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+            dist = float(cm.get("target_distance", 1.0))
+            up = cm.get("up", list(m[:3, 1]))
+            camera = Camera(
+                origin=_vec(origin),
+                target=_vec(origin + dist * fwd),
+                up=tuple(up),
+                fov_deg=fov,
+                fov_axis=axis,
+                width=width,
+                height=height,
+            )
+            continue
+        if "mesh" not in node:
+            continue
+        prim = doc["meshes"][node["mesh"]]["primitives"][0]
+        mat = doc["materials"][prim["material"]] if "material" in prim else {}
+        pbr = mat.get("pbrMetallicRoughness", {})
+        ext = mat.get("extensions", {})
+        if "KHR_lights_punctual" in node.get("extensions", {}):
+            strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
+            radiance = float(mat.get("emissiveFactor", [0, 0, 0])[0]) * strength
+            lt = lights_ext[node["extensions"]["KHR_lights_punctual"]["light"]]
+            radius = float(m[0, 0]) if "scale" not in node else float(node["scale"][0])
+            lights.append(
+                SphereLight(name=name, role=role or "light", center=_vec(m[:3, 3]), radius=radius, radiance=radiance)
+            )
+            expect = math.pi * radius**2 * radiance
+            if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=1e-9, abs_tol=1e-12):
+                raise SceneError(f"light '{name}'", f"point intensity {lt.get('intensity')} is not pi*r^2*L = {expect}")
+            continue
+        pos = _accessor(doc, binary, prim["attributes"]["POSITION"])
+        if np.all(pos[:, 2] == 0.0):  # a unit square in z = 0: a rectangle
+            if "COLOR_0" in prim["attributes"]:
+                material: Diffuse | Plastic = Diffuse(
+                    checks=_grid_from_mesh(doc, binary, prim), two_sided=bool(mat.get("doubleSided", False))
+                )
+            else:
+                material = Diffuse(
+                    reflectance=float(pbr.get("baseColorFactor", [1.0])[0]),
+                    two_sided=bool(mat.get("doubleSided", False)),
+                )
+            shapes.append(
+                Rectangle(
+                    name=name, role=role, center=_vec(m[:3, 3]), u=_vec(m[:3, 0]), v=_vec(m[:3, 1]), material=material
+                )
+            )
+        else:
+            if "KHR_materials_ior" in ext:
+                ext_ior = float(mat.get("extras", {}).get("scene_ir", {}).get("ext_ior", 1.0))
+                material = Plastic(
+                    diffuse_reflectance=float(pbr.get("baseColorFactor", [0.0])[0]),
+                    int_ior=float(ext["KHR_materials_ior"]["ior"]) * ext_ior,
+                    ext_ior=ext_ior,
+                )
+            else:
+                material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]))
+            radius = float(node["scale"][0]) if "scale" in node else float(np.linalg.norm(m[:3, 0]))
+            shapes.append(Sphere(name=name, role=role, center=_vec(m[:3, 3]), radius=radius, material=material))
+    if camera is None:
+        raise SceneError("cameras", "the file has no camera node")
+    env = meta.get("environment")
+    return Scene(
+        name=meta.get("name", "scene"),
+        shapes=tuple(shapes),
+        lights=tuple(lights),
+        environment=None if env is None else UniformEnvironment(radiance=env["radiance"]),
+        camera=camera,
+        render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
+    )
+
+
+def read(path: str | Path) -> Scene:
+    """Read a ``.glb`` or ``.gltf`` file into the IR."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise SceneError(str(p), exc.strerror or str(exc)) from None
+    doc, binary = decode(data, str(p), p.parent)
+    return from_gltf(doc, binary, str(p))

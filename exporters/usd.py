@@ -1,0 +1,449 @@
+"""USD (``.usda`` / ``.usdc`` / ``.usdz``): IR -> stage, stage -> IR.
+
+Exactness:
+
+* Rectangles are meshes of one quad per check in the unit square
+  ([−1, 1]² in z = 0) placed by a double-precision ``xformOp:transform``
+  with columns u, v, normalize(u × v) and the centre, so the IR's float64
+  geometry is kept exactly. Per-check reflectances are uniform (per-face)
+  ``primvars:displayColor`` (float32), read by the UsdPreviewSurface through
+  a ``UsdPrimvarReader_float3``.
+* Spheres are ``UsdGeom.Sphere`` (double radius, double translate): exact.
+* Sphere lights are ``UsdLux.SphereLight`` (radius, intensity = radiance,
+  exposure 0, normalize off: emitted radiance = intensity); the uniform
+  environment is a ``DomeLight`` without a texture.
+* The camera's field of view is set through focal length and apertures
+  (float32 attributes).
+
+The approximations record is in the root layer's ``customLayerData``
+(``scene_ir:approximations``), with the values USD cannot hold.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.ir import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    Camera,
+    Diffuse,
+    Plastic,
+    Rectangle,
+    RenderHints,
+    Scene,
+    Sphere,
+    SphereLight,
+    UniformEnvironment,
+)
+from scene_ir.raycast import clip_range
+
+from .gltf import camera_matrix, grid_quads, rect_matrix  # shared geometry helpers (pure numpy)
+
+__all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
+
+#: Focal length written to cameras (tenths of a scene unit); apertures follow from the field of view.
+FOCAL_LENGTH = 50.0
+
+
+def _pxr():
+    try:
+        from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
+    except ImportError:  # pragma: no cover
+        raise SceneError("usd", "usd-core is not installed; run: pip install usd-core") from None
+    return Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
+
+
+def approximations(scene: Scene) -> list[dict[str, str]]:
+    """What the USD stage cannot hold exactly, and what was done instead."""
+    out = [
+        {
+            "item": "check grids and colours",
+            "approximation": "per-face displayColor (float32)",
+            "error": "float32 rounding, relative error < 6e-8",
+        },
+        {
+            "item": "camera field of view",
+            "approximation": f"focalLength {FOCAL_LENGTH} and apertures (float32)",
+            "error": "float32 rounding of the apertures",
+        },
+        {
+            "item": "roles, render hints, image size, camera target distance",
+            "approximation": "prim and layer customData",
+            "error": "not used by USD renderers",
+        },
+    ]
+    if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
+        out.append(
+            {
+                "item": "plastic",
+                "approximation": "UsdPreviewSurface roughness 0, ior = int_ior/ext_ior; ext_ior in customData",
+                "error": "renderer's dielectric model instead of Mitsuba's plastic",
+            }
+        )
+    if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
+        out.append(
+            {
+                "item": "one-sided surfaces",
+                "approximation": "doubleSided false (back faces culled)",
+                "error": "seen from behind they vanish instead of showing black",
+            }
+        )
+    out.append(
+        {
+            "item": "diffuse surfaces",
+            "approximation": "useSpecularWorkflow 1 with specularColor 0, roughness 1",
+            "error": "none in renderers that honour the specular workflow",
+        }
+    )
+    return out
+
+
+def _matrix(Gf: Any, m: np.ndarray) -> Any:
+    # Gf matrices use row vectors: translation in the last row.
+    return Gf.Matrix4d(*[float(x) for x in m.T.reshape(-1)])
+
+
+def _surface(
+    stage: Any,
+    path: str,
+    reader_varname: str | None,
+    *,
+    diffuse: float | None,
+    roughness: float,
+    ior: float | None = None,
+) -> Any:
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+    mat = UsdShade.Material.Define(stage, path)
+    sh = UsdShade.Shader.Define(stage, path + "/surface")
+    sh.CreateIdAttr("UsdPreviewSurface")
+    diff = sh.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+    if reader_varname:
+        rd = UsdShade.Shader.Define(stage, path + "/displayColor")
+        rd.CreateIdAttr("UsdPrimvarReader_float3")
+        rd.CreateInput("varname", Sdf.ValueTypeNames.String).Set(reader_varname)
+        out = rd.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+        diff.ConnectToSource(out)
+    else:
+        diff.Set(Gf.Vec3f(diffuse, diffuse, diffuse))
+    sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
+    sh.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+    if ior is None:
+        sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
+        sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
+    else:
+        sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(ior)
+    mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
+    return mat
+
+
+def to_usd(scene: Scene) -> Any:
+    """An in-memory ``Usd.Stage`` holding ``scene``."""
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    world = UsdGeom.Xform.Define(stage, "/World")
+    stage.SetDefaultPrim(world.GetPrim())
+    UsdGeom.Scope.Define(stage, "/World/Looks")
+
+    def tag(prim: Any, obj: Any) -> None:
+        prim.SetCustomDataByKey("scene_ir:name", obj.name)
+        if obj.role:
+            prim.SetCustomDataByKey("scene_ir:role", obj.role)
+
+    used_names: dict[str, str] = {}
+
+    def prim_name(name: str) -> str:
+        clean = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
+        if not clean or clean[0].isdigit():
+            clean = "_" + clean
+        while clean in used_names and used_names[clean] != name:
+            clean += "_"
+        used_names[clean] = name
+        return clean
+
+    for obj in scene.shapes:
+        pn = prim_name(obj.name)
+        path = f"/World/{pn}"
+        mat = obj.material
+        if isinstance(obj, Rectangle):
+            assert isinstance(mat, Diffuse)
+            rows, cols = mat.grid.shape
+            pos, cell, tri = grid_quads(rows, cols)
+            mesh = UsdGeom.Mesh.Define(stage, path)
+            mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pos))
+            mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * (rows * cols)))
+            mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * rows * cols))))
+            mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+            mesh.CreateDoubleSidedAttr(bool(mat.two_sided))
+            mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, 0), Gf.Vec3f(1, 1, 0)]))
+            mesh.CreateNormalsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)] * len(pos)))
+            mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+            colours = np.repeat(mat.grid.reshape(-1)[:, None], 3, axis=1).astype(np.float32)
+            pv = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
+            pv.Set(Vt.Vec3fArray.FromNumpy(colours))
+            mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, rect_matrix(obj)))
+            look = _surface(stage, f"/World/Looks/{pn}", "displayColor", diffuse=None, roughness=1.0)
+            prim = mesh.GetPrim()
+        else:
+            assert isinstance(obj, Sphere)
+            sph = UsdGeom.Sphere.Define(stage, path)
+            sph.CreateRadiusAttr(float(obj.radius))
+            r = float(obj.radius)
+            sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)]))
+            sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
+            if isinstance(mat, Plastic):
+                look = _surface(
+                    stage, f"/World/Looks/{pn}", None, diffuse=mat.diffuse_reflectance, roughness=0.0, ior=mat.eta
+                )
+                sph.GetPrim().SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
+                sph.GetPrim().SetCustomDataByKey("scene_ir:material", "plastic")
+                sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [mat.diffuse_reflectance]))]))
+            else:
+                look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=mat.reflectance, roughness=1.0)
+                sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [mat.reflectance]))]))
+            prim = sph.GetPrim()
+        UsdShade.MaterialBindingAPI.Apply(prim).Bind(look)
+        tag(prim, obj)
+    for light in scene.lights:
+        lt = UsdLux.SphereLight.Define(stage, f"/World/{prim_name(light.name)}")
+        lt.CreateRadiusAttr(float(light.radius))
+        lt.CreateIntensityAttr(float(light.radiance))
+        lt.CreateExposureAttr(0.0)
+        lt.CreateNormalizeAttr(False)
+        lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
+        lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
+        tag(lt.GetPrim(), light)
+        lt.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
+    if scene.environment is not None:
+        dome = UsdLux.DomeLight.Define(stage, "/World/environment")
+        dome.CreateIntensityAttr(float(scene.environment.radiance))
+        dome.CreateExposureAttr(0.0)
+        dome.CreateNormalizeAttr(False)
+        dome.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(scene.environment.radiance))
+    cam = scene.camera
+    ucam = UsdGeom.Camera.Define(stage, "/World/camera")
+    ucam.CreateProjectionAttr(UsdGeom.Tokens.perspective)
+    ucam.CreateFocalLengthAttr(FOCAL_LENGTH)
+    ucam.CreateHorizontalApertureAttr(2 * FOCAL_LENGTH * math.tan(math.radians(cam.fov_x_deg) / 2))
+    ucam.CreateVerticalApertureAttr(2 * FOCAL_LENGTH * math.tan(math.radians(cam.fov_y_deg) / 2))
+    near, far = clip_range(scene)
+    ucam.CreateClippingRangeAttr(Gf.Vec2f(near, far))
+    ucam.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, camera_matrix(cam)))
+    meta = {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "name": scene.name,
+        "render": scene.render.model_dump(mode="json"),
+        "camera": {
+            "width": cam.width,
+            "height": cam.height,
+            "fov_axis": cam.fov_axis,
+            "fov_deg": cam.fov_deg,
+            "up": list(cam.up),
+            "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
+        },
+        "units": "lengths in scene units (metersPerUnit 1); light intensity = emitted radiance",
+    }
+    approx = approximations(scene)
+    layer = stage.GetRootLayer()
+    layer.customLayerData = {
+        "scene_ir:meta": json.dumps(meta),
+        "scene_ir:approximations": json.dumps(approx),
+        "scene_ir:approximations_text": Vt.StringArray(
+            [f"{a['item']}: {a['approximation']} ({a['error']})" for a in approx]
+        ),
+    }
+    return stage
+
+
+def validate(stage: Any) -> list[str]:
+    """Errors reported by all registered ``pxr.UsdValidation`` validators (empty when clean)."""
+    from pxr import UsdValidation
+
+    ctx = UsdValidation.ValidationContext(UsdValidation.ValidationRegistry().GetOrLoadAllValidators())
+    errors = ctx.Validate(stage)
+    return [
+        f"{e.GetName()}: {e.GetMessage()}" for e in errors if e.GetType() == UsdValidation.ValidationErrorType.Error
+    ]
+
+
+def write(scene: Scene, path: str | Path) -> list[dict[str, str]]:
+    """Write ``.usda``, ``.usdc`` or ``.usdz`` (by extension) atomically; returns the approximations record."""
+    from scene_ir.outputs import atomic_outputs
+
+    path = Path(path)
+    ext = path.suffix.lower()
+    stage = to_usd(scene)
+    with atomic_outputs() as outs:
+        tmp = outs.path(path)
+        with tempfile.TemporaryDirectory() as td:
+            if ext == ".usdz":
+                from pxr import UsdUtils
+
+                inner = Path(td) / (path.stem + ".usdc")
+                stage.GetRootLayer().Export(str(inner))
+                out = Path(td) / path.name
+                if not UsdUtils.CreateNewUsdzPackage(str(inner), str(out)):
+                    raise SceneError(str(path), "USD could not create the usdz package")
+            else:
+                out = Path(td) / path.name
+                if not stage.GetRootLayer().Export(str(out)):
+                    raise SceneError(str(path), "USD could not write the layer")
+            shutil.move(str(out), tmp)
+    return approximations(scene)
+
+
+def from_usd(stage: Any, source: str = "usd") -> Scene:
+    """Rebuild the IR from a stage written by :func:`to_usd` (or one shaped like it)."""
+    try:
+        return _from_usd(stage)
+    except SceneError as exc:
+        raise SceneError(source, str(exc)) from None
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+        raise SceneError(source, f"unexpected USD content ({type(exc).__name__}: {exc})") from None
+
+
+def _local(xf: Any) -> np.ndarray:
+    return np.array(xf.GetLocalTransformation(), dtype=np.float64).T
+
+
+def _from_usd(stage: Any) -> Scene:
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+    meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
+    shapes: list[Rectangle | Sphere] = []
+    lights: list[SphereLight] = []
+    env = None
+    camera = None
+    root = stage.GetDefaultPrim() or stage.GetPseudoRoot()
+    for prim in Usd.PrimRange(root):
+        name = prim.GetCustomDataByKey("scene_ir:name") or prim.GetName()
+        role = prim.GetCustomDataByKey("scene_ir:role")
+        if prim.IsA(UsdGeom.Mesh):
+            mesh = UsdGeom.Mesh(prim)
+            m = _local(mesh)
+            pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float64)
+            counts = np.array(mesh.GetFaceVertexCountsAttr().Get())
+            idx = np.array(mesh.GetFaceVertexIndicesAttr().Get())
+            if not (counts == 4).all():
+                raise SceneError(f"mesh '{name}'", "only quad meshes of rectangles are read")
+            col = np.array(mesh.GetDisplayColorPrimvar().Get(), dtype=np.float64)
+            cen = pts[idx.reshape(-1, 4)].mean(axis=1)
+            cols = len(np.unique(np.round(pts[:, 0], 5))) - 1
+            rows = len(np.unique(np.round(pts[:, 1], 5))) - 1
+            grid = np.full((rows, cols), np.nan)
+            j = np.clip(np.floor((cen[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
+            i = np.clip(np.floor((cen[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
+            grid[i, j] = col[:, 0] if len(col) == len(cen) else col[0, 0]
+            two = bool(mesh.GetDoubleSidedAttr().Get())
+            mat = (
+                Diffuse(reflectance=float(grid[0, 0]), two_sided=two)
+                if grid.size == 1
+                else Diffuse(checks=tuple(tuple(float(x) for x in r) for r in grid), two_sided=two)
+            )
+            shapes.append(
+                Rectangle(name=name, role=role, center=_v(m[:3, 3]), u=_v(m[:3, 0]), v=_v(m[:3, 1]), material=mat)
+            )
+        elif prim.IsA(UsdGeom.Sphere):
+            sph = UsdGeom.Sphere(prim)
+            m = _local(sph)
+            colour = float(sph.GetDisplayColorAttr().Get()[0][0])
+            if prim.GetCustomDataByKey("scene_ir:material") == "plastic":
+                ext = float(prim.GetCustomDataByKey("scene_ir:ext_ior") or 1.0)
+                look = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]
+                shader = UsdShade.Shader(stage.GetPrimAtPath(look.GetPath().AppendChild("surface")))
+                ior = float(shader.GetInput("ior").Get())
+                mat = Plastic(diffuse_reflectance=colour, int_ior=ior * ext, ext_ior=ext)
+            else:
+                mat = Diffuse(reflectance=colour)
+            shapes.append(
+                Sphere(name=name, role=role, center=_v(m[:3, 3]), radius=float(sph.GetRadiusAttr().Get()), material=mat)
+            )
+        elif prim.IsA(UsdLux.SphereLight):
+            lt = UsdLux.SphereLight(prim)
+            m = _local(lt)
+            radiance = float(lt.GetIntensityAttr().Get()) * 2.0 ** float(lt.GetExposureAttr().Get() or 0.0)
+            radiance *= float(lt.GetColorAttr().Get()[0])
+            exact = prim.GetCustomDataByKey("scene_ir:radiance")
+            if exact is not None and math.isclose(exact, radiance, rel_tol=1e-6):
+                radiance = float(exact)  # intensity is float32; the exact value rides along
+            lights.append(
+                SphereLight(
+                    name=name,
+                    role=role or "light",
+                    center=_v(m[:3, 3]),
+                    radius=float(lt.GetRadiusAttr().Get()),
+                    radiance=radiance,
+                )
+            )
+        elif prim.IsA(UsdLux.DomeLight):
+            dome = UsdLux.DomeLight(prim)
+            radiance = float(dome.GetIntensityAttr().Get()) * 2.0 ** float(dome.GetExposureAttr().Get() or 0.0)
+            exact = prim.GetCustomDataByKey("scene_ir:radiance")
+            if exact is not None and math.isclose(exact, radiance, rel_tol=1e-6):
+                radiance = float(exact)
+            env = UniformEnvironment(radiance=radiance)
+        elif prim.IsA(UsdGeom.Camera):
+            ucam = UsdGeom.Camera(prim)
+            m = _local(ucam)
+            f = float(ucam.GetFocalLengthAttr().Get())
+            fovx = math.degrees(2 * math.atan(float(ucam.GetHorizontalApertureAttr().Get()) / (2 * f)))
+            fovy = math.degrees(2 * math.atan(float(ucam.GetVerticalApertureAttr().Get()) / (2 * f)))
+            cm = meta.get("camera", {})
+            axis = cm.get("fov_axis", "x")
+            origin = m[:3, 3]
+            fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+            width = int(cm.get("width", 512))
+            height = int(
+                cm.get(
+                    "height", max(1, round(width * math.tan(math.radians(fovy) / 2) / math.tan(math.radians(fovx) / 2)))
+                )
+            )
+            camera = Camera(
+                origin=_v(origin),
+                target=_v(origin + float(cm.get("target_distance", 1.0)) * fwd),
+                up=tuple(cm.get("up", list(m[:3, 1]))),
+                fov_deg=fovx if axis == "x" else fovy,
+                fov_axis=axis,
+                width=width,
+                height=height,
+            )
+    if camera is None:
+        raise SceneError("camera", "the stage has no UsdGeom.Camera")
+    return Scene(
+        name=meta.get("name", "scene"),
+        shapes=tuple(shapes),
+        lights=tuple(lights),
+        environment=env,
+        camera=camera,
+        render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
+    )
+
+
+def _v(a: np.ndarray) -> tuple[float, float, float]:
+    return tuple(0.0 if abs(float(x)) < 1e-15 else float(x) for x in a)  # type: ignore[return-value]
+
+
+def read(path: str | Path) -> Scene:
+    """Read a ``.usda``/``.usdc``/``.usdz`` file into the IR."""
+    _, _, Usd, *_ = _pxr()
+    p = Path(path)
+    if not p.is_file():
+        raise SceneError(str(p), "no such file")
+    try:
+        stage = Usd.Stage.Open(str(p))
+    except Exception as exc:  # pxr raises Tf.ErrorException
+        first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        raise SceneError(str(p), f"not a readable USD file ({first.strip()[:160]})") from None
+    if stage is None:
+        raise SceneError(str(p), "not a readable USD file")
+    return from_usd(stage, str(p))

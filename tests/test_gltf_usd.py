@@ -1,0 +1,322 @@
+"""glTF and USD: validators, exact round trips, units, camera projection, check orientation."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+import exporters
+from exporters import gltf, usd
+from scene_ir import SceneError, snyder2005
+from scene_ir.raycast import project
+from tests.helpers import F32, assert_scene_close, issues_text, validate_gltf
+from tests.test_scenefile import scenes
+
+FORMATS = [".glb", ".gltf", ".usda", ".usdc", ".usdz"]
+
+
+@pytest.fixture(scope="module")
+def written(room, tmp_path_factory):
+    d = tmp_path_factory.mktemp("fmt")
+    nos = snyder2005(spheres=False)
+    files = {}
+    for ext in FORMATS:
+        for tag, scene in (("room", room), ("nospheres", nos)):
+            p = d / f"{tag}{ext}"
+            exporters.export(scene, p)
+            files[tag, ext] = p
+    return files
+
+
+def test_gltf_validator_clean_on_room_and_no_spheres(written):
+    paths = [p for (tag, ext), p in written.items() if ext in (".glb", ".gltf")]
+    reports = validate_gltf(paths)
+    assert len(reports) == 4
+    for r in reports:
+        i = r["issues"]
+        assert (i["numErrors"], i["numWarnings"]) == (0, 0), (r["file"], issues_text(r))
+        assert r["info"]["totalVertexCount"] > 1000
+
+
+def test_gltf_validator_can_fail(tmp_path, room):
+    """The validator run is live: a broken accessor bound is reported."""
+    doc, binary = gltf.to_gltf(room)
+    doc["accessors"][0]["max"] = [5.0, 5.0, 5.0]
+    p = tmp_path / "bad.glb"
+    p.write_bytes(gltf.encode_glb(doc, binary))
+    (r,) = validate_gltf([p])
+    assert r["issues"]["numErrors"] > 0 and "ACCESSOR_MAX_MISMATCH" in issues_text(r)
+
+
+@pytest.mark.parametrize("ext", [".usda", ".usdc", ".usdz"])
+def test_usd_validation_clean(written, ext):
+    from pxr import Usd
+
+    for tag in ("room", "nospheres"):
+        stage = Usd.Stage.Open(str(written[tag, ext]))
+        assert usd.validate(stage) == []
+        assert stage.GetMetadata("upAxis") == "Y" and stage.GetMetadata("metersPerUnit") == 1.0
+        assert stage.GetDefaultPrim().GetName() == "World"
+
+
+def test_usd_validation_can_fail():
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.Mesh.Define(stage, "/m")
+    errors = usd.validate(stage)
+    assert any("upAxis" in e for e in errors) and any("defaultPrim" in e for e in errors)
+
+
+# No shrinking phase: every example runs Node and USD, and shrinking such a test takes minutes.
+@settings(
+    max_examples=12,
+    deadline=None,
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(st.lists(scenes(), min_size=4, max_size=4))
+def test_generated_scenes_validate_and_round_trip(tmp_path_factory, batch):
+    from pxr import Usd
+
+    d = tmp_path_factory.mktemp("gen")
+    paths = []
+    for k, s in enumerate(batch):
+        p = d / f"s{k}.glb"
+        gltf.write(s, p)
+        paths.append(p)
+        assert_scene_close(gltf.read(p), s)
+        stage = usd.to_usd(s)
+        assert usd.validate(stage) == []
+        q = d / f"s{k}.usdc"
+        usd.write(s, q)
+        assert_scene_close(usd.read(q), s)
+        assert Usd.Stage.Open(str(q)) is not None
+    for r in validate_gltf(paths):
+        assert (r["issues"]["numErrors"], r["issues"]["numWarnings"]) == (0, 0), issues_text(r)
+
+
+@pytest.mark.parametrize("ext", FORMATS)
+def test_round_trip_within_float32(written, room, ext):
+    back = exporters.import_scene(written["room", ext])
+    assert_scene_close(back, room)
+    nos = exporters.import_scene(written["nospheres", ext])
+    assert len(nos.shapes) == 10
+
+
+def test_gltf_import_uses_content_not_extras(room):
+    """Strip every node's extras: geometry, materials, lights come back all the same (only roles are lost)."""
+    doc, binary = gltf.to_gltf(room)
+    for node in doc["nodes"]:
+        node.pop("extras", None)
+    back = gltf.from_gltf(doc, binary)
+    for a, b in zip(room.objects, back.objects, strict=True):
+        assert b.role in (None, "light")
+        assert b.name == a.name and b.center == a.center
+    # change the content: the import follows it
+    assert doc["nodes"][0]["name"] == "floor"
+    doc["nodes"][0]["matrix"][12] = 0.25  # translation x of the floor
+    doc["materials"][9]["pbrMetallicRoughness"]["baseColorFactor"] = [0.5, 0.5, 0.5, 1.0]
+    moved = gltf.from_gltf(doc, binary)
+    assert moved.get("floor").center[0] == 0.25
+    assert moved.get("standard").material.reflectance == 0.5
+
+
+def test_usd_import_uses_content(room, tmp_path):
+    from pxr import Gf, Usd, UsdGeom
+
+    p = tmp_path / "r.usda"
+    usd.write(room, p)
+    stage = Usd.Stage.Open(str(p))
+    UsdGeom.Sphere(stage.GetPrimAtPath("/World/sphere2")).GetRadiusAttr().Set(0.5)
+    UsdGeom.Mesh(stage.GetPrimAtPath("/World/back")).GetDisplayColorPrimvar().Set([Gf.Vec3f(0.3, 0.3, 0.3)] * 100)
+    back = usd.from_usd(stage)
+    assert back.get("sphere2").radius == 0.5
+    assert np.allclose(back.get("back").material.grid, 0.3)
+
+
+def test_units_point_light_intensity(room):
+    doc, _ = gltf.to_gltf(room)
+    lights = doc["extensions"]["KHR_lights_punctual"]["lights"]
+    for lt, ir in zip(lights, room.lights, strict=True):
+        assert lt["type"] == "point" and lt["intensity"] == pytest.approx(math.pi * ir.radius**2 * ir.radiance)
+    mats = {m["name"]: m for m in doc["materials"]}
+    assert mats["light_left"]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] == 3.0
+    from pxr import UsdLux
+
+    stage = usd.to_usd(room)
+    lt = UsdLux.SphereLight(stage.GetPrimAtPath("/World/light_left"))
+    assert (lt.GetIntensityAttr().Get(), lt.GetRadiusAttr().Get(), lt.GetNormalizeAttr().Get()) == (3.0, 0.625, False)
+    assert lt.GetExposureAttr().Get() == 0.0
+
+
+def test_sphere_light_equals_point_light_irradiance():
+    """Mitsuba: a sphere light (L, r) and a point light of intensity pi r^2 L give the same irradiance
+    on a plane facing them, and both match E = pi L sin^2(alpha) cos(theta)."""
+    import exporters.mitsuba as em
+    from scene_ir import Camera, Diffuse, Rectangle, Scene, SphereLight
+
+    L, r, h = 2.0, 0.2, 2.0
+    plane = Rectangle(name="plane", center=(0, 0, 0), u=(1.5, 0, 0), v=(0, 0, -1.5), material=Diffuse(reflectance=1.0))
+    # looking at the plane from the side, so that the lamp itself stays out of view
+    cam = Camera(origin=(3, 3, 0), target=(0, 0, 0), up=(0, 1, 0), fov_deg=20, width=16, height=16)
+    s = Scene(shapes=(plane,), lights=(SphereLight(name="lamp", center=(0, h, 0), radius=r, radiance=L),), camera=cam)
+    em.choose_variant("auto")
+    import mitsuba as mi
+
+    d_sphere = em.to_mitsuba_dict(s, spp=256, rfilter="box")
+    d_point = em.to_mitsuba_dict(s, spp=16, rfilter="box")
+    del d_point["lamp"]
+    doc, _ = gltf.to_gltf(s)
+    intensity = doc["extensions"]["KHR_lights_punctual"]["lights"][0]["intensity"]
+    d_point["lamp"] = {"type": "point", "position": [0.0, h, 0.0], "intensity": {"type": "rgb", "value": intensity}}
+    img_s = np.stack([np.asarray(mi.render(mi.load_dict(d_sphere), seed=k))[..., 0] for k in range(4)])
+    img_p = np.asarray(mi.render(mi.load_dict(d_point), seed=0))[..., 0]
+    # analytic radiance of a white Lambertian plane: E/pi at the pixel's plane point
+    from scene_ir.raycast import camera_rays
+
+    o, dirs = camera_rays(cam)
+    t = -o[1] / dirs[..., 1]
+    pts = o + t[..., None] * dirs
+    dist = np.linalg.norm(pts - np.array([0, h, 0]), axis=-1)
+    cos_t = h / dist
+    expect = L * (r / dist) ** 2 * cos_t  # = (pi L sin^2 a cos t) / pi
+    c = slice(4, 12)
+    # point light: no Monte Carlo noise but pixel-footprint jitter, so compare the region mean
+    assert img_p[c, c].mean() == pytest.approx(expect[c, c].mean(), rel=2e-3)
+    mean_s = img_s.mean(axis=0)[c, c].mean()
+    se_s = img_s[:, c, c].mean(axis=(1, 2)).std(ddof=1) / 2
+    # Measured here: Mitsuba's sphere emitter comes out 0.08% below the exact formula, with
+    # se ~2e-6 (0.01%): a small renderer bias (float32 cone sampling), far below the 0.3% allowed.
+    assert mean_s == pytest.approx(expect[c, c].mean(), rel=3e-3), (mean_s, se_s)
+    assert mean_s == pytest.approx(img_p[c, c].mean(), rel=3e-3)
+
+
+def _gltf_project(doc, pts):
+    node = next(n for n in doc["nodes"] if "camera" in n)
+    persp = doc["cameras"][node["camera"]]["perspective"]
+    cam_to_world = np.asarray(node["matrix"]).reshape(4, 4).T
+    view = np.linalg.inv(cam_to_world)
+    n, f, a, yfov = persp["znear"], persp["zfar"], persp["aspectRatio"], persp["yfov"]
+    proj = np.array(
+        [
+            [1 / (a * math.tan(yfov / 2)), 0, 0, 0],
+            [0, 1 / math.tan(yfov / 2), 0, 0],
+            [0, 0, (f + n) / (n - f), 2 * f * n / (n - f)],
+            [0, 0, -1, 0],
+        ]
+    )  # glTF spec, finite zfar
+    clip = (proj @ view @ np.c_[pts, np.ones(len(pts))].T).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    return ndc
+
+
+@pytest.mark.parametrize("fov_axis", ["x", "y"])
+def test_camera_projects_points_to_the_same_pixels(fov_axis, tmp_path):
+    from pxr import Gf, Usd, UsdGeom
+
+    from scene_ir import replace
+
+    base = snyder2005(width=96, height=64)
+    cam = replace(base.camera, origin=(0.3, -0.2, 2.0), target=(-0.5, 0.4, -9.0), fov_axis=fov_axis, fov_deg=40.0)
+    scene = replace(base, camera=cam)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform((-2.4, -2.4, -9.9), (2.4, 2.4, -1.0), size=(50, 3))
+    px = project(cam, pts)
+    # glTF: the exported camera through the glTF spec's projection matrix
+    p = tmp_path / "c.gltf"
+    gltf.write(scene, p)
+    doc, _ = gltf.decode(p.read_bytes())
+    ndc = _gltf_project(doc, pts)
+    gl_px = np.c_[(ndc[:, 0] + 1) / 2 * cam.width, (1 - ndc[:, 1]) / 2 * cam.height]
+    np.testing.assert_allclose(gl_px, px, atol=1e-6)
+    # USD: UsdGeom's own frustum
+    q = tmp_path / "c.usda"
+    usd.write(scene, q)
+    stage = Usd.Stage.Open(str(q))
+    ucam = UsdGeom.Camera(stage.GetPrimAtPath("/World/camera")).GetCamera(Usd.TimeCode.Default())
+    fr = ucam.frustum
+    m = fr.ComputeViewMatrix() * fr.ComputeProjectionMatrix()
+    usd_px = []
+    for x in pts:
+        v = m.Transform(Gf.Vec3d(*x))
+        usd_px.append(((v[0] + 1) / 2 * cam.width, (1 - v[1]) / 2 * cam.height))
+    np.testing.assert_allclose(np.array(usd_px), px, atol=2e-3)  # float32 apertures
+    # and the re-imported IR cameras
+    for back in (gltf.read(p), usd.read(q)):
+        np.testing.assert_allclose(project(back.camera, pts), px, atol=2e-3)
+
+
+def test_check_cells_land_on_the_same_3d_region(room, tmp_path):
+    """Cell (i, j) of every grid sits at rect.cell_center(i, j) with value grid[i, j] in glTF and USD."""
+    from pxr import Usd, UsdGeom
+
+    doc, binary = gltf.to_gltf(room)
+    q = tmp_path / "r.usdc"
+    usd.write(room, q)
+    stage = Usd.Stage.Open(str(q))
+    for rect in room.shapes[:8]:
+        grid = rect.material.grid
+        rows, cols = grid.shape
+        expect = np.array([rect.cell_center(i, j, rows, cols) for i in range(rows) for j in range(cols)])
+        values = grid.reshape(-1)
+        # glTF: quads in the node frame
+        ((ni, node, m, owner),) = [w for w in gltf._walk(doc) if w[3]["name"] == rect.name]
+        prim = doc["meshes"][node["mesh"]]["primitives"][0]
+        pos = gltf._accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
+        col = gltf._accessor(doc, binary, prim["attributes"]["COLOR_0"])
+        quad_centres = pos.reshape(-1, 4, 3).mean(axis=1)
+        world = (m @ np.c_[quad_centres, np.ones(len(quad_centres))].T).T[:, :3]
+        np.testing.assert_allclose(world, expect, atol=1e-6)
+        np.testing.assert_allclose(col[::4, 0], values, rtol=F32)
+        # USD: faces in the prim's world transform
+        mesh = UsdGeom.Mesh(stage.GetPrimAtPath(f"/World/{rect.name}"))
+        pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float64)
+        xf = np.array(mesh.ComputeLocalToWorldTransform(Usd.TimeCode.Default())).T
+        centres = pts.reshape(-1, 4, 3).mean(axis=1)
+        world = (xf @ np.c_[centres, np.ones(len(centres))].T).T[:, :3]
+        np.testing.assert_allclose(world, expect, atol=1e-6)
+        np.testing.assert_allclose(np.array(mesh.GetDisplayColorPrimvar().Get())[:, 0], values, rtol=F32)
+
+
+def test_approximations_recorded(room, written):
+    doc, _ = gltf.decode(written["room", ".glb"].read_bytes())
+    items = {a["item"] for a in doc["extras"]["scene_ir"]["approximations"]}
+    assert {"environment", "spheres", "sphere lights", "plastic", "check grids"} <= items
+    assert doc["extras"]["scene_ir"]["environment"] == {"radiance": 0.05}
+    from pxr import Usd
+
+    stage = Usd.Stage.Open(str(written["room", ".usda"]))
+    rec = json.loads(stage.GetRootLayer().customLayerData["scene_ir:approximations"])
+    assert any(a["item"] == "plastic" for a in rec)
+
+
+def test_tessellation_error_is_stated_and_true():
+    err = gltf.sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
+    assert 0 < err < 0.005
+    pos, tri = gltf.unit_sphere(*gltf.SPHERE_SEGMENTS)
+    assert np.allclose(np.linalg.norm(pos, axis=1), 1.0, atol=1e-6)
+    # outward winding: each triangle's normal points away from the centre
+    a, b, c = (pos[tri[:, k]].astype(np.float64) for k in range(3))
+    assert (np.einsum("ij,ij->i", np.cross(b - a, c - a), a + b + c) > 0).all()
+
+
+@pytest.mark.parametrize(
+    "content,ext,frag",
+    [
+        (b"\x89PNG\r\n\x1a\n", ".glb", "glTF"),
+        (b"glTF\x02\x00\x00\x00", ".glb", "glTF"),
+        (b'{"asset": {"version": "1.0"}}', ".gltf", "glTF 2.0"),
+        (b"#usda 1.0\n(\n garbage", ".usda", "USD"),
+        (b"not usd at all", ".usdc", "USD"),
+    ],
+)
+def test_importers_reject_bad_files(tmp_path, content, ext, frag):
+    p = tmp_path / f"bad{ext}"
+    p.write_bytes(content)
+    with pytest.raises(SceneError, match=frag) as info:
+        exporters.import_scene(p)
+    assert "\n" not in str(info.value)
