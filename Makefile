@@ -12,10 +12,13 @@ $(VENV)/.ready: pyproject.toml tools/setup.sh tools/node/package-lock.json
 
 setup: $(VENV)/.ready
 
-# Build the default Snyder (2005) room, path-trace the reference at 512x512.
+# Build the default Snyder (2005) room, path-trace the reference at 512x512,
+# rasterize the preview and compare the two per region.
 demo: $(VENV)/.ready
 	$(BIN)/scene-ir snyder2005 -o $(OUT)/snyder2005.json
 	$(BIN)/scene-ir render $(OUT)/snyder2005.json -o $(OUT)/ref --spp $(DEMO_SPP)
+	$(BIN)/scene-ir preview $(OUT)/snyder2005.json -o $(OUT)/prev
+	$(BIN)/scene-ir compare $(OUT)/ref.exr $(OUT)/prev.exr --scene $(OUT)/snyder2005.json -o $(OUT)/cmp
 
 test: $(VENV)/.ready
 	$(BIN)/python -m pytest

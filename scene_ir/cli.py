@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+import numpy as np
+
 from . import __version__
 from .errors import SceneError
 from .ir import Scene, replace
@@ -137,7 +139,14 @@ def cmd_render(args: argparse.Namespace) -> int:
     prefix = _prefix(args.output)
     paths = {
         k: Path(f"{prefix}{ext}")
-        for k, ext in (("exr", ".exr"), ("se", ".se.exr"), ("png", ".png"), ("ids", ".ids.png"), ("json", ".json"))
+        for k, ext in (
+            ("exr", ".exr"),
+            ("se", ".se.exr"),
+            ("batches", ".batches.exr"),
+            ("png", ".png"),
+            ("ids", ".ids.png"),
+            ("json", ".json"),
+        )
     }
     for p in paths.values():
         check_writable(p)
@@ -153,19 +162,21 @@ def cmd_render(args: argparse.Namespace) -> int:
         progress=progress,
         notice=None if not args.quiet else (lambda m: None),
     )
-    from .images import write_exr, write_ids_png, write_png
+    from .images import write_exr, write_exr_channels, write_ids_png, write_png
 
     sidecar = {
         "tool": f"scene-ir {__version__}",
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "scene_file": str(args.scene),
         "scene_sha256": scene_hash(scene),
+        "scene_content_sha256": scene_hash(scene, content_only=True),
         "units": "linear luminance, same scale as the scene's radiances",
         **result.meta,
         "files": {k: p.name for k, p in paths.items()},
         "file_contents": {
             "exr": "float32 linear luminance (channel Y)",
             "se": "float32 per-pixel standard error of the luminance (channel Y), from the batches' spread",
+            "batches": "float32 luminance of each independent batch (channels B0, B1, ...); their mean is exr",
             "png": "8-bit sRGB-encoded luminance, clipped at 1",
             "ids": "object id per pixel (0 = nothing); see ids_legend",
         },
@@ -175,6 +186,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     with atomic_outputs() as outs:
         outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
         outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
+        outs.write(
+            paths["batches"], lambda p: write_exr_channels(p, {f"B{b}": img for b, img in enumerate(result.batches)})
+        )
         outs.write(paths["png"], lambda p: write_png(p, result.luminance))
         outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
         outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
@@ -185,6 +199,109 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
     print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    return 0
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    scene = load(args.scene)
+    if args.width or args.height:
+        cam = scene.camera
+        scene = replace(scene, camera=replace(cam, width=args.width or cam.width, height=args.height or cam.height))
+    prefix = _prefix(args.output)
+    paths = {
+        k: Path(f"{prefix}{ext}")
+        for k, ext in (("exr", ".exr"), ("png", ".png"), ("ids", ".ids.png"), ("json", ".json"))
+    }
+    for p in paths.values():
+        check_writable(p)
+    from exporters.preview import render_preview
+
+    result = render_preview(scene)
+    from .images import write_exr, write_ids_png, write_png
+
+    sidecar = {
+        "tool": f"scene-ir {__version__}",
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "scene_file": str(args.scene),
+        "scene_sha256": scene_hash(scene),
+        "scene_content_sha256": scene_hash(scene, content_only=True),
+        "units": "linear luminance, same scale as the scene's radiances",
+        **result.meta,
+        "approximations": result.approximations,
+        "files": {k: p.name for k, p in paths.items()},
+        "ids_legend": result.legend,
+        "regions": result.regions,
+    }
+    with atomic_outputs() as outs:
+        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
+        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
+        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
+        outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
+    m = result.meta
+    print(
+        f"previewed {scene.name} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} in "
+        f"{m['wall_s']:.1f} s (bake {m['bake_s']:.1f} s, {m['draw_calls']} draws {m['draw_s']:.1f} s)"
+    )
+    print("wrote " + " ".join(str(p) for p in paths.values()))
+    print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    _print_approximations(result.approximations)
+    return 0
+
+
+def _load_image(path: str) -> Any:
+    from .compare import Image
+    from .images import read_exr, read_exr_channels
+
+    p = Path(path)
+    lum = read_exr(p)
+    prefix = _prefix(str(p))
+    batches = se = meta = None
+    bpath, spath, jpath = (Path(f"{prefix}{e}") for e in (".batches.exr", ".se.exr", ".json"))
+    if bpath.is_file():
+        ch = read_exr_channels(bpath)
+        keys = sorted((k for k in ch if k.startswith("B")), key=lambda k: int(k[1:]))
+        batches = np.stack([ch[k] for k in keys]) if keys else None
+        if batches is not None and batches.shape[1:] != lum.shape:
+            raise SceneError(
+                str(bpath), f"batches are {batches.shape[2]}x{batches.shape[1]}, image is {lum.shape[1]}x{lum.shape[0]}"
+            )
+    if spath.is_file():
+        se = read_exr(spath)
+    if jpath.is_file():
+        try:
+            meta = json.loads(jpath.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError):
+            raise SceneError(str(jpath), "sidecar is not valid JSON") from None
+    return Image(lum=lum, batches=batches, se=se, meta=meta, name=str(p))
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    scene = load(args.scene)
+    prefix = _prefix(args.output)
+    jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
+    for p in (jpath, ppath):
+        check_writable(p)
+    from .compare import compare, region_table
+    from .compare_plot import plot_comparison
+
+    ref, test = _load_image(args.reference), _load_image(args.test)
+    result = compare(scene, ref, test, margin=args.margin)
+    result["scene_file"] = str(args.scene)
+    result["scene_content_sha256"] = scene_hash(scene, content_only=True)
+    for img, key in ((ref, "ref"), (test, "test")):
+        if img.meta and img.meta.get("scene_content_sha256") not in (None, result["scene_content_sha256"]):
+            _say(f"notice: {img.name} was rendered from another scene (sha256 differs)")
+            result[key]["scene_mismatch"] = True
+    with atomic_outputs() as outs:
+        outs.write(jpath, lambda p: p.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8"))
+        outs.write(ppath, lambda p: plot_comparison(p, ref.lum, test.lum, result, "reference", "test"))
+    im = result["image_interior"]
+    print(
+        f"compared {args.test} against {args.reference}: relMSE {im['rel_mse']:.3e}, "
+        f"mean |rel err| {im['mare']:.2%}, within 2%: {im['within_2pct']:.0%}, within 5%: {im['within_5pct']:.0%}"
+    )
+    print("\n".join(region_table(result)))
+    print(f"wrote {jpath} {ppath}")
     return 0
 
 
@@ -279,6 +396,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--variant", default="auto", help="Mitsuba variant used to write .xml")
     s.set_defaults(func=cmd_export)
+
+    s = sub.add_parser("preview", help="rasterize a fast preview with pyrender (headless EGL)")
+    s.add_argument("scene")
+    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.exr/.png/.ids.png/.json")
+    s.add_argument("--width", type=_positive_int)
+    s.add_argument("--height", type=_positive_int)
+    s.set_defaults(func=cmd_preview)
+
+    s = sub.add_parser("compare", help="compare two luminance EXRs of one scene, per region")
+    s.add_argument("reference", help="reference EXR (its .batches.exr/.se.exr/.json beside it are used)")
+    s.add_argument("test", help="test EXR (preview, another render, a viewer's output)")
+    s.add_argument("--scene", required=True, help="the scene file both images show")
+    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.json and PREFIX.png")
+    s.add_argument("--margin", type=_nonneg_int, default=2, help="pixels dropped at region edges (default 2)")
+    s.set_defaults(func=cmd_compare)
 
     s = sub.add_parser("import", help="rebuild a scene file from a glTF or USD file (.glb .gltf .usda .usdc .usdz)")
     s.add_argument("input")

@@ -12,7 +12,17 @@ import numpy as np
 
 from .errors import SceneError
 
-__all__ = ["srgb_encode", "srgb_decode", "to_srgb8", "write_exr", "read_exr", "write_png", "write_ids_png"]
+__all__ = [
+    "srgb_encode",
+    "srgb_decode",
+    "to_srgb8",
+    "write_exr",
+    "read_exr",
+    "write_exr_channels",
+    "read_exr_channels",
+    "write_png",
+    "write_ids_png",
+]
 
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
@@ -50,6 +60,27 @@ def write_exr(path: Path | str, luminance: np.ndarray, extra_channels: dict[str,
     header = {"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage}
     with exr.File(header, chans) as f:
         f.write(str(path))
+
+
+def write_exr_channels(path: Path | str, channels: dict[str, np.ndarray]) -> None:
+    """Write several float32 channels (e.g. independent batches B0, B1, ...) to one EXR."""
+    exr = _openexr()
+    chans = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
+    with exr.File({"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage}, chans) as f:
+        f.write(str(path))
+
+
+def read_exr_channels(path: Path | str) -> dict[str, np.ndarray]:
+    """All channels of an EXR as float32 arrays."""
+    exr = _openexr()
+    p = Path(path)
+    if not p.is_file():
+        raise SceneError(str(p), "no such file")
+    try:
+        with exr.File(str(p)) as f:
+            return {k: np.asarray(c.pixels, dtype=np.float32) for k, c in f.channels().items()}
+    except Exception as exc:
+        raise SceneError(str(p), f"not a readable EXR file ({exc})") from None
 
 
 def read_exr(path: Path | str, channel: str = "Y") -> np.ndarray:

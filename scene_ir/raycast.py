@@ -11,7 +11,7 @@ import numpy as np
 
 from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
 
-__all__ = ["camera_rays", "project", "id_map", "clip_range", "EDGE_TOL"]
+__all__ = ["camera_rays", "project", "id_map", "intersect", "clip_range", "EDGE_TOL"]
 
 #: Rectangle hits are accepted up to this far outside [−1, 1] in local
 #: coordinates, so that rays through a seam where two walls meet hit one of
@@ -64,13 +64,31 @@ def _hit_rectangle(o: np.ndarray, d: np.ndarray, r: Rectangle) -> np.ndarray:
 
 def _hit_sphere(o: np.ndarray, d: np.ndarray, sph: Sphere | SphereLight) -> np.ndarray:
     oc = o - np.asarray(sph.center, dtype=np.float64)
-    b = d @ oc
-    cc = oc @ oc - sph.radius**2
+    b = np.einsum("...i,...i->...", d, oc)
+    cc = np.einsum("...i,...i->...", oc, oc) - sph.radius**2
     disc = b * b - cc
     root = np.sqrt(np.maximum(disc, 0.0))
     t0, t1 = -b - root, -b + root
     t = np.where(t0 > 0, t0, t1)
     return np.where((disc >= 0) & (t > 0), t, np.inf)
+
+
+def intersect(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First hit along rays: ``origins`` (..., 3) or (3,), unit ``dirs`` (..., 3).
+
+    Returns ``(ids, t)``: ids with 0 = nothing and k = ``scene.objects[k - 1]``,
+    and the hit distance (inf where nothing is hit). Back faces count.
+    """
+    o = np.asarray(origins, dtype=np.float64)
+    d = np.asarray(dirs, dtype=np.float64)
+    best = np.full(d.shape[:-1], np.inf)
+    ids = np.zeros(d.shape[:-1], dtype=np.int32)
+    for k, obj in enumerate(scene.objects, start=1):
+        t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
+        closer = t < best
+        best = np.where(closer, t, best)
+        ids[closer] = k
+    return ids, best
 
 
 def id_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -83,13 +101,7 @@ def id_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.n
     """
     cam = camera or scene.camera
     o, d = camera_rays(cam)
-    best = np.full(d.shape[:2], np.inf)
-    ids = np.zeros(d.shape[:2], dtype=np.int32)
-    for k, obj in enumerate(scene.objects, start=1):
-        t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
-        closer = t < best
-        best = np.where(closer, t, best)
-        ids[closer] = k
+    ids, best = intersect(scene, o, d)
     return ids, best
 
 

@@ -102,9 +102,17 @@ def json_schema() -> dict[str, Any]:
     return schema
 
 
-def scene_hash(scene: Scene) -> str:
-    """SHA-256 of the canonical (compact, key-sorted) JSON of ``scene``."""
-    canon = json.dumps(to_data(scene), sort_keys=True, separators=(",", ":"), allow_nan=False)
+def scene_hash(scene: Scene, content_only: bool = False) -> str:
+    """SHA-256 of the canonical (compact, key-sorted) JSON of ``scene``.
+
+    ``content_only`` leaves out the render hints and the image size: the hash
+    of what the scene shows, equal for renders of it at any spp or size.
+    """
+    data = to_data(scene)
+    if content_only:
+        data.pop("render", None)
+        data["camera"] = {k: v for k, v in data["camera"].items() if k not in ("width", "height")}
+    canon = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(canon.encode()).hexdigest()
 
 

@@ -39,13 +39,18 @@ def test_snyder2005_and_validate(tmp_path):
 def test_render_outputs(rendered):
     d, r = rendered
     out = d / "out"
-    assert files_under(out) == ["ref.exr", "ref.ids.png", "ref.json", "ref.png", "ref.se.exr"]
+    assert files_under(out) == ["ref.batches.exr", "ref.exr", "ref.ids.png", "ref.json", "ref.png", "ref.se.exr"]
     import OpenEXR
 
     with OpenEXR.File(str(out / "ref.exr")) as f:
         chans = f.channels()
         assert list(chans) == ["Y"] and chans["Y"].pixels.dtype == np.float32
     lum = read_exr(out / "ref.exr")
+    from scene_ir.images import read_exr_channels
+
+    batches = read_exr_channels(out / "ref.batches.exr")
+    assert sorted(batches) == ["B0", "B1", "B2", "B3"]
+    np.testing.assert_allclose(np.mean([batches[k] for k in batches], axis=0), lum, rtol=1e-6, atol=1e-7)
     se = read_exr(out / "ref.se.exr")
     assert lum.shape == (40, 48) and np.isfinite(lum).all() and (se >= 0).all()
     png = iio.imread(out / "ref.png")

@@ -1,0 +1,149 @@
+"""pyrender preview (headless EGL) and the preview-vs-reference comparison."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import exporters.mitsuba as em
+from exporters import preview as pv
+from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, SphereLight, UniformEnvironment, snyder2005
+from scene_ir.compare import Image, compare, image_metrics
+from scene_ir.raycast import id_map
+from scene_ir.regions import interior
+from tests.conftest import run_cli
+
+
+@pytest.fixture(scope="module")
+def room_preview():
+    s = snyder2005(width=64, height=64)
+    return s, pv.render_preview(s)
+
+
+def test_preview_renders_the_room_with_every_region(room_preview):
+    s, p = room_preview
+    assert p.luminance.shape == (64, 64) and p.luminance.dtype == np.float32
+    assert np.isfinite(p.luminance).all() and (p.luminance >= 0).all()
+    ids, _ = id_map(s)
+    assert set(np.unique(p.ids)) == set(np.unique(ids))
+    inner = interior(ids, 1)
+    assert np.array_equal(p.ids[inner], ids[inner])  # pixel for pixel away from edges
+    assert (p.ids == ids).mean() > 0.98
+    assert p.meta["clipped_fraction"] == 0.0
+    assert {a["item"] for a in p.approximations} >= {"shadows", "interreflection", "environment", "8-bit output"}
+
+
+def test_sphere_light_over_plane_preview_mitsuba_formula():
+    """Irradiance on a plane under a sphere light: preview, Mitsuba and E = pi L sin^2(a) cos(t) agree."""
+    L, r, h = 2.0, 0.2, 2.0
+    plane = Rectangle(name="plane", center=(0, 0, 0), u=(1.5, 0, 0), v=(0, 0, -1.5), material=Diffuse(reflectance=0.8))
+    cam = Camera(origin=(3, 3, 0), target=(0, 0, 0), fov_deg=20, width=24, height=24)
+    s = Scene(shapes=(plane,), lights=(SphereLight(name="lamp", center=(0, h, 0), radius=r, radiance=L),), camera=cam)
+    p = pv.render_preview(s)
+    ref = em.render_reference(s, spp=64, batches=4, rfilter="box")
+    from scene_ir.raycast import camera_rays
+
+    o, d = camera_rays(cam)
+    pts = o + (-o[1] / d[..., 1])[..., None] * d
+    dist = np.linalg.norm(pts - np.array([0, h, 0]), axis=-1)
+    formula = 0.8 * L * (r / dist) ** 2 * (h / dist)  # rho * E / pi
+    c = slice(6, 18)
+    f = formula[c, c].mean()
+    assert p.luminance[c, c].mean() == pytest.approx(f, rel=0.01)
+    assert ref.luminance[c, c].mean() == pytest.approx(f, rel=0.01)
+
+
+def test_wall_between_light_and_patch_blocks_it_in_the_preview():
+    white = Diffuse(reflectance=1.0)
+    patch = Rectangle(
+        name="patch", role="standard_patch", center=(0, 0, 0), u=(0.5, 0, 0), v=(0, 0.5, 0), material=white
+    )
+    # between the lamp and the patch, out of the camera's line of sight to the patch
+    wall = Rectangle(name="wall", role="wall", center=(0, 0, 1.0), u=(0, 0.6, 0), v=(0.6, 0, 0), material=white)
+    lamp = SphereLight(name="lamp", center=(0, 0, 2.0), radius=0.1, radiance=10.0)
+    cam = Camera(origin=(3, 0, 3), target=(0, 0, 0), fov_deg=30, width=32, height=32)
+    blocked = pv.render_preview(Scene(shapes=(patch, wall), lights=(lamp,), camera=cam))
+    open_ = pv.render_preview(Scene(shapes=(patch,), lights=(lamp,), camera=cam))
+    lit = open_.regions["patch"]["mean"]
+    assert lit > 0.01
+    assert blocked.regions["patch"]["mean"] < 1e-3 * lit
+
+
+def test_uniform_environment_and_quantisation_bound():
+    """An open plane under a uniform environment shows rho*L to within the stated 8-bit bound."""
+    plane = Rectangle(name="plane", center=(0, 0, 0), u=(1, 0, 0), v=(0, 1, 0), material=Diffuse(reflectance=0.37))
+    cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=30, width=16, height=16)
+    for L in (0.013, 0.05, 0.9):
+        p = pv.render_preview(Scene(shapes=(plane,), environment=UniformEnvironment(radiance=L), camera=cam))
+        inner = interior(p.ids, 1) & (p.ids == 1)
+        err = np.abs(p.luminance[inner] / (0.37 * L) - 1).max()
+        assert err <= pv.quantisation_bound() + 1e-6, (L, err)
+    assert pv.quantisation_bound() < 0.01
+
+
+def test_room_preview_within_a_few_percent_of_the_reference(room_preview):
+    """Interior region means of the 64x64 preview against a box-filtered reference.
+
+    Measured at 128x128 (interior pixels): every wall within 3.3%, the patches within 3%.
+    """
+    s, p = room_preview
+    ref = em.render_reference(s, spp=128, batches=8, rfilter="box")
+    res = compare(s, Image(ref.luminance, batches=ref.batches), Image(p.luminance), margin=2)
+    for name in ("walls", "floor", "back", "standard", "comparison"):
+        r = res["regions"][name]
+        assert abs(r["bias_pct"]) < 6 + 3 * r["bias_se_pct"], (name, r)
+
+
+def test_compare_known_bias_and_noise():
+    """Synthetic reference batches and a test image 5% high: compare returns +5% and z near truth."""
+    rng = np.random.default_rng(7)
+    s = snyder2005(width=48, height=48)
+    ids, _ = id_map(s)
+    truth = np.where(ids > 0, 0.1 + 0.01 * (ids % 5), 0.0)
+    B, sigma = 16, 0.02
+    batches = truth[None] + rng.normal(0, sigma, size=(B, 48, 48))
+    ref = Image(batches.mean(axis=0), batches=batches)
+    res = compare(s, ref, Image(truth * 1.05), margin=1)
+    w = res["regions"]["walls"]
+    assert w["bias_pct"] == pytest.approx(5.0, abs=4 * w["bias_se_pct"])
+    n = w["pixels"]
+    assert w["ref_se"] == pytest.approx(sigma / math.sqrt(n * B), rel=0.5)
+    same = compare(s, ref, Image(truth), margin=1)
+    zs = [r["z"] for r in same["regions"].values() if r.get("z") is not None and r["kind"] == "object"]
+    assert np.abs(zs).max() < 4.5 and abs(np.mean(zs)) < 1.5  # unbiased test: z ~ N(0, 1)
+    m = image_metrics(truth, truth * 1.03, ids > 0)
+    assert m["within_2pct"] == 0.0 and m["within_5pct"] == 1.0
+    assert m["rel_mse"] == pytest.approx(0.03**2, rel=1e-9)
+    with pytest.raises(SceneError, match="sizes differ"):
+        compare(s, ref, Image(truth[:40]))
+
+
+def test_cli_preview_and_compare(tmp_path):
+    r = run_cli("snyder2005", "-o", tmp_path / "s.json", "--width", "32", "--height", "32")
+    assert r.returncode == 0, r.stderr
+    r = run_cli("render", tmp_path / "s.json", "-o", tmp_path / "ref", "--spp", "16", "--batches", "4")
+    assert r.returncode == 0, r.stderr
+    r = run_cli("preview", tmp_path / "s.json", "-o", tmp_path / "prev")
+    assert r.returncode == 0, r.stderr
+    for f in ("prev.exr", "prev.png", "prev.ids.png", "prev.json"):
+        assert (tmp_path / f).is_file()
+    side = json.loads((tmp_path / "prev.json").read_text())
+    assert side["renderer"] == "pyrender" and side["approximations"] and side["wall_s"] > 0
+    r = run_cli(
+        "compare", tmp_path / "ref.exr", tmp_path / "prev.exr", "--scene", tmp_path / "s.json", "-o", tmp_path / "cmp"
+    )
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "cmp.json").read_text())
+    assert res["regions"]["walls"]["se_from"] == {"ref": "batches", "test": "none"}
+    assert res["ref"]["renderer"] == "mitsuba" and res["test"]["renderer"] == "pyrender"
+    assert (tmp_path / "cmp.png").stat().st_size > 10000
+    assert "walls" in r.stdout and "notice" not in r.stderr
+    # mismatched sizes: exit 2, one line, nothing written
+    r = run_cli("snyder2005", "-o", tmp_path / "s2.json", "--width", "16", "--height", "16")
+    r = run_cli("preview", tmp_path / "s2.json", "-o", tmp_path / "small")
+    r = run_cli(
+        "compare", tmp_path / "ref.exr", tmp_path / "small.exr", "--scene", tmp_path / "s.json", "-o", tmp_path / "bad"
+    )
+    assert r.returncode == 2 and "sizes differ" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not list(tmp_path.glob("bad*"))
