@@ -271,6 +271,59 @@ def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:
     os.replace(tmp, p)
 
 
+def _patch_rel_se(scene: Scene, ids: np.ndarray, imgs: np.ndarray) -> float:
+    """Largest relative standard error of the patch regions' means over the batches so far."""
+    worst = 0.0
+    for k, obj in enumerate(scene.objects, start=1):
+        if obj.role in ("standard_patch", "comparison_patch"):
+            m = ids == k
+            if not m.any():
+                continue
+            per = imgs[:, m].mean(axis=1)
+            mean = float(per.mean())
+            se = float(per.std(ddof=1)) / np.sqrt(len(per))
+            worst = max(worst, se / mean if mean > 0 else np.inf)
+    return worst
+
+
+def _render_to_target(scene, mi, mscene, first, times, seed, per_batch, min_batches, target, max_spp, max_time, bar):
+    ids, _ = id_map(scene)
+    if not any(
+        obj.role in ("standard_patch", "comparison_patch") and (ids == k).any()
+        for k, obj in enumerate(scene.objects, start=1)
+    ):
+        raise SceneError("render --target-se", "the scene shows no standard_patch or comparison_patch region")
+    imgs: list[np.ndarray] = []
+    seeds: list[int] = []
+    t0 = time.perf_counter()
+    achieved = np.inf
+    min_batches = max(min_batches, 4)
+    while True:
+        b = len(imgs)
+        tb = time.perf_counter()
+        seeds.append((seed * 100_003 + b) % 2**32)
+        imgs.append(np.asarray(mi.render(mscene, seed=seeds[-1], spp=per_batch), dtype=np.float32)[..., 0])
+        times.append(time.perf_counter() - tb)
+        if bar:
+            bar.update(per_batch)
+        if len(imgs) >= min_batches:
+            achieved = _patch_rel_se(scene, ids, np.stack(imgs))
+            if achieved <= target:
+                return np.stack(imgs), seeds, achieved
+        spp_done = len(imgs) * per_batch
+        if spp_done + per_batch > max_spp:
+            raise SceneError(
+                "render --target-se",
+                f"target {target:g} not reached within {max_spp} spp (relative SE {achieved:.3g} after {spp_done} spp)",
+            )
+        if max_time is not None and time.perf_counter() - t0 > max_time:
+            raise SceneError(
+                "render --target-se",
+                f"target {target:g} not reached within {max_time:g} s "
+                f"(relative SE {achieved:.3g} after {spp_done} spp)",
+            )
+
+
 @dataclass
 class ReferenceRender:
     """Result of :func:`render_reference`.
@@ -312,12 +365,22 @@ def render_reference(
     rfilter: str = "gaussian",
     progress: bool = False,
     notice: Callable[[str], None] | None = None,
+    target_se: float | None = None,
+    max_spp: int | None = None,
+    max_time_s: float | None = None,
 ) -> ReferenceRender:
     """Path-trace ``scene`` with Mitsuba 3 and attach Monte Carlo error bars.
 
     The ``spp`` samples per pixel are split into ``batches`` independent
     renders (seeds ``seed·batches + b``) of ``ceil(spp / batches)`` samples; the
     spread of the batches gives the per-pixel and per-region standard errors.
+
+    With ``target_se`` (a relative standard error, e.g. 0.002), batches of
+    ``ceil(spp / batches)`` samples are rendered until the relative standard
+    error of every patch region's mean luminance (roles ``standard_patch`` and
+    ``comparison_patch``) is at or below it, after at least ``batches``
+    batches; ``max_spp`` (default 2^20) and ``max_time_s`` bound the work,
+    and reaching a bound first raises :class:`SceneError`.
     """
     notice = notice or (lambda msg: print(msg, file=sys.stderr))
     spp = scene.render.spp if spp is None else spp
@@ -344,14 +407,23 @@ def render_reference(
         from tqdm import tqdm
 
         bar = tqdm(total=batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False)
+    seeds: list[int] = []
+    achieved: float | None = None
     try:
-        for b in range(batches):
-            tb = time.perf_counter()
-            img = mi.render(mscene, seed=seed * batches + b, spp=per_batch)
-            out[b] = np.asarray(img, dtype=np.float32)[..., 0]  # forces evaluation
-            times.append(time.perf_counter() - tb)
-            if bar:
-                bar.update(per_batch)
+        if target_se is None:
+            for b in range(batches):
+                tb = time.perf_counter()
+                seeds.append(seed * batches + b)
+                img = mi.render(mscene, seed=seeds[-1], spp=per_batch)
+                out[b] = np.asarray(img, dtype=np.float32)[..., 0]  # forces evaluation
+                times.append(time.perf_counter() - tb)
+                if bar:
+                    bar.update(per_batch)
+        else:
+            out, seeds, achieved = _render_to_target(
+                scene, mi, mscene, out, times, seed, per_batch, batches, target_se, max_spp or 2**20, max_time_s, bar
+            )
+            batches = len(out)
     finally:
         if bar:
             bar.close()
@@ -372,7 +444,9 @@ def render_reference(
         "spp_requested": spp,
         "batches": batches,
         "spp_per_batch": per_batch,
-        "seeds": [seed * batches + b for b in range(batches)],
+        "seeds": seeds,
+        "target_se": target_se,
+        "achieved_patch_rel_se": achieved,
         "width": cam.width,
         "height": cam.height,
         "load_s": t_load,

@@ -134,6 +134,18 @@ def _region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> l
     return lines
 
 
+def _stored_batches(batches: np.ndarray, most: int = 64) -> dict[str, np.ndarray]:
+    """Batches for the .batches.exr: as rendered, or (beyond ``most``) merged into equal groups.
+
+    Merging g consecutive batches of equal spp keeps the groups independent and
+    of equal weight, so their mean is still the image and their spread its error.
+    """
+    n = len(batches)
+    g = next(k for k in range(1, n + 1) if n % k == 0 and n // k <= most)
+    groups = batches.reshape(n // g, g, *batches.shape[1:]).mean(axis=1)
+    return {f"B{b}": img for b, img in enumerate(groups)}
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     scene = _apply_overrides(load(args.scene), args)
     prefix = _prefix(args.output)
@@ -161,6 +173,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         rfilter=args.rfilter,
         progress=progress,
         notice=None if not args.quiet else (lambda m: None),
+        target_se=args.target_se,
+        max_spp=args.max_spp,
+        max_time_s=args.max_time,
     )
     from .images import write_exr, write_exr_channels, write_ids_png, write_png
 
@@ -186,9 +201,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     with atomic_outputs() as outs:
         outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
         outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
-        outs.write(
-            paths["batches"], lambda p: write_exr_channels(p, {f"B{b}": img for b, img in enumerate(result.batches)})
-        )
+        outs.write(paths["batches"], lambda p: write_exr_channels(p, _stored_batches(result.batches)))
         outs.write(paths["png"], lambda p: write_png(p, result.luminance))
         outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
         outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
@@ -199,6 +212,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
     print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    if m.get("target_se") is not None:
+        print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
     return 0
 
 
@@ -305,6 +320,45 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .snyder2005 import snyder2005
+
+    size = args.size or (64 if args.quick else 256)
+    if args.scene:
+        scene = load(args.scene)
+        cam = scene.camera
+        scene = replace(scene, camera=replace(cam, width=size, height=max(1, round(size * cam.height / cam.width))))
+    else:
+        scene = snyder2005(width=size, height=size)
+    ladder = None
+    if args.ladder:
+        try:
+            ladder = [int(x) for x in args.ladder.split(",")]
+        except ValueError:
+            raise SceneError("--ladder", f"expected comma-separated whole numbers (got {args.ladder!r})") from None
+        if not ladder or min(ladder) < 4:
+            raise SceneError("--ladder", "every rung needs at least 4 spp (4 batches)")
+    prefix = _prefix(args.output)
+    for ext in (".csv", ".json", ".png", ".md"):
+        check_writable(Path(f"{prefix}{ext}"))
+    from exporters.bench import run_bench
+
+    t0 = time.perf_counter()
+    res = run_bench(
+        scene,
+        prefix,
+        quick=args.quick,
+        ref_spp=args.ref_spp,
+        ladder=ladder,
+        progress=lambda m: _say(f"bench: {m} ({time.perf_counter() - t0:.0f} s)"),
+    )
+    from exporters.bench import markdown
+
+    print(markdown(res).split("\n\n", 3)[-1])
+    print(f"wrote {prefix}.csv {prefix}.json {prefix}.png {prefix}.md in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
 def _print_approximations(approx: list[dict[str, str]]) -> None:
     if approx:
         print("approximations:")
@@ -385,7 +439,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--threads", type=_positive_int, help="render threads (default: all cores)")
     s.add_argument("--rfilter", choices=("gaussian", "box"), default="gaussian", help="film reconstruction filter")
     s.add_argument("--quiet", action="store_true", help="no progress bar or notices")
+    s.add_argument(
+        "--target-se",
+        type=_float,
+        help="render batches of spp/batches samples until every patch "
+        "region's relative standard error is at or below this (e.g. 0.002)",
+    )
+    s.add_argument("--max-spp", type=_positive_int, help="bound for --target-se (default 2^20)")
+    s.add_argument("--max-time", type=_float, help="bound for --target-se, seconds")
     s.set_defaults(func=cmd_render)
+
+    s = sub.add_parser("bench", help="speed against error: Mitsuba configurations and the preview")
+    s.add_argument("--scene", help="scene file (default: the Snyder 2005 room)")
+    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.csv/.json/.png/.md")
+    s.add_argument("--quick", action="store_true", help="64x64, ladder 16/64/256, reference 4096 spp")
+    s.add_argument("--size", type=_positive_int, help="image width = height (default 256; 64 with --quick)")
+    s.add_argument("--ref-spp", type=_positive_int, help="spp of the cached converged reference")
+    s.add_argument("--ladder", help="comma-separated spp ladder, e.g. 16,64,256,1024")
+    s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser(
         "export",

@@ -1,0 +1,470 @@
+"""Speed against error: Mitsuba configurations and the preview, measured side by side.
+
+Every configuration renders the same scene at a ladder of sample counts, each
+rung as ``BATCHES`` independent renders (their spread gives the standard
+errors). Errors are measured against the converged image of the *published*
+configuration (100× upsampled 8-bit check textures with bilinear filtering,
+independent sampler, Gaussian reconstruction filter, unlimited depth), which
+is rendered once at high spp and cached; its own noise is estimated from its
+batches and subtracted from every MSE.
+
+Each configuration runs in a child process, so that its peak memory (max RSS)
+and its first-render (JIT) time are its own.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.ir import Diffuse, Rectangle, Scene
+from scene_ir.raycast import id_map
+from scene_ir.scenefile import dumps, loads, scene_hash
+
+__all__ = ["Config", "CONFIGS", "run_bench", "published_dict", "BATCHES"]
+
+BATCHES = 4
+UPSAMPLE = 100  # the published stimulus upsampled each check to 100×100 texels
+
+
+@dataclass(frozen=True)
+class Config:
+    """One way of rendering. ``textures``: 'grid' (exact, nearest) or 'published' (100× 8-bit, bilinear)."""
+
+    name: str
+    kind: str = "mitsuba"  # or "preview"
+    variant: str = "llvm_ad_rgb"
+    sampler: str = "independent"
+    rfilter: str = "gaussian"
+    max_depth: int = -1
+    textures: str = "grid"
+    env_weight: float = 1.0
+    note: str = ""
+
+    @property
+    def biased(self) -> bool:
+        """True when the converged image differs from the published one."""
+        return self.kind == "preview" or self.rfilter != "gaussian" or self.max_depth != -1
+
+
+CONFIGS = [
+    Config(
+        "published",
+        variant="scalar_rgb",
+        textures="published",
+        note="scalar_rgb, 100x upsampled 8-bit PNG checks, bilinear, independent, gaussian",
+    ),
+    Config("scalar_rgb", variant="scalar_rgb", note="exact check grid (nearest), otherwise as published"),
+    Config("llvm_rgb", note="llvm_ad_rgb, independent"),
+    Config("llvm_mono", variant="llvm_ad_mono", note="llvm_ad_mono, independent"),
+    Config("llvm_stratified", sampler="stratified"),
+    Config("llvm_multijitter", sampler="multijitter"),
+    Config("llvm_orthogonal", sampler="orthogonal"),
+    Config("llvm_ldsampler", sampler="ldsampler"),
+    Config(
+        "llvm_ld_envw",
+        sampler="ldsampler",
+        env_weight=0.1,
+        note="ldsampler, environment emitter sampling_weight 0.1 (mostly occluded inside the room)",
+    ),
+    Config("llvm_box", rfilter="box", note="box filter: another converged image (biased vs published)"),
+    Config("llvm_depth5", max_depth=5, note="max_depth 5: biased (light paths cut)"),
+    Config("preview", kind="preview", note="pyrender preview (deterministic)"),
+]
+
+
+def _published_bitmap(mi: Any, grid: np.ndarray) -> Any:
+    codes = np.round(np.asarray(grid) * 255.0).astype(np.uint8)
+    up = np.kron(codes, np.ones((UPSAMPLE, UPSAMPLE), dtype=np.uint8))
+    return mi.Bitmap(up[..., None], pixel_format=mi.Bitmap.PixelFormat.Y)
+
+
+def published_dict(scene: Scene, d: dict[str, Any], mi: Any) -> dict[str, Any]:
+    """Replace the exact check grids of a Mitsuba dict with the published 100× 8-bit bilinear textures."""
+    for obj in scene.shapes:
+        if isinstance(obj, Rectangle) and isinstance(obj.material, Diffuse) and not obj.material.is_uniform:
+            bsdf = d[obj.name]["bsdf"]
+            inner = bsdf["bsdf"] if bsdf["type"] == "twosided" else bsdf
+            inner["reflectance"] = {
+                "type": "bitmap",
+                "bitmap": _published_bitmap(mi, obj.material.grid),
+                "filter_type": "bilinear",
+                "raw": True,
+                "wrap_mode": "clamp",
+            }
+    return d
+
+
+def _mitsuba_dict(scene: Scene, cfg: Config, spp: int) -> Any:
+    import exporters.mitsuba as em
+
+    em.choose_variant(cfg.variant, notice=lambda m: None)
+    import mitsuba as mi
+
+    d = em.to_mitsuba_dict(scene, spp=spp, sampler=cfg.sampler, rfilter=cfg.rfilter, max_depth=cfg.max_depth)
+    if cfg.textures == "published":
+        d = published_dict(scene, d, mi)
+    if cfg.env_weight != 1.0 and "environment" in d:
+        d["environment"]["sampling_weight"] = float(cfg.env_weight)
+    return mi, d
+
+
+def _worker(job: dict[str, Any]) -> dict[str, Any]:
+    """Render one configuration's whole ladder (runs in the child process)."""
+    scene = loads(job["scene"])
+    cfg = Config(**job["config"])
+    out: dict[str, Any] = {"rungs": []}
+    t0 = time.perf_counter()
+    if cfg.kind == "preview":
+        from exporters.preview import render_preview
+
+        p = render_preview(scene)
+        out["jit_s"] = 0.0
+        out["rungs"].append({"spp": 0, "time_s": p.meta["wall_s"], "batches": [p.luminance.tolist()]})
+    else:
+        import drjit as dr
+
+        mi, d = _mitsuba_dict(scene, cfg, 1)
+        dr.set_thread_count(job["threads"])
+        sc = mi.load_dict(d)
+        tj = time.perf_counter()
+        np.asarray(mi.render(sc, seed=10**6, spp=1))
+        out["jit_s"] = time.perf_counter() - tj  # first render: kernel compile (or cache load) + 1 spp
+        out["load_s"] = tj - t0
+        for spp in job["ladder"]:
+            per = max(1, spp // BATCHES)
+            imgs, t = [], 0.0
+            for b in range(BATCHES):
+                tb = time.perf_counter()
+                img = np.asarray(mi.render(sc, seed=job["seed"] + 1000 * spp + b, spp=per), dtype=np.float32)[..., 0]
+                t += time.perf_counter() - tb
+                imgs.append(img)
+            actual = int(sc.sensors()[0].sampler().sample_count()) if cfg.sampler != "independent" else per
+            out["rungs"].append(
+                {"spp": actual * BATCHES, "spp_asked": spp, "time_s": t, "batches": np.stack(imgs).tolist()}
+            )
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return out
+
+
+def _run_child(job: dict[str, Any], tmp: Path) -> dict[str, Any]:
+    jf, of = tmp / "job.json", tmp / "out.json"
+    jf.write_text(json.dumps(job))
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    r = subprocess.run(
+        [sys.executable, "-m", "exporters.bench", str(jf), str(of)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
+    if r.returncode != 0:
+        raise SceneError(
+            f"bench config '{job['config']['name']}'", (r.stderr.strip().splitlines() or ["failed"])[-1][:300]
+        )
+    return json.loads(of.read_text())
+
+
+def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any) -> dict[str, np.ndarray]:
+    """Converged image of the published configuration (llvm variant: same expected image), cached."""
+    key = f"{scene_hash(scene)[:16]}_{scene.camera.width}x{scene.camera.height}_{spp}"
+    f = cache / f"reference_{key}.npz"
+    if f.is_file():
+        z = np.load(f)
+        return {k: z[k] for k in z.files}
+    import drjit as dr
+
+    cfg = Config("reference", textures="published")
+    nb = 16
+    mi, d = _mitsuba_dict(scene, cfg, spp // nb)
+    dr.set_thread_count(threads)
+    sc = mi.load_dict(d)
+    t = time.perf_counter()
+    b = []
+    for k in range(nb):
+        b.append(np.asarray(mi.render(sc, seed=7_000_000 + k, spp=spp // nb), dtype=np.float32)[..., 0])
+        progress(f"reference batch {k + 1}/{nb}")
+    b = np.stack(b).astype(np.float64)
+    ref = {
+        "mean": b.mean(axis=0),
+        "var_mean": b.var(axis=0, ddof=1) / nb,
+        "spp": np.array(spp),
+        "time_s": np.array(time.perf_counter() - t),
+    }
+    cache.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(f, **ref)
+    return ref
+
+
+def _patch_masks(scene: Scene) -> dict[str, np.ndarray]:
+    from scene_ir.regions import interior
+
+    ids, _ = id_map(scene)
+    keep = interior(ids, 2)
+    return {
+        o.name: (ids == k) & keep
+        for k, o in enumerate(scene.objects, start=1)
+        if o.role in ("standard_patch", "comparison_patch")
+    }
+
+
+def run_bench(
+    scene: Scene,
+    out_prefix: Path,
+    *,
+    quick: bool = False,
+    ref_spp: int | None = None,
+    ladder: list[int] | None = None,
+    configs: list[Config] | None = None,
+    threads: int | None = None,
+    progress: Any = None,
+) -> dict[str, Any]:
+    """Run the benchmark; write ``<prefix>.csv/.json/.png/.md``; return the results."""
+    progress = progress or (lambda m: None)
+    threads = threads or os.cpu_count() or 1
+    ladder = ladder or ([16, 64, 256] if quick else [16, 64, 256, 1024])
+    ref_spp = ref_spp or (4096 if quick else 16384)
+    configs = configs or CONFIGS
+    cache = out_prefix.parent / "cache"
+    ref = _reference(scene, ref_spp, cache, threads, progress)
+    r_mean, r_var = ref["mean"], ref["var_mean"]
+    denom = float(np.mean(r_mean**2))
+    masks = _patch_masks(scene)
+    rows: list[dict[str, Any]] = []
+    per_config: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as td:
+        for cfg in configs:
+            progress(f"config {cfg.name}")
+            job = {"scene": dumps(scene), "config": asdict(cfg), "ladder": ladder, "seed": 1, "threads": threads}
+            res = _run_child(job, Path(td))
+            per_config[cfg.name] = {
+                "config": asdict(cfg),
+                "biased": cfg.biased,
+                "jit_s": res["jit_s"],
+                "peak_rss_mb": res["peak_rss_mb"],
+            }
+            for rung in res["rungs"]:
+                b = np.asarray(rung["batches"], dtype=np.float64)
+                img = b.mean(axis=0)
+                mse = float(np.mean((img - r_mean) ** 2) - np.mean(r_var))
+                row: dict[str, Any] = {
+                    "config": cfg.name,
+                    "spp": rung["spp"],
+                    "time_s": rung["time_s"],
+                    "jit_s": res["jit_s"],
+                    "peak_rss_mb": res["peak_rss_mb"],
+                    "rel_mse": mse / denom,
+                    "biased": cfg.biased,
+                }
+                for name, m in masks.items():
+                    rv = float(r_mean[m].mean())
+                    per = b[:, m].mean(axis=1)
+                    row[f"{name}_bias_pct"] = 100 * (float(per.mean()) - rv) / rv
+                    row[f"{name}_se_pct"] = (
+                        100 * float(per.std(ddof=1)) / math.sqrt(len(per)) / rv if len(per) > 1 else 0.0
+                    )
+                row["efficiency"] = 1.0 / (max(row["rel_mse"], 1e-300) * row["time_s"])
+                rows.append(row)
+    summary = _summary(rows, ladder)
+    result = {
+        "machine": _machine(threads),
+        "scene": scene.name,
+        "scene_sha256": scene_hash(scene),
+        "width": scene.camera.width,
+        "height": scene.camera.height,
+        "reference": {
+            "config": "published content, llvm_ad_rgb",
+            "spp": int(ref["spp"]),
+            "time_s": float(ref["time_s"]),
+            "rel_mse_of_reference": float(np.mean(r_var)) / denom,
+        },
+        "ladder": ladder,
+        "batches": BATCHES,
+        "configs": per_config,
+        "rows": rows,
+        "summary": summary,
+    }
+    _write(out_prefix, result)
+    return result
+
+
+def _summary(rows: list[dict[str, Any]], ladder: list[int]) -> dict[str, Any]:
+    """Per configuration: rel_mse × time (constant when unbiased: lower is better), slope, speed-up at equal error."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault(r["config"], []).append(r)
+    out: dict[str, Any] = {}
+    pub = by.get("published")
+    target = None
+    if pub:
+        k = float(np.median([r["rel_mse"] * r["spp"] for r in pub if r["rel_mse"] > 0]))
+        target = k / 4096.0  # rel_mse of the published 4096-spp render (variance-dominated, ∝ 1/spp)
+    for name, rs in by.items():
+        rs = [r for r in rs if r["rel_mse"] > 0]
+        entry: dict[str, Any] = {}
+        if len(rs) >= 2 and rs[0]["spp"] > 0:
+            x = np.log([r["spp"] for r in rs])
+            y = np.log([r["rel_mse"] for r in rs])
+            entry["mse_slope"] = float(np.polyfit(x, y, 1)[0])
+        if rs and rs[0]["spp"] > 0:
+            t_per_spp = float(np.median([r["time_s"] / r["spp"] for r in rs]))
+            entry["time_per_spp_s"] = t_per_spp
+            if target is not None:
+                # unbiased: rel_mse ≈ c/spp, so spp needed = c/target (measured c at the largest rung)
+                last = rs[-1]
+                floor = min(r["rel_mse"] for r in rs)
+                if floor <= target or not any(r["biased"] for r in rs):
+                    c = last["rel_mse"] * last["spp"]
+                    entry["spp_to_published_4096_error"] = c / target
+                    entry["time_to_published_4096_error_s"] = c / target * t_per_spp
+                else:
+                    entry["time_to_published_4096_error_s"] = None  # its bias floor lies above the target
+        out[name] = entry
+    if target is not None and "published" in out and out["published"].get("time_to_published_4096_error_s"):
+        tp = out["published"]["time_to_published_4096_error_s"]
+        for e in out.values():
+            t = e.get("time_to_published_4096_error_s")
+            e["speedup_vs_published"] = tp / t if t else None
+        out["_target_rel_mse"] = target
+    return out
+
+
+def _machine(threads: int) -> dict[str, Any]:
+    import platform
+
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "threads": threads,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+    }
+
+
+def _write(prefix: Path, result: dict[str, Any]) -> None:
+    from scene_ir.outputs import atomic_outputs
+
+    rows = result["rows"]
+    fields = list(rows[0].keys()) if rows else []
+
+    def write_csv(p: Path) -> None:
+        with p.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(rows)
+
+    with atomic_outputs() as outs:
+        outs.write(Path(f"{prefix}.csv"), write_csv)
+        outs.write(Path(f"{prefix}.json"), lambda p: p.write_text(json.dumps(result, indent=1) + "\n"))
+        outs.write(Path(f"{prefix}.md"), lambda p: p.write_text(markdown(result)))
+        outs.write(Path(f"{prefix}.png"), lambda p: _plot(p, result))
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The results as a markdown table."""
+    m = result["machine"]
+    s = result["summary"]
+    lines = [
+        f"# Speed against error: {result['scene']} at {result['width']}x{result['height']}",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores ({m['threads']} threads), Python {m['python']}.",
+        f"Reference: the published configuration's content rendered with llvm_ad_rgb at {result['reference']['spp']} "
+        f"spp in {result['reference']['time_s']:.0f} s; its own relative MSE "
+        f"{result['reference']['rel_mse_of_reference']:.2e} is subtracted from every MSE.",
+        f"Each rung: {result['batches']} independent batches. Error target: the published configuration at "
+        f"4096 spp, relative MSE {s.get('_target_rel_mse', float('nan')):.2e}.",
+        "",
+        "| config | spp | time s | JIT s | peak MB | rel. MSE | std. patch bias % (± SE) | comp. patch bias % (± SE) "
+        "| efficiency |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["rows"]:
+        sb = f"{r.get('standard_bias_pct', float('nan')):+.2f} ± {r.get('standard_se_pct', float('nan')):.2f}"
+        cb = f"{r.get('comparison_bias_pct', float('nan')):+.2f} ± {r.get('comparison_se_pct', float('nan')):.2f}"
+        lines.append(
+            f"| {r['config']} | {r['spp']} | {r['time_s']:.2f} | {r['jit_s']:.2f} | {r['peak_rss_mb']:.0f} "
+            f"| {r['rel_mse']:.3e} | {sb} | {cb} | {r['efficiency']:.3g} |"
+        )
+    lines += [
+        "",
+        "| config | MSE slope vs spp | s per spp | time to the published 4096-spp error | speed-up |",
+        "|---|---|---|---|---|",
+    ]
+    for name, e in s.items():
+        if name.startswith("_"):
+            continue
+        t = e.get("time_to_published_4096_error_s")
+        sp = e.get("speedup_vs_published")
+        t_txt = f"{t:.1f} s" if t else "not reached (bias floor)"
+        sp_txt = f"{sp:.1f}×" if sp else "-"
+        slope = e.get("mse_slope", float("nan"))
+        lines.append(f"| {name} | {slope:.2f} | {e.get('time_per_spp_s', float('nan')):.4f} | {t_txt} | {sp_txt} |")
+    return "\n".join(lines) + "\n"
+
+
+def _plot(path: Path, result: dict[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 6), dpi=100)
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in result["rows"]:
+        by.setdefault(r["config"], []).append(r)
+    for name, rs in by.items():
+        t = [r["time_s"] for r in rs]
+        e = [max(r["rel_mse"], 1e-12) for r in rs]
+        if name == "published":
+            ax.plot(t, e, "o-", color="k", lw=3, label=name + " (highlighted)", zorder=5)
+        elif name == "preview":
+            ax.plot(t, e, "*", ms=14, color="#c03030", label=name)
+        else:
+            ax.plot(
+                t,
+                e,
+                "o-" if not rs[0]["biased"] else "s--",
+                lw=1.2,
+                label=name + (" (biased)" if rs[0]["biased"] else ""),
+            )
+    tgt = result["summary"].get("_target_rel_mse")
+    if tgt:
+        ax.axhline(tgt, color="k", ls=":", lw=1, label="published @ 4096 spp")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("render time, s (JIT excluded)")
+    ax.set_ylabel("relative MSE vs converged published image")
+    ax.set_title(f"{result['scene']} {result['width']}x{result['height']}, {result['machine']['cores']} cores")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(str(path), format="png")
+    plt.close(fig)
+
+
+if __name__ == "__main__":  # child process: python -m exporters.bench job.json out.json
+    job_path, out_path = sys.argv[1], sys.argv[2]
+    Path(out_path).write_text(json.dumps(_worker(json.loads(Path(job_path).read_text()))))
