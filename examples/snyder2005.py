@@ -20,7 +20,7 @@ out.mkdir(parents=True, exist_ok=True)
 scene = snyder2005(standard_depth=-8.5)  # the published default room
 save(scene, out / "scene.json")
 
-ref = render_reference(scene, spp=spp, batches=8)  # llvm_ad_rgb when libLLVM >= 16 is present
+ref = render_reference(scene, spp=spp, batches=8)  # llvm_ad_mono when libLLVM >= 16 is present
 write_exr(out / "ref.exr", ref.luminance)  # float32 linear luminance
 write_exr(out / "ref.se.exr", ref.stderr)  # its per-pixel standard error
 write_png(out / "ref.png", ref.luminance)  # 8-bit sRGB, for looking at

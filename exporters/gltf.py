@@ -544,19 +544,25 @@ def _vec(a: np.ndarray) -> tuple[float, float, float]:
     return tuple(_snap(float(x)) for x in a)  # type: ignore[return-value]
 
 
+def grid_from_cells(points: np.ndarray, centres: np.ndarray, values: np.ndarray, where: str) -> np.ndarray:
+    """Rebuild a check grid from a unit-square mesh: ``points`` (local s, t in [−1, 1]), each cell's
+    (or triangle's) local ``centres`` and its ``values``. Rows and columns are read off the vertex grid."""
+    cols = len(np.unique(np.round(points[:, 0], 5))) - 1
+    rows = len(np.unique(np.round(points[:, 1], 5))) - 1
+    grid = np.full((rows, cols), np.nan)
+    j = np.clip(np.floor((centres[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
+    i = np.clip(np.floor((centres[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
+    grid[i, j] = values
+    if np.isnan(grid).any():
+        raise SceneError(where, "check grid has cells without faces")
+    return grid
+
+
 def _grid_from_mesh(doc: dict[str, Any], binary: bytes, prim: dict[str, Any]) -> tuple[tuple[float, ...], ...]:
     pos = _accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
     col = _accessor(doc, binary, prim["attributes"]["COLOR_0"]).astype(np.float64)
     tri = _accessor(doc, binary, prim["indices"]).reshape(-1, 3)
-    cols = len(np.unique(np.round(pos[:, 0], 5))) - 1
-    rows = len(np.unique(np.round(pos[:, 1], 5))) - 1
-    grid = np.full((rows, cols), np.nan)
-    cen = pos[tri].mean(axis=1)
-    j = np.clip(np.floor((cen[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
-    i = np.clip(np.floor((cen[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
-    grid[i, j] = col[tri[:, 0], 0]
-    if np.isnan(grid).any():
-        raise SceneError("glTF", f"mesh '{prim.get('name', '?')}': check grid has cells without triangles")
+    grid = grid_from_cells(pos, pos[tri].mean(axis=1), col[tri[:, 0], 0], f"mesh '{prim.get('name', '?')}'")
     return tuple(tuple(float(x) for x in row) for row in grid)
 
 

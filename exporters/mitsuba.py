@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
+from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
 from scene_ir.raycast import id_map
 from scene_ir.regions import legend, pixel_stats, region_stats
@@ -81,8 +82,9 @@ def llvm_library() -> str | None:
 def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None) -> str:
     """Pick and activate a Mitsuba variant.
 
-    ``auto`` takes ``llvm_ad_rgb`` when a libLLVM ≥ 16 is present (about 2.7×
-    faster than ``scalar_rgb`` on 2 cores, same expected image), else
+    ``auto`` takes ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (3.6× faster
+    than the published scalar configuration at equal error on 2 cores, same
+    expected image; see docs/bench), else
     ``scalar_rgb`` with a one-line notice. Asking for an llvm variant without
     the library is an error, not a crash.
     """
@@ -90,7 +92,9 @@ def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None
         raise SceneError("variant", f"unknown variant {requested!r}; choose auto or one of {', '.join(VARIANTS)}")
     lib = llvm_library()
     if requested == "auto":
-        requested = "llvm_ad_rgb" if lib else "scalar_rgb"
+        # llvm_ad_mono: the IR is grey, so mono gives the rgb variant's luminance
+        # bit for bit, and measured fastest of the unbiased configurations (docs/bench).
+        requested = "llvm_ad_mono" if lib else "scalar_rgb"
         if not lib and notice:
             notice("notice: no libLLVM >= 16 found; rendering with scalar_rgb (slower). apt-get install libllvm19")
     if requested.startswith("llvm"):
@@ -397,7 +401,12 @@ def render_reference(
     dr.set_thread_count(n_threads)
 
     t0 = time.perf_counter()
-    mscene = mi.load_dict(to_mitsuba_dict(scene, spp=per_batch, sampler=sampler, rfilter=rfilter))
+    # A scene far from the origin, or very small or large, is rendered re-framed
+    # (same image; see scene_ir.frame): Mitsuba's float32 ray offsets would
+    # otherwise swallow small gaps.
+    frame = render_frame(scene)
+    rscene = transform(scene, *frame) if frame else scene
+    mscene = mi.load_dict(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
     t_load = time.perf_counter() - t0
     cam = scene.camera
     out = np.empty((batches, cam.height, cam.width), dtype=np.float32)
@@ -445,6 +454,7 @@ def render_reference(
         "batches": batches,
         "spp_per_batch": per_batch,
         "seeds": seeds,
+        "frame": None if frame is None else {"offset": list(frame[0]), "scale": frame[1]},
         "target_se": target_se,
         "achieved_patch_rel_se": achieved,
         "width": cam.width,

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
+from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range, intersect
 from scene_ir.regions import legend, region_stats
@@ -168,6 +169,7 @@ class _Surface:
     tri: np.ndarray
     kind: str  # 'diffuse' | 'plastic' | 'emitter' | 'black'
     local: np.ndarray | None = None  # (s, t) of rectangle vertices, for interpolation
+    probe: np.ndarray | None = None  # where a vertex's lighting is evaluated (see _rect_faces)
     light: dict[str, np.ndarray] = field(default_factory=dict)  # per light: visible fraction
     ambient: np.ndarray | None = None  # per-vertex ambient-pass radiance
 
@@ -180,7 +182,7 @@ def _rect_faces(r: Rectangle, index: int) -> list[_Surface]:
     k = SUBDIV
     c, u, v = (np.asarray(a, dtype=np.float64) for a in (r.center, r.u, r.v))
     n = np.asarray(r.normal)
-    pos, st, rho, tri = [], [], [], []
+    pos, st, rho, tri, probes = [], [], [], [], []
     a = np.linspace(0, 1, k + 1)
     for i in range(rows):
         for j in range(cols):
@@ -189,7 +191,13 @@ def _rect_faces(r: Rectangle, index: int) -> list[_Surface]:
             ss, tt = np.meshgrid(s0 + (s1 - s0) * a, t0 + (t1 - t0) * a)
             base = sum(len(p) for p in pos)
             cell_st = np.stack([ss.ravel(), tt.ravel()], axis=-1)
+            # Lighting is probed a hair inside the check cell: a vertex on a seam
+            # (a wall meeting a partition) would otherwise see past the other
+            # surface and light its whole sub-quad.
+            centre = np.array([(s0 + s1) / 2, (t0 + t1) / 2])
+            probe_st = cell_st + 1e-3 * (centre - cell_st)
             pos.append(c + cell_st[:, :1] * u + cell_st[:, 1:] * v)
+            probes.append(c + probe_st[:, :1] * u + probe_st[:, 1:] * v)
             st.append(cell_st)
             rho.append(np.full(len(cell_st), grid[i, j]))
             for y in range(k):
@@ -197,9 +205,12 @@ def _rect_faces(r: Rectangle, index: int) -> list[_Surface]:
                     q = base + y * (k + 1) + x
                     tri += [(q, q + 1, q + k + 2), (q, q + k + 2, q + k + 1)]
     P, ST, R, T = np.concatenate(pos), np.concatenate(st), np.concatenate(rho), np.asarray(tri, dtype=np.uint32)
-    front = _Surface(r, index, P, np.tile(n, (len(P), 1)), R, T, "diffuse", ST)
+    PR = np.concatenate(probes)
+    front = _Surface(r, index, P, np.tile(n, (len(P), 1)), R, T, "diffuse", ST, probe=PR)
     back_kind = "diffuse" if mat.two_sided else "black"
-    back = _Surface(r, index, P.copy(), np.tile(-n, (len(P), 1)), R.copy(), T[:, ::-1].copy(), back_kind, ST)
+    back = _Surface(
+        r, index, P.copy(), np.tile(-n, (len(P), 1)), R.copy(), T[:, ::-1].copy(), back_kind, ST, probe=PR.copy()
+    )
     return [front, back]
 
 
@@ -306,7 +317,8 @@ def _bake(scene: Scene, faces: list[_Surface]) -> None:
     for f in faces:
         if f.kind in ("diffuse", "plastic"):
             for light in scene.lights:
-                f.light[light.name] = _visible_fraction(scene, f.pos, f.nrm, light, eps)
+                probe = f.probe if f.probe is not None else f.pos
+                f.light[light.name] = _visible_fraction(scene, probe, f.nrm, light, eps)
     # 2. sample points: patch centres on rectangle faces, Fibonacci points on spheres
     pos, nrm, rho, slices = [], [], [], {}
     sph_dirs = _fibonacci_sphere(SPHERE_POINTS)
@@ -518,6 +530,9 @@ class PreviewRender:
 def render_preview(scene: Scene) -> PreviewRender:
     """Render ``scene`` with pyrender (see the module docstring for what is approximated and how)."""
     t0 = time.perf_counter()
+    frame = render_frame(scene)
+    if frame is not None:  # far from the origin, tiny or huge: draw it re-framed (the same image)
+        scene = transform(scene, *frame)
     faces: list[_Surface] = []
     for k, obj in enumerate(scene.objects, start=1):
         faces.extend(_rect_faces(obj, k) if isinstance(obj, Rectangle) else [_sphere_face(obj, k)])
@@ -573,6 +588,8 @@ def render_preview(scene: Scene) -> PreviewRender:
         "exposures": [float(e) for e in exposures],
         "draw_calls": rend.count + 0,
         "clipped_fraction": float(clipped_any.mean()),
+        "frame": None if frame is None else {"offset": list(frame[0]), "scale": frame[1]},
+        "clip_range": list(clip_range(scene)),
         "quantisation_bound": quantisation_bound(),
         "bake_s": t_bake,
         "draw_s": t_draw,

@@ -46,7 +46,7 @@ from scene_ir.ir import (
 )
 from scene_ir.raycast import clip_range
 
-from .gltf import camera_matrix, grid_quads, rect_matrix  # shared geometry helpers (pure numpy)
+from .gltf import camera_matrix, grid_from_cells, grid_quads, rect_matrix  # shared geometry helpers (pure numpy)
 
 __all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
 
@@ -338,12 +338,8 @@ def _from_usd(stage: Any) -> Scene:
                 raise SceneError(f"mesh '{name}'", "only quad meshes of rectangles are read")
             col = np.array(mesh.GetDisplayColorPrimvar().Get(), dtype=np.float64)
             cen = pts[idx.reshape(-1, 4)].mean(axis=1)
-            cols = len(np.unique(np.round(pts[:, 0], 5))) - 1
-            rows = len(np.unique(np.round(pts[:, 1], 5))) - 1
-            grid = np.full((rows, cols), np.nan)
-            j = np.clip(np.floor((cen[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
-            i = np.clip(np.floor((cen[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
-            grid[i, j] = col[:, 0] if len(col) == len(cen) else col[0, 0]
+            vals = col[:, 0] if len(col) == len(cen) else np.full(len(cen), col[0, 0])
+            grid = grid_from_cells(pts, cen, vals, f"mesh '{name}'")
             two = bool(mesh.GetDoubleSidedAttr().Get())
             mat = (
                 Diffuse(reflectance=float(grid[0, 0]), two_sided=two)

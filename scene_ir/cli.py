@@ -33,24 +33,21 @@ class _Parser(argparse.ArgumentParser):
         raise SceneError(self.prog, message)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1 (got {n})")
-    return n
+def _int_at_least(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
+        if n < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum} (got {n})")
+        return n
+
+    return parse
 
 
-def _nonneg_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {n})")
-    return n
+_positive_int = _int_at_least(1)
+_nonneg_int = _int_at_least(0)
 
 
 def _float(text: str) -> float:
@@ -434,7 +431,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=_nonneg_int, help="base seed (default: the scene's hint)")
     s.add_argument("--width", type=_positive_int)
     s.add_argument("--height", type=_positive_int)
-    s.add_argument("--variant", default="auto", help="auto (fastest available), scalar_rgb, llvm_ad_rgb, ...")
+    s.add_argument(
+        "--variant",
+        default="auto",
+        help="auto (llvm_ad_mono, or scalar_rgb without libLLVM >= 16), scalar_rgb, llvm_ad_rgb, ...",
+    )
     s.add_argument("--batches", type=_positive_int, default=8, help="independent batches for error bars (default 8)")
     s.add_argument("--threads", type=_positive_int, help="render threads (default: all cores)")
     s.add_argument("--rfilter", choices=("gaussian", "box"), default="gaussian", help="film reconstruction filter")

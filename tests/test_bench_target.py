@@ -25,8 +25,19 @@ def test_bench_outputs_and_structure(bench):
     for ext in (".csv", ".json", ".png", ".md"):
         assert (d / f"bench{ext}").stat().st_size > 200
     names = {row["config"] for row in res["rows"]}
-    assert {"published", "scalar_rgb", "llvm_rgb", "llvm_mono", "llvm_stratified", "llvm_multijitter",
-            "llvm_orthogonal", "llvm_ldsampler", "llvm_box", "llvm_depth5", "preview"} <= names
+    assert {
+        "published",
+        "scalar_rgb",
+        "llvm_rgb",
+        "llvm_mono",
+        "llvm_stratified",
+        "llvm_multijitter",
+        "llvm_orthogonal",
+        "llvm_ldsampler",
+        "llvm_box",
+        "llvm_depth5",
+        "preview",
+    } <= names
     assert res["machine"]["cores"] >= 1 and res["reference"]["spp"] == 4096
     for row in res["rows"]:
         assert row["time_s"] > 0 and row["peak_rss_mb"] > 50 and math.isfinite(row["rel_mse"])
@@ -51,12 +62,21 @@ def small_patch_scene():
     white = Diffuse(reflectance=0.8)
     shapes = (
         Rectangle(name="floor", role="wall", center=(0, -1, 0), u=(2, 0, 0), v=(0, 0, -2), material=white),
-        Rectangle(name="patch", role="standard_patch", center=(0, 0, 0), u=(0.5, 0, 0), v=(0, 0.5, 0),
-                  material=Diffuse(reflectance=1.0)),
+        Rectangle(
+            name="patch",
+            role="standard_patch",
+            center=(0, 0, 0),
+            u=(0.5, 0, 0),
+            v=(0, 0.5, 0),
+            material=Diffuse(reflectance=1.0),
+        ),
     )
-    return Scene(shapes=shapes, lights=(SphereLight(name="lamp", center=(0, 1.5, 1.5), radius=0.3, radiance=2.0),),
-                 environment=UniformEnvironment(radiance=0.2),
-                 camera=Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=30, width=16, height=16))
+    return Scene(
+        shapes=shapes,
+        lights=(SphereLight(name="lamp", center=(0, 1.5, 1.5), radius=0.3, radiance=2.0),),
+        environment=UniformEnvironment(radiance=0.2),
+        camera=Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=30, width=16, height=16),
+    )
 
 
 def test_target_se_is_met_and_matches_repeats():

@@ -147,4 +147,7 @@ def test_llvm_and_scalar_agree():
     b = em.render_reference(s, spp=64, batches=8, variant="scalar_rgb", rfilter="box")
     pa, pb = a.regions["plane"], b.regions["plane"]
     assert abs(pa["mean"] - pb["mean"]) < Z * math.hypot(pa["se"], pb["se"])
-    assert em.choose_variant("auto") == "llvm_ad_rgb"
+    assert em.choose_variant("auto") == "llvm_ad_mono"
+    c = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_mono", rfilter="box")
+    a1 = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_rgb", rfilter="box")
+    assert np.array_equal(c.batches, a1.batches)  # grey scene: mono is rgb's luminance, bit for bit

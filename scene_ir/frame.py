@@ -1,0 +1,88 @@
+"""Moving and scaling a whole scene, and the frame renderers should see it in.
+
+A pinhole image is unchanged when the whole scene, camera included, is moved
+or uniformly scaled with radiances kept: radiance does not depend on
+distance. Renderers that work in float32 and offset secondary rays by an
+amount that grows with coordinate magnitude (Mitsuba 3.9.1:
+(1 + max|p|)·8.94e-5) lose small gaps when a scene sits far from the origin
+or is very small. :func:`render_frame` picks a translation and scale that put
+such a scene back into a well-conditioned range; exporters apply it and
+record it, so the user sees what was done.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .ir import Rectangle, Scene, Sphere, replace
+
+__all__ = ["transform", "extent", "render_frame", "SAFE_MAX_COORD", "SAFE_EXTENT"]
+
+#: Coordinates up to this magnitude (scene units) are left alone.
+SAFE_MAX_COORD = 100.0
+#: Scene extents (bounding-box diagonal, camera included) in this range are left alone.
+SAFE_EXTENT = (1.0, 1000.0)
+#: Extent a re-framed scene is scaled to.
+TARGET_EXTENT = 20.0
+
+
+def _points(scene: Scene) -> np.ndarray:
+    pts = [np.asarray(scene.camera.origin, dtype=np.float64)]
+    for o in scene.objects:
+        c = np.asarray(o.center, dtype=np.float64)
+        if isinstance(o, Rectangle):
+            u, v = np.asarray(o.u), np.asarray(o.v)
+            pts += [c + a * u + b * v for a in (-1, 1) for b in (-1, 1)]
+        else:
+            pts += [c - o.radius, c + o.radius]
+    return np.array(pts)
+
+
+def extent(scene: Scene) -> tuple[np.ndarray, float, float]:
+    """(bounding-box centre, diagonal, largest |coordinate|) of the objects and the camera origin."""
+    p = _points(scene)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    return (lo + hi) / 2, float(np.linalg.norm(hi - lo)), float(np.abs(p).max())
+
+
+def transform(scene: Scene, offset: tuple[float, float, float], scale: float) -> Scene:
+    """The scene with every point p mapped to (p − offset)·scale and every length ×scale.
+
+    Radiances, reflectances, directions (``up``) and the field of view are kept,
+    so a pinhole render of the result is the same image.
+    """
+    off = np.asarray(offset, dtype=np.float64)
+
+    def pt(p):
+        return tuple(float(x) for x in (np.asarray(p, dtype=np.float64) - off) * scale)
+
+    def vec(p):
+        return tuple(float(x) * scale for x in p)
+
+    shapes = []
+    for o in scene.shapes:
+        if isinstance(o, Rectangle):
+            shapes.append(replace(o, center=pt(o.center), u=vec(o.u), v=vec(o.v)))
+        else:
+            assert isinstance(o, Sphere)
+            shapes.append(replace(o, center=pt(o.center), radius=o.radius * scale))
+    lights = [replace(lt, center=pt(lt.center), radius=lt.radius * scale) for lt in scene.lights]
+    cam = replace(scene.camera, origin=pt(scene.camera.origin), target=pt(scene.camera.target))
+    return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam)
+
+
+def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | None:
+    """(offset, scale) that re-frame a badly conditioned scene, or None when it is fine as it is.
+
+    A scene is re-framed when a coordinate exceeds ``SAFE_MAX_COORD`` or its
+    extent lies outside ``SAFE_EXTENT``; it is then centred on its bounding
+    box and scaled to an extent of ``TARGET_EXTENT`` (a power of two, so the
+    scaling itself is exact in binary floating point).
+    """
+    centre, diag, biggest = extent(scene)
+    if biggest <= SAFE_MAX_COORD and SAFE_EXTENT[0] <= diag <= SAFE_EXTENT[1]:
+        return None
+    scale = 2.0 ** round(math.log2(TARGET_EXTENT / diag)) if diag > 0 else 1.0
+    return (float(centre[0]), float(centre[1]), float(centre[2])), scale

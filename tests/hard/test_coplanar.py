@@ -1,0 +1,65 @@
+"""Near-coplanar surfaces: a patch a small gap in front of a wall."""
+
+import numpy as np
+import pytest
+
+import exporters.mitsuba as em
+from exporters import preview as pv
+from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
+from scene_ir.raycast import clip_range, id_map
+from scene_ir.regions import interior
+
+GAPS = [1e-2, 1e-3, 1e-4, 1e-5]
+
+
+def gap_scene(gap, size=24, z_wall=-5.0):
+    wall = Rectangle(
+        name="wall", role="wall", center=(0, 0, z_wall), u=(1.5, 0, 0), v=(0, 1.5, 0), material=Diffuse(reflectance=0.5)
+    )
+    patch = Rectangle(
+        name="patch",
+        role="comparison_patch",
+        center=(0.2, 0.1, z_wall + gap),
+        u=(0.5, 0, 0),
+        v=(0, 0.5, 0),
+        material=Diffuse(reflectance=1.0),
+    )
+    cam = Camera(origin=(0.3, 0.2, 2.5), target=(0, 0, z_wall), fov_deg=14, width=size, height=size)
+    return Scene(shapes=(wall, patch), environment=UniformEnvironment(radiance=1.0), camera=cam)
+
+
+@pytest.mark.parametrize("gap", GAPS)
+def test_path_traced_patch_stays_right(gap, record):
+    """Guards against light leaking through (or a patch vanishing into) a wall 0.01 … 1e-5 behind it.
+
+    The patch faces an open uniform environment: its radiance is exactly rho·L = 1.
+    The wall right next to the patch loses at most the patch's solid angle: it must stay <= rho·L.
+    """
+    s = gap_scene(gap)
+    r = em.render_reference(s, spp=64, batches=8, rfilter="box")
+    p = r.regions["patch"]
+    z = (p["mean"] - 1.0) / max(p["se"], 1e-9)
+    inner = interior(r.ids, 1)
+    wall_px = r.luminance[(r.ids == 1) & inner]
+    record(gap=gap, patch_mean=p["mean"], patch_se=p["se"], z=z, wall_mean=float(wall_px.mean()))
+    assert abs(z) < 4.5 and abs(p["mean"] - 1) < 0.01
+    assert wall_px.mean() < 0.5 + 0.01  # contact shadow kept: never brighter than the unshadowed wall
+
+
+@pytest.mark.parametrize("gap", GAPS)
+def test_preview_keeps_showing_the_patch(gap, record):
+    """Guards against z-fighting: near/far from the scene's extent keep a 1e-5 gap resolved in the depth buffer."""
+    s = gap_scene(gap)
+    ids, _ = id_map(s)
+    p = pv.render_preview(s)
+    inner = interior(ids, 1)
+    agree = float(np.mean(p.ids[inner] == ids[inner]))
+    near, far = clip_range(s)
+    depth = np.linalg.norm(np.subtract(s.camera.origin, (0, 0, -5)))
+    resolution = depth**2 / (near * 2**24)  # eye-space depth step of a 24-bit buffer at the patch
+    record(
+        gap=gap, id_agreement=agree, near=near, far=far, depth_step=resolution, patch_mean=p.regions["patch"]["mean"]
+    )
+    assert agree == 1.0
+    assert resolution < gap / 4
+    assert p.regions["patch"]["mean"] == pytest.approx(1.0, abs=0.01)
