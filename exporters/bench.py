@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from exporters.mitsuba import load as em_load
 from scene_ir.errors import SceneError
 from scene_ir.ir import Diffuse, Rectangle, Scene
 from scene_ir.raycast import id_map
@@ -139,7 +140,7 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
 
         mi, d = _mitsuba_dict(scene, cfg, 1)
         dr.set_thread_count(job["threads"])
-        sc = mi.load_dict(d)
+        sc = em_load(d)
         tj = time.perf_counter()
         np.asarray(mi.render(sc, seed=10**6, spp=1))
         out["jit_s"] = time.perf_counter() - tj  # first render: kernel compile (or cache load) + 1 spp
@@ -193,7 +194,7 @@ def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any)
     nb = 16
     mi, d = _mitsuba_dict(scene, cfg, spp // nb)
     dr.set_thread_count(threads)
-    sc = mi.load_dict(d)
+    sc = em_load(d)
     t = time.perf_counter()
     b = []
     for k in range(nb):

@@ -3,7 +3,8 @@
 * :func:`to_mitsuba_dict` is a pure function of the IR: the dict that
   ``mitsuba.load_dict`` takes.
 * :func:`write_xml` writes the same scene as an XML file (``mitsuba.load_file``
-  renders it to the same image for the same seed) with each check grid as a
+  renders it to the same image for the same seed; load it with
+  ``optimize=False``, see :func:`load`) with each check grid as a
   small float32 EXR beside it.
 * :func:`render_reference` renders linear luminance in independent batches and
   returns the image, a per-pixel standard error and per-region statistics.
@@ -29,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
+from scene_ir.frame import extent as scene_extent
 from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
 from scene_ir.raycast import id_map
@@ -41,6 +43,7 @@ __all__ = [
     "to_mitsuba_dict",
     "write_xml",
     "write",
+    "load",
     "render_reference",
     "ReferenceRender",
 ]
@@ -119,6 +122,23 @@ def _ensure_variant(variant: str | None) -> Any:
     elif mi.variant() is None:
         choose_variant("auto")
     return mi
+
+
+def load(d: dict[str, Any]) -> Any:
+    """``mitsuba.load_dict`` without shape merging, and with a check of the scene's bounds.
+
+    Mitsuba 3.9.1 merges shapes that share an identical BSDF when it loads a
+    scene (``optimize=True``), and the merged shape reports an invalid bounding
+    box. When the scene's box then comes from the other shapes only, the
+    constant environment's bounding sphere is too small, its shadow rays are
+    too short, and environment light passes through walls (measured: a closed
+    box under radiance 100 showed 0.67 inside instead of 0; tests/hard).
+    """
+    mi, _ = _import_mitsuba()
+    scene = mi.load_dict(d, optimize=False)
+    if scene.shapes() and not scene.bbox().valid():
+        raise SceneError("mitsuba", "the loaded scene has an invalid bounding box")
+    return scene
 
 
 def _rect_to_world(r: Rectangle) -> np.ndarray:
@@ -362,7 +382,7 @@ def render_reference(
     *,
     spp: int | None = None,
     seed: int | None = None,
-    batches: int = 8,
+    batches: int = 16,
     variant: str = "auto",
     threads: int | None = None,
     sampler: str = "independent",
@@ -396,6 +416,25 @@ def render_reference(
     batches = min(batches, spp)
     per_batch = -(-spp // batches)
     used_variant = choose_variant(variant, notice=notice)
+    _, diag, _ = scene_extent(scene)
+    for light in scene.lights:
+        # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
+        # ~ulp(1)/(that) relative precision in the solid angle (measured in tests/hard/test_lights.py).
+        # d: the light's distance to what the camera looks at.
+        d = min(diag, float(np.linalg.norm(np.subtract(light.center, scene.camera.target))))
+        ratio = light.radius / max(d, light.radius)
+        err = 1.2e-7 / max(ratio**2, 1e-300)
+        if err > 1e-3:
+            notice(
+                f"notice: light '{light.name}' subtends only {ratio:.2g} rad from the camera target: Mitsuba's "
+                f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
+                "with the same pi r^2 L gives the same light to far surfaces"
+            )
+    if batches < 16 and scene.lights and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+        notice(
+            f"notice: {batches} batches: smooth plastic shapes reflect the small lights, and the rare bright "
+            "caustic paths make standard errors from few batches optimistic (docs/hard_cases.md); use 16 or more"
+        )
     mi, dr = _import_mitsuba()
     n_threads = threads or os.cpu_count() or 1
     dr.set_thread_count(n_threads)
@@ -406,7 +445,7 @@ def render_reference(
     # otherwise swallow small gaps.
     frame = render_frame(scene)
     rscene = transform(scene, *frame) if frame else scene
-    mscene = mi.load_dict(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
+    mscene = load(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
     t_load = time.perf_counter() - t0
     cam = scene.camera
     out = np.empty((batches, cam.height, cam.width), dtype=np.float32)

@@ -130,7 +130,7 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
 # --------------------------------------------------------------------------- sample patterns
 
 
-def _fibonacci_sphere(n: int) -> np.ndarray:
+def _fibonacci_sphere(n: int) -> np.ndarray:  # evenly spread unit vectors
     i = np.arange(n) + 0.5
     z = 1 - 2 * i / n
     phi = math.pi * (1 + 5**0.5) * i
@@ -261,23 +261,33 @@ def _eps(scene: Scene) -> float:
 
 
 def _visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereLight, eps: float) -> np.ndarray:
-    """Fraction of the light sphere's points facing p that p sees unoccluded (0 below the horizon)."""
-    pts = np.asarray(light.center) + light.radius * _fibonacci_sphere(LIGHT_SAMPLES)
+    """Fraction of the light sphere's visible cap that each point p sees unoccluded and above its horizon.
+
+    ``LIGHT_SAMPLES`` fixed directions spread evenly (in solid angle) over the
+    cone the sphere subtends from p; 0 inside the light.
+    """
+    c = np.asarray(light.center, dtype=np.float64)
     light_id = scene.objects.index(light) + 1
     origin = p + eps * n
-    vis = np.zeros(len(p))
-    count = np.zeros(len(p))
-    for q in pts:
-        d = q - origin
-        dist = np.linalg.norm(d, axis=1)
-        d /= dist[:, None]
-        facing = np.einsum("ij,j->i", -d, (q - np.asarray(light.center)) / light.radius) > 0
-        above = np.einsum("ij,ij->i", d, n) > 0
-        ids, t = intersect(scene, origin, d)
-        clear = (ids == light_id) | (t >= dist * (1 - 1e-9))
-        vis += facing & above & clear
-        count += facing
-    return np.where(count > 0, vis / np.maximum(count, 1), 0.0)
+    w = c - origin
+    dist = np.linalg.norm(w, axis=1)
+    inside = dist <= light.radius
+    w /= np.maximum(dist, 1e-300)[:, None]
+    cos_max = np.sqrt(np.clip(1.0 - (light.radius / np.maximum(dist, light.radius)) ** 2, 0.0, 1.0))
+    t1, t2 = _frame(w)
+    k = np.arange(LIGHT_SAMPLES) + 0.5
+    frac = k / LIGHT_SAMPLES  # uniform in solid angle over the cap
+    phi = math.pi * (1 + 5**0.5) * k
+    cos_t = 1.0 - frac[None, :] * (1.0 - cos_max[:, None])
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t**2))
+    d = (
+        sin_t[..., None] * (np.cos(phi)[None, :, None] * t1[:, None] + np.sin(phi)[None, :, None] * t2[:, None])
+        + cos_t[..., None] * w[:, None]
+    )
+    above = np.einsum("nkj,nj->nk", d, n) > 0
+    ids, _ = intersect(scene, np.repeat(origin[:, None], LIGHT_SAMPLES, axis=1).reshape(-1, 3), d.reshape(-1, 3))
+    clear = (ids.reshape(len(p), LIGHT_SAMPLES) == light_id) & above
+    return np.where(inside, 0.0, clear.mean(axis=1))
 
 
 def _bilinear(grid: np.ndarray, st: np.ndarray) -> np.ndarray:

@@ -436,7 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="auto",
         help="auto (llvm_ad_mono, or scalar_rgb without libLLVM >= 16), scalar_rgb, llvm_ad_rgb, ...",
     )
-    s.add_argument("--batches", type=_positive_int, default=8, help="independent batches for error bars (default 8)")
+    s.add_argument("--batches", type=_positive_int, default=16, help="independent batches for error bars (default 16)")
     s.add_argument("--threads", type=_positive_int, help="render threads (default: all cores)")
     s.add_argument("--rfilter", choices=("gaussian", "box"), default="gaussian", help="film reconstruction filter")
     s.add_argument("--quiet", action="store_true", help="no progress bar or notices")

@@ -173,8 +173,8 @@ def test_sphere_light_equals_point_light_irradiance():
     doc, _ = gltf.to_gltf(s)
     intensity = doc["extensions"]["KHR_lights_punctual"]["lights"][0]["intensity"]
     d_point["lamp"] = {"type": "point", "position": [0.0, h, 0.0], "intensity": {"type": "rgb", "value": intensity}}
-    img_s = np.stack([np.asarray(mi.render(mi.load_dict(d_sphere), seed=k))[..., 0] for k in range(4)])
-    img_p = np.asarray(mi.render(mi.load_dict(d_point), seed=0))[..., 0]
+    img_s = np.stack([np.asarray(mi.render(em.load(d_sphere), seed=k))[..., 0] for k in range(4)])
+    img_p = np.asarray(mi.render(em.load(d_point), seed=0))[..., 0]
     # analytic radiance of a white Lambertian plane: E/pi at the pixel's plane point
     from scene_ir.raycast import camera_rays
 

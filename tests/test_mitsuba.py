@@ -89,8 +89,8 @@ def test_dict_and_xml_give_the_same_image(small_room, tmp_path):
     s = replace(small_room, camera=replace(small_room.camera, width=32, height=32))
     paths = em.write_xml(s, tmp_path / "room.xml")
     assert (tmp_path / "room_textures" / "floor.exr").is_file() and paths[-1] == tmp_path / "room.xml"
-    a = np.asarray(mi.render(mi.load_dict(em.to_mitsuba_dict(s, spp=8)), seed=5))
-    b = np.asarray(mi.render(mi.load_file(str(tmp_path / "room.xml"), spp=8), seed=5))
+    a = np.asarray(mi.render(em.load(em.to_mitsuba_dict(s, spp=8)), seed=5))
+    b = np.asarray(mi.render(mi.load_file(str(tmp_path / "room.xml"), spp=8, optimize=False), seed=5))
     assert a.shape == b.shape == (32, 32, 1)
     assert np.abs(a - b).max() <= 1e-5 * max(1.0, float(a.max()))
     xml = (tmp_path / "room.xml").read_text()

@@ -37,12 +37,13 @@ def test_path_traced_patch_stays_right(gap, record):
     """
     s = gap_scene(gap)
     r = em.render_reference(s, spp=64, batches=8, rfilter="box")
-    p = r.regions["patch"]
-    z = (p["mean"] - 1.0) / max(p["se"], 1e-9)
     inner = interior(r.ids, 1)
+    per = r.batches[:, (r.ids == 2) & inner].mean(axis=1)  # interior pixels: edges mix patch and wall
+    mean, se = float(per.mean()), float(per.std(ddof=1) / np.sqrt(len(per)))
+    z = (mean - 1.0) / max(se, 1e-9)
     wall_px = r.luminance[(r.ids == 1) & inner]
-    record(gap=gap, patch_mean=p["mean"], patch_se=p["se"], z=z, wall_mean=float(wall_px.mean()))
-    assert abs(z) < 4.5 and abs(p["mean"] - 1) < 0.01
+    record(gap=gap, patch_mean=mean, patch_se=se, z=z, wall_mean=float(wall_px.mean()))
+    assert abs(z) < 4.5 and abs(mean - 1) < 0.01
     assert wall_px.mean() < 0.5 + 0.01  # contact shadow kept: never brighter than the unshadowed wall
 
 
@@ -62,4 +63,4 @@ def test_preview_keeps_showing_the_patch(gap, record):
     )
     assert agree == 1.0
     assert resolution < gap / 4
-    assert p.regions["patch"]["mean"] == pytest.approx(1.0, abs=0.01)
+    assert float(p.luminance[(ids == 2) & inner].mean()) == pytest.approx(1.0, abs=0.01)

@@ -21,20 +21,21 @@ def test_grazing_patch(angle, record):
         role="standard_patch",
         center=(0, 0, 0),
         u=(1, 0, 0),
-        v=(0, 0, -1),
+        v=(0, 0, -6),  # long along the view, so that even at 88° many interior pixels remain
         material=Diffuse(reflectance=0.6),
     )
-    d = 4.0
-    cam = Camera(origin=(0, d * math.cos(th), d * math.sin(th)), target=(0, 0, 0), fov_deg=30, width=32, height=32)
+    d = 8.0
+    cam = Camera(origin=(0, d * math.cos(th), d * math.sin(th)), target=(0, 0, 0), fov_deg=10, width=64, height=64)
     s = Scene(shapes=(patch,), environment=UniformEnvironment(radiance=0.5), camera=cam)
     r = em.render_reference(s, spp=64, batches=8, rfilter="box")
     p = pv.render_preview(s)
     ids, _ = id_map(s)
     inner = interior(ids, 1) & (ids == 1)
-    ref_px = float(r.luminance[inner].mean()) if inner.any() else float("nan")
-    prev_px = float(p.luminance[inner].mean()) if inner.any() else float("nan")
-    record(angle=angle, pixels=int(inner.sum()), mitsuba=ref_px, preview=prev_px, expected=0.3)
+    per = r.batches[:, inner].mean(axis=1)
+    ref_px, ref_se = float(per.mean()), float(per.std(ddof=1) / np.sqrt(len(per)))
+    prev_px = float(p.luminance[inner].mean())
+    record(angle=angle, pixels=int(inner.sum()), mitsuba=ref_px, mitsuba_se=ref_se, preview=prev_px, expected=0.3)
     assert inner.sum() >= 4
-    assert ref_px == pytest.approx(0.3, rel=0.01)
+    assert abs(ref_px - 0.3) < 4.5 * ref_se + 1e-4, (ref_px, ref_se)
     assert prev_px == pytest.approx(0.3, rel=0.01)
     assert np.array_equal(p.ids[inner], ids[inner])

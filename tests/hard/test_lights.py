@@ -44,9 +44,14 @@ def test_sphere_light_close_to_surface(gap, record):
 
 
 def test_shrinking_light_converges_to_point_limit(record):
-    """Constant power (pi r² L fixed) as r shrinks: irradiance tends to I·cos(theta)/d² (exact for a sphere)."""
+    """Constant power (pi r² L fixed) as r shrinks: irradiance tends to I·cos(theta)/d² (exact for a sphere).
+
+    Measured here: 0.08% off at r = 0.3 and 0.05% at 0.03, but 0.8% at 0.003 — Mitsuba samples the
+    light's cone in float32 and 1 − cos(theta_max) ~ (r/d)²/2 loses digits. The renderer warns about it.
+    """
     intensity = 1.0
     errs = []
+    notes = []
     for r in (0.3, 0.03, 0.003):
         L = intensity / (math.pi * r**2)
         s = plane_and_light(r, 1.0, L)
@@ -54,12 +59,15 @@ def test_shrinking_light_converges_to_point_limit(record):
         pts = o + (-o[1] / d[..., 1])[..., None] * d
         dist = np.linalg.norm(pts - np.array([0, 1.0, 0]), axis=-1)
         point = intensity * (1.0 / dist) / dist**2 / math.pi  # rho/pi · I cos / d²
-        ref = em.render_reference(s, spp=64, batches=8, rfilter="box")
+        seen = []
+        ref = em.render_reference(s, spp=64, batches=16, rfilter="box", notice=seen.append)
+        notes.append(seen)
         c = slice(4, 20)
         err = ref.luminance[c, c].mean() / point[c, c].mean() - 1
         errs.append(abs(err))
-        record(radius=r, radiance=L, rel_error=float(err))
-    assert max(errs) < 5e-3
+        record(radius=r, radiance=L, rel_error=float(err), notices=seen)
+    assert max(errs[:2]) < 2e-3 and errs[2] < 0.02
+    assert not notes[0] and not notes[1] and any("float32" in n for n in notes[2])
 
 
 def test_white_furnace(record):

@@ -29,7 +29,9 @@ def test_path_traced_patches_invariant(base, kind, amount, record):
         s = transform(s0, (0.0, 0.0, 0.0), amount)
     r = em.render_reference(s, spp=128, batches=8, seed=2)
     assert (r.meta["frame"] is not None) == (render_frame(s) is not None)
-    for name in ("standard", "comparison"):
+    # "walls" has the power: without re-framing, the 1e4 shift moved it by -5.7% (z = -8.1) and the
+    # standard patch by -25% (z = -3.7) in a run here
+    for name in ("standard", "comparison", "walls"):
         a, b = r0.regions[name], r.regions[name]
         z = (b["mean"] - a["mean"]) / math.hypot(a["se"], b["se"])
         record(kind=kind, amount=amount, region=name, base=a["mean"], moved=b["mean"], z=z, frame=r.meta["frame"])
