@@ -134,7 +134,8 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
 
         p = render_preview(scene)
         out["jit_s"] = 0.0
-        out["rungs"].append({"spp": 0, "time_s": p.meta["wall_s"], "batches": [p.luminance.tolist()]})
+        np.save(Path(job["dir"]) / "rung0.npy", p.luminance[None].astype(np.float32))
+        out["rungs"].append({"spp": 0, "time_s": p.meta["wall_s"], "batches": "rung0.npy"})
     else:
         import drjit as dr
 
@@ -154,9 +155,9 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
                 t += time.perf_counter() - tb
                 imgs.append(img)
             actual = int(sc.sensors()[0].sampler().sample_count()) if cfg.sampler != "independent" else per
-            out["rungs"].append(
-                {"spp": actual * BATCHES, "spp_asked": spp, "time_s": t, "batches": np.stack(imgs).tolist()}
-            )
+            name = f"rung{len(out['rungs'])}.npy"
+            np.save(Path(job["dir"]) / name, np.stack(imgs))  # binary: keeps the harness out of the peak RSS
+            out["rungs"].append({"spp": actual * BATCHES, "spp_asked": spp, "time_s": t, "batches": name})
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return out
 
@@ -251,8 +252,17 @@ def run_bench(
     with tempfile.TemporaryDirectory() as td:
         for cfg in configs:
             progress(f"config {cfg.name}")
-            job = {"scene": dumps(scene), "config": asdict(cfg), "ladder": ladder, "seed": 1, "threads": threads}
-            res = _run_child(job, Path(td))
+            wd = Path(td) / cfg.name
+            wd.mkdir()
+            job = {
+                "scene": dumps(scene),
+                "config": asdict(cfg),
+                "ladder": ladder,
+                "seed": 1,
+                "threads": threads,
+                "dir": str(wd),
+            }
+            res = _run_child(job, wd)
             per_config[cfg.name] = {
                 "config": asdict(cfg),
                 "biased": cfg.biased,
@@ -260,7 +270,7 @@ def run_bench(
                 "peak_rss_mb": res["peak_rss_mb"],
             }
             for rung in res["rungs"]:
-                b = np.asarray(rung["batches"], dtype=np.float64)
+                b = np.load(wd / rung["batches"]).astype(np.float64)
                 img = b.mean(axis=0)
                 mse = float(np.mean((img - r_mean) ** 2) - np.mean(r_var))
                 row: dict[str, Any] = {

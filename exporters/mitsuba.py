@@ -31,7 +31,7 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
-from scene_ir.frame import render_frame, transform
+from scene_ir.frame import mitsuba_ray_offset, render_frame, smallest_gap, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
 from scene_ir.raycast import id_map
 from scene_ir.regions import legend, pixel_stats, region_stats
@@ -416,6 +416,15 @@ def render_reference(
     batches = min(batches, spp)
     per_batch = -(-spp // batches)
     used_variant = choose_variant(variant, notice=notice)
+    frame = render_frame(scene)
+    rscene = transform(scene, *frame) if frame else scene
+    gap = smallest_gap(rscene)
+    if gap is not None and gap[0] < mitsuba_ray_offset(rscene):
+        notice(
+            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart, less than Mitsuba's ray "
+            f"offset ({mitsuba_ray_offset(rscene):.2g}) at these coordinates: light may leak between them "
+            "(docs/hard_cases.md)"
+        )
     _, diag, _ = scene_extent(scene)
     for light in scene.lights:
         # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
@@ -443,8 +452,6 @@ def render_reference(
     # A scene far from the origin, or very small or large, is rendered re-framed
     # (same image; see scene_ir.frame): Mitsuba's float32 ray offsets would
     # otherwise swallow small gaps.
-    frame = render_frame(scene)
-    rscene = transform(scene, *frame) if frame else scene
     mscene = load(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
     t_load = time.perf_counter() - t0
     cam = scene.camera

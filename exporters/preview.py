@@ -36,12 +36,20 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.frame import render_frame, transform
+from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range, intersect
 from scene_ir.regions import legend, region_stats
 
-__all__ = ["render_preview", "approximations", "quantisation_bound", "PreviewRender", "EXPOSURE_STEP"]
+__all__ = [
+    "to_pyrender",
+    "render_preview",
+    "approximations",
+    "quantisation_bound",
+    "PreviewRender",
+    "PyrenderScenes",
+    "EXPOSURE_STEP",
+]
 
 SUBDIV = 4  # sub-quads per check edge (shadow-edge resolution: check size / SUBDIV)
 LIGHT_SAMPLES = 48  # points on each light sphere for per-vertex visibility
@@ -290,13 +298,22 @@ def _visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereL
     return np.where(inside, 0.0, clear.mean(axis=1))
 
 
-def _bilinear(grid: np.ndarray, st: np.ndarray) -> np.ndarray:
-    """Sample a (R, C) grid of values at cell centres over [−1, 1]² at local coordinates st (clamped at the rim)."""
+def _bilinear(grid: np.ndarray, st: np.ndarray, cells: tuple[int, int]) -> np.ndarray:
+    """Sample a (R, C) grid of patch values (cell centres over [−1, 1]²) at local coordinates ``st``.
+
+    Interpolation stays inside each vertex's own check cell (``cells`` = rows, cols of the check
+    grid; ``st`` should lie a hair inside it): across a check edge the light can change abruptly,
+    e.g. where a wall meets a partition, and must not be blurred over.
+    """
     R, C = grid.shape
-    x = np.clip((st[:, 0] + 1) / 2 * C - 0.5, 0, C - 1)
-    y = np.clip((st[:, 1] + 1) / 2 * R - 0.5, 0, R - 1)
+    rows, cols = cells
+    gy, gx = R // rows, C // cols
+    ci = np.clip(np.floor((st[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
+    cj = np.clip(np.floor((st[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
+    x = np.clip((st[:, 0] + 1) / 2 * C - 0.5, cj * gx, cj * gx + gx - 1)
+    y = np.clip((st[:, 1] + 1) / 2 * R - 0.5, ci * gy, ci * gy + gy - 1)
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    x1, y1 = np.minimum(x0 + 1, C - 1), np.minimum(y0 + 1, R - 1)
+    x1, y1 = np.minimum(x0 + 1, cj * gx + gx - 1), np.minimum(y0 + 1, ci * gy + gy - 1)
     fx, fy = x - x0, y - y0
     return (
         grid[y0, x0] * (1 - fx) * (1 - fy)
@@ -304,6 +321,13 @@ def _bilinear(grid: np.ndarray, st: np.ndarray) -> np.ndarray:
         + grid[y1, x0] * (1 - fx) * fy
         + grid[y1, x1] * fx * fy
     )
+
+
+def _local_probe(f: _Surface) -> np.ndarray:
+    """Local (s, t) of each vertex's lighting probe (a hair inside its check cell)."""
+    c, u, v = (np.asarray(a, dtype=np.float64) for a in (f.obj.center, f.obj.u, f.obj.v))
+    q = (f.probe if f.probe is not None else f.pos) - c
+    return np.stack([q @ u / (u @ u), q @ v / (v @ v)], axis=-1)
 
 
 def _patch_grid(f: _Surface) -> tuple[np.ndarray, tuple[int, int]]:
@@ -427,7 +451,7 @@ def _bake(scene: Scene, faces: list[_Surface]) -> None:
         inc = incident[slices[fi]]
         if isinstance(f.obj, Rectangle):
             _, (R, C) = _patch_grid(f)
-            vert = _bilinear(inc.reshape(R, C), f.local)
+            vert = _bilinear(inc.reshape(R, C), _local_probe(f), f.obj.material.grid.shape)
         else:
             w = np.maximum((f.nrm @ sph_dirs.T), 0.0) ** 8 + 1e-12
             vert = (w @ inc) / w.sum(axis=1)
@@ -479,50 +503,72 @@ def _camera_pose(scene: Scene) -> np.ndarray:
     return camera_matrix(scene.camera)
 
 
-class _Renderer:
-    def __init__(self, scene: Scene) -> None:
-        self.pyrender = _pyrender()
-        cam = scene.camera
-        try:
-            self.r = self.pyrender.OffscreenRenderer(cam.width, cam.height)
-        except Exception as exc:
-            raise SceneError(
-                "pyrender",
-                f"cannot open a headless OpenGL context ({type(exc).__name__}: {exc}); "
-                "needs EGL (libegl-mesa0, libgl1-mesa-dri)",
-            ) from None
-        near, far = clip_range(scene)
-        self.camera = self.pyrender.PerspectiveCamera(
-            yfov=math.radians(cam.fov_y_deg), znear=near, zfar=far, aspectRatio=cam.width / cam.height
-        )
-        self.pose = _camera_pose(scene)
-        self.count = 0
+@dataclass
+class PyrenderScenes:
+    """The preview as pyrender objects: one scene per light, an ambient scene, a segmentation scene.
 
-    def draw(self, meshes: list[Any], lights: list[tuple[Any, np.ndarray]], ambient: float) -> np.ndarray:
-        pr = self.pyrender
+    Every scene holds the same camera. Light passes are built at exposure 1
+    (point-light intensity π r² L); the ambient pass at ambient light 1 (its
+    vertex colours are the ambient radiance). ``segmentation`` maps mesh nodes
+    to object ids for ``RenderFlags.SEG``.
+    """
+
+    light_passes: list[tuple[Any, Any, float]]  # (pyrender.Scene, light node, intensity at exposure 1)
+    ambient: Any
+    segmentation: tuple[Any, dict[Any, list[int]]]
+    scene: Scene  # the IR scene drawn (re-framed if it had to be)
+    frame: tuple[tuple[float, float, float], float] | None
+    bake_s: float
+
+
+def to_pyrender(scene: Scene) -> PyrenderScenes:
+    """IR -> pyrender scenes (pure: renders nothing). See the module docstring for what is baked and why."""
+    t0 = time.perf_counter()
+    frame = render_frame(scene)
+    if frame is not None:  # far from the origin, tiny or huge: draw it re-framed (the same image)
+        scene = transform(scene, *frame)
+    faces: list[_Surface] = []
+    for k, obj in enumerate(scene.objects, start=1):
+        faces.extend(_rect_faces(obj, k) if isinstance(obj, Rectangle) else [_sphere_face(obj, k)])
+    _bake(scene, faces)
+    pr = _pyrender()
+    cam = scene.camera
+    near, far = clip_range(scene)
+    camera = pr.PerspectiveCamera(
+        yfov=math.radians(cam.fov_y_deg), znear=near, zfar=far, aspectRatio=cam.width / cam.height
+    )
+    pose = _camera_pose(scene)
+
+    def new_scene(ambient: float) -> Any:
         sc = pr.Scene(bg_color=[0.0, 0.0, 0.0, 1.0], ambient_light=[ambient] * 3)
-        for m in meshes:
-            sc.add(m)
-        sc.add(self.camera, pose=self.pose)
-        for light, pose in lights:
-            sc.add(light, pose=pose)
-        colour, _ = self.r.render(sc)
-        self.count += 1
-        return colour[..., 1]  # grey: all channels equal
+        sc.add(camera, pose=pose)
+        return sc
 
-    def segmentation(self, meshes: list[tuple[Any, int]]) -> np.ndarray:
-        pr = self.pyrender
-        sc = pr.Scene(bg_color=[0.0, 0.0, 0.0, 1.0])
-        seg = {}
-        for m, idx in meshes:
-            node = sc.add(m)
-            seg[node] = [idx & 255, (idx >> 8) & 255, 0]
-        sc.add(self.camera, pose=self.pose)
-        colour, _ = self.r.render(sc, flags=pr.RenderFlags.SEG, seg_node_map=seg)
-        return colour[..., 0].astype(np.int32) + 256 * colour[..., 1].astype(np.int32)
-
-    def close(self) -> None:
-        self.r.delete()
+    cam_pos = np.asarray(cam.origin, dtype=np.float64)
+    passes = []
+    for light in scene.lights:
+        sc = new_scene(0.0)
+        lc = np.asarray(light.center, dtype=np.float64)
+        for f in faces:
+            if f.kind == "diffuse":
+                sc.add(
+                    _mesh(pr, f, f.light[light.name] * f.rho * lambert_correction(f.pos, f.nrm, cam_pos, lc), lit=True)
+                )
+            elif f.kind == "plastic":
+                sc.add(_mesh(pr, f, f.light[light.name], lit=True))
+        lpose = np.eye(4)
+        lpose[:3, 3] = light.center
+        node = sc.add(pr.PointLight(color=[1.0, 1.0, 1.0], intensity=light.intensity), pose=lpose)
+        passes.append((sc, node, light.intensity))
+    amb = new_scene(1.0)
+    for f in faces:
+        amb.add(_mesh(pr, f, f.ambient, lit=False))
+    seg = new_scene(0.0)
+    seg_map: dict[Any, list[int]] = {}
+    for f in faces:
+        node = seg.add(_mesh(pr, f, np.ones(len(f.pos)), lit=False))
+        seg_map[node] = [f.index & 255, (f.index >> 8) & 255, 0]
+    return PyrenderScenes(passes, amb, (seg, seg_map), scene, frame, time.perf_counter() - t0)
 
 
 @dataclass
@@ -537,71 +583,87 @@ class PreviewRender:
     approximations: list[dict[str, str]]
 
 
-def render_preview(scene: Scene) -> PreviewRender:
-    """Render ``scene`` with pyrender (see the module docstring for what is approximated and how)."""
-    t0 = time.perf_counter()
-    frame = render_frame(scene)
-    if frame is not None:  # far from the origin, tiny or huge: draw it re-framed (the same image)
-        scene = transform(scene, *frame)
-    faces: list[_Surface] = []
-    for k, obj in enumerate(scene.objects, start=1):
-        faces.extend(_rect_faces(obj, k) if isinstance(obj, Rectangle) else [_sphere_face(obj, k)])
-    _bake(scene, faces)
-    t_bake = time.perf_counter() - t0
-    rend = _Renderer(scene)
-    pr = rend.pyrender
-    exposures = EXPOSURE_STEP ** (np.arange(N_EXPOSURES) - 4.0)
-    total = np.zeros((scene.camera.height, scene.camera.width))
-    clipped_any = np.zeros_like(total, dtype=bool)
-    t1 = time.perf_counter()
-    try:
-        passes: list[tuple[list[Any], Any]] = []
-        cam_pos = np.asarray(scene.camera.origin, dtype=np.float64)
-        for light in scene.lights:
-            lc = np.asarray(light.center, dtype=np.float64)
-            meshes = [
-                _mesh(pr, f, f.light[light.name] * f.rho * lambert_correction(f.pos, f.nrm, cam_pos, lc), lit=True)
-                if f.kind == "diffuse"
-                else _mesh(pr, f, f.light[light.name], lit=True)
-                for f in faces
-                if f.kind in ("diffuse", "plastic")
-            ]
-            pose = np.eye(4)
-            pose[:3, 3] = light.center
-            passes.append((meshes, (light, pose)))
-        amb_meshes = [_mesh(pr, f, f.ambient, lit=False) for f in faces]
-        for meshes, (light, pose) in passes:
+def render_preview(scene: Scene, notice: Any = None) -> PreviewRender:
+    """Draw :func:`to_pyrender`'s scenes headless, bracket the exposures, and return linear luminance.
 
-            def at(e: float, meshes=meshes, light=light, pose=pose) -> np.ndarray:
-                pl = pr.PointLight(color=[1.0, 1.0, 1.0], intensity=light.intensity * e)
-                return rend.draw(meshes, [(pl, pose)], 0.0)
+    ``notice`` (default: print to stderr) hears when the depth buffer cannot
+    resolve the scene's smallest gap between parallel rectangles.
+    """
+    import sys
+
+    notice = notice or (lambda m: print(m, file=sys.stderr))
+    t0 = time.perf_counter()
+    ps = to_pyrender(scene)
+    near, far = clip_range(ps.scene)
+    depth_step = far**2 / (near * 2**24)  # eye-space step of a 24-bit depth buffer at the far plane
+    gap = smallest_gap(ps.scene)
+    if gap is not None and depth_step > gap[0] / 4:
+        notice(
+            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart but the depth buffer "
+            f"resolves only {depth_step:.2g} at the far plane: they may z-fight in the preview"
+        )
+    pr = _pyrender()
+    cam = ps.scene.camera
+    try:
+        r = pr.OffscreenRenderer(cam.width, cam.height)
+    except Exception as exc:
+        raise SceneError(
+            "pyrender",
+            f"cannot open a headless OpenGL context ({type(exc).__name__}: {exc}); "
+            "needs EGL (libegl-mesa0, libgl1-mesa-dri)",
+        ) from None
+    exposures = EXPOSURE_STEP ** (np.arange(N_EXPOSURES) - 4.0)
+    total = np.zeros((cam.height, cam.width))
+    clipped_any = np.zeros_like(total, dtype=bool)
+    draws = 0
+    t1 = time.perf_counter()
+
+    def draw(sc: Any) -> np.ndarray:
+        nonlocal draws
+        draws += 1
+        return r.render(sc)[0][..., 1]  # grey: all channels equal
+
+    try:
+        for sc, node, intensity in ps.light_passes:
+
+            def at(e: float, sc=sc, node=node, intensity=intensity) -> np.ndarray:
+                node.light.intensity = intensity * e
+                return draw(sc)
 
             img, clip = _bracket_pass(at, exposures)
             total += img
             clipped_any |= clip
-        img, clip = _bracket_pass(lambda e: rend.draw(amb_meshes, [], e), exposures)
+
+        def at_ambient(e: float) -> np.ndarray:
+            ps.ambient.ambient_light = np.array([e, e, e])
+            return draw(ps.ambient)
+
+        img, clip = _bracket_pass(at_ambient, exposures)
         total += img
         clipped_any |= clip
-        seg_meshes = [(_mesh(pr, f, np.ones(len(f.pos)), lit=False), f.index) for f in faces]
-        ids = rend.segmentation(seg_meshes)
+        seg, seg_map = ps.segmentation
+        colour, _ = r.render(seg, flags=pr.RenderFlags.SEG, seg_node_map=seg_map)
+        ids = colour[..., 0].astype(np.int32) + 256 * colour[..., 1].astype(np.int32)
     finally:
-        rend.close()
+        r.delete()
     t_draw = time.perf_counter() - t1
     lum = total.astype(np.float32)
     meta = {
         "renderer": "pyrender",
         "pyrender_version": pr.__version__ if hasattr(pr, "__version__") else "0.1.45",
         "opengl_platform": os.environ.get("PYOPENGL_PLATFORM"),
-        "width": scene.camera.width,
-        "height": scene.camera.height,
-        "passes": len(scene.lights) + 1,
+        "width": cam.width,
+        "height": cam.height,
+        "passes": len(ps.light_passes) + 1,
         "exposures": [float(e) for e in exposures],
-        "draw_calls": rend.count + 0,
+        "draw_calls": draws,
         "clipped_fraction": float(clipped_any.mean()),
-        "frame": None if frame is None else {"offset": list(frame[0]), "scale": frame[1]},
-        "clip_range": list(clip_range(scene)),
+        "frame": None if ps.frame is None else {"offset": list(ps.frame[0]), "scale": ps.frame[1]},
+        "clip_range": [near, far],
+        "depth_step_far": depth_step,
+        "smallest_gap": None if gap is None else {"gap": gap[0], "between": [gap[1], gap[2]]},
         "quantisation_bound": quantisation_bound(),
-        "bake_s": t_bake,
+        "bake_s": ps.bake_s,
         "draw_s": t_draw,
         "wall_s": time.perf_counter() - t0,
     }

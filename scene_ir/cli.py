@@ -228,7 +228,7 @@ def cmd_preview(args: argparse.Namespace) -> int:
         check_writable(p)
     from exporters.preview import render_preview
 
-    result = render_preview(scene)
+    result = render_preview(scene, notice=None)
     from .images import write_exr, write_ids_png, write_png
 
     sidecar = {

@@ -18,7 +18,7 @@ import numpy as np
 
 from .ir import Rectangle, Scene, Sphere, replace
 
-__all__ = ["transform", "extent", "render_frame", "SAFE_MAX_COORD", "SAFE_EXTENT"]
+__all__ = ["transform", "extent", "render_frame", "smallest_gap", "mitsuba_ray_offset", "SAFE_MAX_COORD", "SAFE_EXTENT"]
 
 #: Coordinates up to this magnitude (scene units) are left alone.
 SAFE_MAX_COORD = 100.0
@@ -86,3 +86,35 @@ def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | Non
         return None
     scale = 2.0 ** round(math.log2(TARGET_EXTENT / diag)) if diag > 0 else 1.0
     return (float(centre[0]), float(centre[1]), float(centre[2])), scale
+
+
+def smallest_gap(scene: Scene) -> tuple[float, str, str] | None:
+    """Smallest distance between two parallel, overlapping rectangles' planes (and their names), or None.
+
+    Coplanar pairs (distance 0) are not gaps and are skipped.
+    """
+    rects = [o for o in scene.shapes if isinstance(o, Rectangle)]
+    best: tuple[float, str, str] | None = None
+    for i, a in enumerate(rects):
+        na, ca = np.asarray(a.normal), np.asarray(a.center)
+        ra = math.hypot(math.sqrt(sum(x * x for x in a.u)), math.sqrt(sum(x * x for x in a.v)))
+        for b in rects[i + 1 :]:
+            nb, cb = np.asarray(b.normal), np.asarray(b.center)
+            if abs(float(na @ nb)) < 1 - 1e-9:
+                continue
+            d = cb - ca
+            gap = abs(float(d @ na))
+            if gap == 0.0:
+                continue
+            rb = math.hypot(math.sqrt(sum(x * x for x in b.u)), math.sqrt(sum(x * x for x in b.v)))
+            if np.linalg.norm(d - (d @ na) * na) > ra + rb:
+                continue  # side by side, not facing each other
+            if best is None or gap < best[0]:
+                best = (gap, a.name, b.name)
+    return best
+
+
+def mitsuba_ray_offset(scene: Scene) -> float:
+    """Mitsuba 3.9.1's secondary-ray offset at the scene's largest coordinate: (1 + max|p|)·8.94e-5."""
+    _, _, biggest = extent(scene)
+    return (1.0 + biggest) * 8.94e-5

@@ -64,3 +64,27 @@ def test_preview_keeps_showing_the_patch(gap, record):
     assert agree == 1.0
     assert resolution < gap / 4
     assert float(p.luminance[(ids == 2) & inner].mean()) == pytest.approx(1.0, abs=0.01)
+
+
+def test_gaps_are_detected_and_warned_about(record):
+    """The renderers warn before rendering when the smallest gap is below what they can resolve."""
+    from scene_ir.frame import mitsuba_ray_offset, smallest_gap
+    from scene_ir.snyder2005 import snyder2005
+
+    gap, a, b = smallest_gap(snyder2005())
+    assert gap == pytest.approx(0.01, abs=1e-12) and {a, b} == {"mid_right", "comparison"}
+    s = gap_scene(1e-5)
+    assert smallest_gap(s)[0] == pytest.approx(1e-5, rel=1e-6)
+    notes = []
+    em.render_reference(s, spp=4, batches=2, notice=notes.append)
+    assert any("ray offset" in n for n in notes) and mitsuba_ray_offset(s) > 1e-5
+    quiet = []
+    em.render_reference(gap_scene(1e-2), spp=4, batches=2, notice=quiet.append)
+    assert not any("ray offset" in n for n in quiet)
+    # a depth buffer that cannot resolve the gap: a camera far away with a tight near plane is not
+    # possible through clip_range, so scale the gap below the far-plane step instead
+    far_cam = gap_scene(1e-7)
+    pnotes = []
+    p = pv.render_preview(far_cam, notice=pnotes.append)
+    record(depth_step_far=p.meta["depth_step_far"], warned=bool(pnotes))
+    assert any("z-fight" in n for n in pnotes)
