@@ -85,9 +85,9 @@ def llvm_library() -> str | None:
 def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None) -> str:
     """Pick and activate a Mitsuba variant.
 
-    ``auto`` takes ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (3.6× faster
-    than the published scalar configuration at equal error on 2 cores, same
-    expected image; see docs/bench), else
+    ``auto`` takes ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (2.9–3.6×
+    faster than the published scalar configuration at equal error on 2 cores,
+    same expected image; see docs/bench), else
     ``scalar_rgb`` with a one-line notice. Asking for an llvm variant without
     the library is an error, not a crash.
     """

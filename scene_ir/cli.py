@@ -143,22 +143,41 @@ def _stored_batches(batches: np.ndarray, most: int = 64) -> dict[str, np.ndarray
     return {f"B{b}": img for b, img in enumerate(groups)}
 
 
-def cmd_render(args: argparse.Namespace) -> int:
-    scene = _apply_overrides(load(args.scene), args)
-    prefix = _prefix(args.output)
-    paths = {
-        k: Path(f"{prefix}{ext}")
-        for k, ext in (
-            ("exr", ".exr"),
-            ("se", ".se.exr"),
-            ("batches", ".batches.exr"),
-            ("png", ".png"),
-            ("ids", ".ids.png"),
-            ("json", ".json"),
-        )
+def _sidecar_head(scene: Scene, args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "tool": f"scene-ir {__version__}",
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "scene_file": str(args.scene),
+        "scene_sha256": scene_hash(scene),
+        "scene_content_sha256": scene_hash(scene, content_only=True),
+        "units": "linear luminance, same scale as the scene's radiances",
     }
+
+
+def _output_paths(output: str, kinds: dict[str, str]) -> dict[str, Path]:
+    """kind -> PREFIX + extension, each checked writable before any work starts."""
+    prefix = _prefix(output)
+    paths = {k: Path(f"{prefix}{ext}") for k, ext in kinds.items()}
     for p in paths.values():
         check_writable(p)
+    return paths
+
+
+def _write_images(outs: Any, paths: dict[str, Path], lum: np.ndarray, ids: np.ndarray, sidecar: dict) -> None:
+    from .images import write_exr, write_ids_png, write_png
+
+    outs.write(paths["exr"], lambda p: write_exr(p, lum))
+    outs.write(paths["png"], lambda p: write_png(p, lum))
+    outs.write(paths["ids"], lambda p: write_ids_png(p, ids))
+    outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    scene = _apply_overrides(load(args.scene), args)
+    paths = _output_paths(
+        args.output,
+        {"exr": ".exr", "se": ".se.exr", "batches": ".batches.exr", "png": ".png", "ids": ".ids.png", "json": ".json"},
+    )
     from exporters.mitsuba import render_reference
 
     progress = sys.stderr.isatty() and not args.quiet
@@ -174,15 +193,10 @@ def cmd_render(args: argparse.Namespace) -> int:
         max_spp=args.max_spp,
         max_time_s=args.max_time,
     )
-    from .images import write_exr, write_exr_channels, write_ids_png, write_png
+    from .images import write_exr, write_exr_channels
 
     sidecar = {
-        "tool": f"scene-ir {__version__}",
-        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "scene_file": str(args.scene),
-        "scene_sha256": scene_hash(scene),
-        "scene_content_sha256": scene_hash(scene, content_only=True),
-        "units": "linear luminance, same scale as the scene's radiances",
+        **_sidecar_head(scene, args),
         **result.meta,
         "files": {k: p.name for k, p in paths.items()},
         "file_contents": {
@@ -196,12 +210,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         "regions": result.regions,
     }
     with atomic_outputs() as outs:
-        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
         outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
         outs.write(paths["batches"], lambda p: write_exr_channels(p, _stored_batches(result.batches)))
-        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
-        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
-        outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
+        _write_images(outs, paths, result.luminance, result.ids, sidecar)
     m = result.meta
     print(
         f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
@@ -219,25 +230,13 @@ def cmd_preview(args: argparse.Namespace) -> int:
     if args.width or args.height:
         cam = scene.camera
         scene = replace(scene, camera=replace(cam, width=args.width or cam.width, height=args.height or cam.height))
-    prefix = _prefix(args.output)
-    paths = {
-        k: Path(f"{prefix}{ext}")
-        for k, ext in (("exr", ".exr"), ("png", ".png"), ("ids", ".ids.png"), ("json", ".json"))
-    }
-    for p in paths.values():
-        check_writable(p)
+    paths = _output_paths(args.output, {"exr": ".exr", "png": ".png", "ids": ".ids.png", "json": ".json"})
     from exporters.preview import render_preview
 
     result = render_preview(scene, notice=None)
-    from .images import write_exr, write_ids_png, write_png
 
     sidecar = {
-        "tool": f"scene-ir {__version__}",
-        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "scene_file": str(args.scene),
-        "scene_sha256": scene_hash(scene),
-        "scene_content_sha256": scene_hash(scene, content_only=True),
-        "units": "linear luminance, same scale as the scene's radiances",
+        **_sidecar_head(scene, args),
         **result.meta,
         "approximations": result.approximations,
         "files": {k: p.name for k, p in paths.items()},
@@ -245,10 +244,7 @@ def cmd_preview(args: argparse.Namespace) -> int:
         "regions": result.regions,
     }
     with atomic_outputs() as outs:
-        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
-        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
-        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
-        outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
+        _write_images(outs, paths, result.luminance, result.ids, sidecar)
     m = result.meta
     print(
         f"previewed {scene.name} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} in "
