@@ -2,8 +2,8 @@
 
 One module per target (trimesh style); each imports its heavy dependency
 when used and says what to install if it is missing. They depend on
-``scene_ir`` and never on each other (``usd`` borrows the pure-numpy
-geometry helpers of ``gltf``'s module-level functions only).
+``scene_ir`` (shared geometry lives in :mod:`scene_ir.geometry`) and never on
+each other; ``bench`` is a harness that drives ``mitsuba`` and ``preview``.
 
 * :mod:`exporters.mitsuba` — Mitsuba 3 dict/XML and the reference renderer.
 * :mod:`exporters.gltf` — glTF 2.0 (.glb, .gltf), export and import.

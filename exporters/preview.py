@@ -223,7 +223,7 @@ def _rect_faces(r: Rectangle, index: int) -> list[_Surface]:
 
 
 def _sphere_face(obj: Sphere | SphereLight, index: int) -> _Surface:
-    from .gltf import unit_sphere
+    from scene_ir.geometry import unit_sphere
 
     unit, tri = unit_sphere(*SPHERE_SEGMENTS)
     unit = unit.astype(np.float64)
@@ -498,7 +498,7 @@ def _mesh(pyrender: Any, f: _Surface, colour: np.ndarray, *, lit: bool) -> Any:
 
 
 def _camera_pose(scene: Scene) -> np.ndarray:
-    from .gltf import camera_matrix
+    from scene_ir.geometry import camera_matrix
 
     return camera_matrix(scene.camera)
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
+from scene_ir.geometry import camera_matrix, grid_from_cells, grid_quads, rect_matrix
 from scene_ir.ir import (
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -45,8 +46,6 @@ from scene_ir.ir import (
     UniformEnvironment,
 )
 from scene_ir.raycast import clip_range
-
-from .gltf import camera_matrix, grid_from_cells, grid_quads, rect_matrix  # shared geometry helpers (pure numpy)
 
 __all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
 
