@@ -218,6 +218,12 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
             )
         return sphere_acc
 
+    def sphere_mesh(name: str) -> dict[str, Any]:
+        """The shared unit sphere with the material appended last."""
+        p, n, i = sphere_accessors()
+        prim = {"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": len(materials) - 1, "mode": 4}
+        return {"name": name, "primitives": [prim]}
+
     for obj in scene.shapes:
         extras = {"scene_ir": {"type": obj.type, "role": obj.role}}
         if isinstance(obj, Rectangle):
@@ -276,20 +282,7 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
                 used.add("KHR_materials_ior")
             else:
                 materials.append(_diffuse_material(obj.name, mat))
-            p, n, i = sphere_accessors()
-            meshes.append(
-                {
-                    "name": obj.name,
-                    "primitives": [
-                        {
-                            "attributes": {"POSITION": p, "NORMAL": n},
-                            "indices": i,
-                            "material": len(materials) - 1,
-                            "mode": 4,
-                        }
-                    ],
-                }
-            )
+            meshes.append(sphere_mesh(obj.name))
             roots.append(len(nodes))
             nodes.append(
                 {
@@ -317,20 +310,7 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
                 "extensions": emissive,
             }
         )
-        p, n, i = sphere_accessors()
-        meshes.append(
-            {
-                "name": light.name,
-                "primitives": [
-                    {
-                        "attributes": {"POSITION": p, "NORMAL": n},
-                        "indices": i,
-                        "material": len(materials) - 1,
-                        "mode": 4,
-                    }
-                ],
-            }
-        )
+        meshes.append(sphere_mesh(light.name))
         lights.append({"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity})
         used.add("KHR_lights_punctual")
         roots.append(len(nodes))

@@ -104,14 +104,19 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
-def _apply_overrides(scene: Scene, args: argparse.Namespace) -> Scene:
+def _resized(scene: Scene, args: argparse.Namespace) -> Scene:
+    if not (args.width or args.height):
+        return scene
     cam = scene.camera
-    if args.width or args.height:
-        cam = replace(cam, width=args.width or cam.width, height=args.height or cam.height)
+    return replace(scene, camera=replace(cam, width=args.width or cam.width, height=args.height or cam.height))
+
+
+def _apply_overrides(scene: Scene, args: argparse.Namespace) -> Scene:
+    scene = _resized(scene, args)
     hints = scene.render
     if args.spp or args.seed is not None:
         hints = replace(hints, spp=args.spp or hints.spp, seed=hints.seed if args.seed is None else args.seed)
-    return replace(scene, camera=cam, render=hints)
+    return replace(scene, render=hints)
 
 
 def _prefix(path: str) -> Path:
@@ -226,10 +231,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
-    scene = load(args.scene)
-    if args.width or args.height:
-        cam = scene.camera
-        scene = replace(scene, camera=replace(cam, width=args.width or cam.width, height=args.height or cam.height))
+    scene = _resized(load(args.scene), args)
     paths = _output_paths(args.output, {"exr": ".exr", "png": ".png", "ids": ".ids.png", "json": ".json"})
     from exporters.preview import render_preview
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 from pathlib import Path
 from typing import Any
@@ -114,13 +113,3 @@ def scene_hash(scene: Scene, content_only: bool = False) -> str:
         data["camera"] = {k: v for k, v in data["camera"].items() if k not in ("width", "height")}
     canon = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(canon.encode()).hexdigest()
-
-
-def _finite_tree(x: Any) -> bool:  # used by tests
-    if isinstance(x, float):
-        return math.isfinite(x)
-    if isinstance(x, dict):
-        return all(_finite_tree(v) for v in x.values())
-    if isinstance(x, list):
-        return all(_finite_tree(v) for v in x)
-    return True

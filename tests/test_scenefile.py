@@ -204,5 +204,15 @@ def test_huge_and_binary_files(tmp_path, monkeypatch):
 def test_non_finite_never_written(room):
     text = dumps(room)
     assert "NaN" not in text and "Infinity" not in text
-    assert sf._finite_tree(json.loads(text))
+    assert _finite_tree(json.loads(text))
     assert math.isfinite(json.loads(text)["environment"]["radiance"])
+
+
+def _finite_tree(x):
+    if isinstance(x, float):
+        return math.isfinite(x)
+    if isinstance(x, dict):
+        return all(_finite_tree(v) for v in x.values())
+    if isinstance(x, list):
+        return all(_finite_tree(v) for v in x)
+    return True
