@@ -3,11 +3,12 @@
 One module per target (trimesh style); each imports its heavy dependency
 when used and says what to install if it is missing. They depend on
 ``scene_ir`` (shared geometry lives in :mod:`scene_ir.geometry`) and never on
-each other; ``bench`` is a harness that drives ``mitsuba`` and ``preview``.
+each other or on the application (``scene_ir_app``: CLI, bench).
 
 * :mod:`exporters.mitsuba` — Mitsuba 3 dict/XML and the reference renderer.
 * :mod:`exporters.gltf` — glTF 2.0 (.glb, .gltf), export and import.
 * :mod:`exporters.usd` — USD (.usda, .usdc, .usdz), export and import.
+* :mod:`exporters.preview` — the rasterized pyrender preview.
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 This package is the renderer-neutral core: the IR (:mod:`scene_ir.ir`), scene
 files (:mod:`scene_ir.scenefile`), scene builders (:mod:`scene_ir.snyder2005`),
 analytic ray casting for object-id maps (:mod:`scene_ir.raycast`) and
-per-region statistics (:mod:`scene_ir.regions`). It imports no renderer and
-no exporter; those live in the ``exporters`` package.
+per-region statistics (:mod:`scene_ir.regions`). It imports no renderer,
+exporter, GUI, plotting or browser library: renderers and formats live in
+``exporters``, commands in ``scene_ir_app``.
 """
 
 from .errors import SceneError

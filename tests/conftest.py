@@ -30,7 +30,7 @@ def run_cli(*args, cwd=None):
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.run(
-        [sys.executable, "-m", "scene_ir.cli", *map(str, args)],
+        [sys.executable, "-m", "scene_ir_app.cli", *map(str, args)],
         cwd=cwd,
         env=env,
         capture_output=True,

@@ -19,11 +19,11 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from . import __version__
-from .errors import SceneError
-from .ir import Scene, replace
-from .outputs import atomic_outputs, check_writable
-from .scenefile import dumps, json_schema, load, scene_hash, to_data
+from scene_ir import __version__
+from scene_ir.errors import SceneError
+from scene_ir.ir import Scene, replace
+from scene_ir.outputs import atomic_outputs, check_writable
+from scene_ir.scenefile import dumps, json_schema, load, scene_hash, to_data
 
 EXIT_BAD_INPUT = 2
 
@@ -65,7 +65,7 @@ def _say(msg: str) -> None:
 
 
 def cmd_snyder2005(args: argparse.Namespace) -> int:
-    from .snyder2005 import snyder2005
+    from scene_ir.snyder2005 import snyder2005
 
     scene = snyder2005(
         standard_depth=args.standard_depth,
@@ -169,7 +169,7 @@ def _output_paths(output: str, kinds: dict[str, str]) -> dict[str, Path]:
 
 
 def _write_images(outs: Any, paths: dict[str, Path], lum: np.ndarray, ids: np.ndarray, sidecar: dict) -> None:
-    from .images import write_exr, write_ids_png, write_png
+    from scene_ir.images import write_exr, write_ids_png, write_png
 
     outs.write(paths["exr"], lambda p: write_exr(p, lum))
     outs.write(paths["png"], lambda p: write_png(p, lum))
@@ -198,7 +198,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         max_spp=args.max_spp,
         max_time_s=args.max_time,
     )
-    from .images import write_exr, write_exr_channels
+    from scene_ir.images import write_exr, write_exr_channels
 
     sidecar = {
         **_sidecar_head(scene, args),
@@ -259,8 +259,8 @@ def cmd_preview(args: argparse.Namespace) -> int:
 
 
 def _load_image(path: str) -> Any:
-    from .compare import Image
-    from .images import read_exr, read_exr_channels
+    from scene_ir.compare import Image
+    from scene_ir.images import read_exr, read_exr_channels
 
     p = Path(path)
     lum = read_exr(p)
@@ -291,8 +291,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
     for p in (jpath, ppath):
         check_writable(p)
-    from .compare import compare, region_table
-    from .compare_plot import plot_comparison
+    from scene_ir.compare import compare, region_table
+    from scene_ir_app.compare_plot import plot_comparison
 
     ref, test = _load_image(args.reference), _load_image(args.test)
     result = compare(scene, ref, test, margin=args.margin)
@@ -316,7 +316,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from .snyder2005 import snyder2005
+    from scene_ir.snyder2005 import snyder2005
 
     size = args.size or (64 if args.quick else 256)
     if args.scene:
@@ -336,7 +336,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     prefix = _prefix(args.output)
     for ext in (".csv", ".json", ".png", ".md"):
         check_writable(Path(f"{prefix}{ext}"))
-    from exporters.bench import run_bench
+    from scene_ir_app.bench import run_bench
 
     t0 = time.perf_counter()
     res = run_bench(
@@ -347,7 +347,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         ladder=ladder,
         progress=lambda m: _say(f"bench: {m} ({time.perf_counter() - t0:.0f} s)"),
     )
-    from exporters.bench import markdown
+    from scene_ir_app.bench import markdown
 
     print(markdown(res).split("\n\n", 3)[-1])
     print(f"wrote {prefix}.csv {prefix}.json {prefix}.png {prefix}.md in {time.perf_counter() - t0:.0f} s")

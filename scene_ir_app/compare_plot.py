@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .images import srgb_encode
+from scene_ir.images import srgb_encode
 
 
 def plot_comparison(

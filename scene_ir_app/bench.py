@@ -169,7 +169,7 @@ def _run_child(job: dict[str, Any], tmp: Path) -> dict[str, Any]:
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     r = subprocess.run(
-        [sys.executable, "-m", "exporters.bench", str(jf), str(of)],
+        [sys.executable, "-m", "scene_ir_app.bench", str(jf), str(of)],
         env=env,
         capture_output=True,
         text=True,
@@ -476,6 +476,6 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
     plt.close(fig)
 
 
-if __name__ == "__main__":  # child process: python -m exporters.bench job.json out.json
+if __name__ == "__main__":  # child process: python -m scene_ir_app.bench job.json out.json
     job_path, out_path = sys.argv[1], sys.argv[2]
     Path(out_path).write_text(json.dumps(_worker(json.loads(Path(job_path).read_text()))))
