@@ -52,6 +52,7 @@ from scene_ir.ir import (
     UniformEnvironment,
 )
 from scene_ir.raycast import clip_range
+from scene_ir.tol import tol
 
 __all__ = ["to_gltf", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
 
@@ -66,8 +67,8 @@ ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
 
 
 def _snap(x: float) -> float:
-    """Clear float noise around exact small integers and zero (|x| < 1e-15 -> 0)."""
-    return 0.0 if abs(x) < 1e-15 else float(x)
+    """Clear float noise around zero (|x| < tol.snap_zero -> 0)."""
+    return 0.0 if abs(x) < tol.snap_zero else float(x)
 
 
 def _col_major(m: np.ndarray) -> list[float]:
@@ -571,7 +572,7 @@ def _from_gltf(doc: dict[str, Any], binary: bytes) -> Scene:
                 SphereLight(name=name, role=role or "light", center=_vec(m[:3, 3]), radius=radius, radiance=radiance)
             )
             expect = math.pi * radius**2 * radiance
-            if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=1e-9, abs_tol=1e-12):
+            if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=tol.readback_f64, abs_tol=tol.tiny):
                 raise SceneError(f"light '{name}'", f"point intensity {lt.get('intensity')} is not pi*r^2*L = {expect}")
             continue
         pos = _accessor(doc, binary, prim["attributes"]["POSITION"])

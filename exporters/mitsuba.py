@@ -18,12 +18,12 @@ its working precision.
 from __future__ import annotations
 
 import glob
+import math
 import os
 import re
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,10 +31,12 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
-from scene_ir.frame import mitsuba_ray_offset, render_frame, smallest_gap, transform
+from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
 from scene_ir.raycast import id_map
-from scene_ir.regions import legend, pixel_stats, region_stats
+from scene_ir.result import RenderResult
+from scene_ir.stats import PATCH_ROLES, Batches, legend, patch_rel_se, pixel_stats, region_stats, render_batches
+from scene_ir.tol import tol
 
 __all__ = [
     "VARIANTS",
@@ -45,12 +47,20 @@ __all__ = [
     "write",
     "load",
     "render_reference",
-    "ReferenceRender",
+    "ray_offset",
 ]
 
 #: Variants this exporter supports (monochrome scenes: rgb and mono give the same luminance).
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb", "llvm_ad_mono", "cuda_ad_rgb", "cuda_ad_mono")
 MIN_LLVM = 16
+#: Mitsuba 3.9.1 offsets secondary rays by (1 + max|p|) times this along the normal (scene units).
+RAY_OFFSET_PER_UNIT = 8.94e-5
+#: Relative precision of a float32 solid angle near 1 (Mitsuba samples a sphere light's cone in float32).
+FLOAT32_CONE_PRECISION = 1.2e-7
+#: Warn about a light whose irradiance float32 cone sampling makes uncertain by more than this (relative).
+TINY_LIGHT_NOTICE = 1e-3
+#: Near clip of the perspective sensor (scene units).
+NEAR_CLIP = 1e-3
 _LLVM_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib", "/usr/local/lib", "/usr/lib64")
 
 
@@ -210,7 +220,7 @@ def to_mitsuba_dict(
             "type": "perspective",
             "fov": float(cam.fov_deg),
             "fov_axis": cam.fov_axis,
-            "near_clip": 1e-3,
+            "near_clip": NEAR_CLIP,
             "to_world": mi.ScalarTransform4f().look_at(
                 origin=[float(x) for x in cam.origin],
                 target=[float(x) for x in cam.target],
@@ -295,86 +305,73 @@ def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:
     os.replace(tmp, p)
 
 
-def _patch_rel_se(scene: Scene, ids: np.ndarray, imgs: np.ndarray) -> float:
-    """Largest relative standard error of the patch regions' means over the batches so far."""
-    worst = 0.0
-    for k, obj in enumerate(scene.objects, start=1):
-        if obj.role in ("standard_patch", "comparison_patch"):
-            m = ids == k
-            if not m.any():
-                continue
-            per = imgs[:, m].mean(axis=1)
-            mean = float(per.mean())
-            se = float(per.std(ddof=1)) / np.sqrt(len(per))
-            worst = max(worst, se / mean if mean > 0 else np.inf)
-    return worst
+def ray_offset(scene: Scene) -> float:
+    """Mitsuba 3.9.1's secondary-ray offset at the scene's largest coordinate: (1 + max|p|)·8.94e-5."""
+    _, _, biggest = scene_extent(scene)
+    return (1.0 + biggest) * RAY_OFFSET_PER_UNIT
 
 
-def _render_to_target(scene, mi, mscene, first, times, seed, per_batch, min_batches, target, max_spp, max_time, bar):
+def _warn_limits(scene: Scene, rscene: Scene, batches: int, notice: Callable[[str], None]) -> None:
+    """Notices for what this renderer cannot fix: gaps under its ray offset, tiny lights, few batches."""
+    gap = smallest_gap(rscene)
+    if gap is not None and gap[0] < ray_offset(rscene):
+        notice(
+            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart, less than Mitsuba's ray "
+            f"offset ({ray_offset(rscene):.2g}) at these coordinates: light may leak between them "
+            "(docs/hard_cases.md)"
+        )
+    _, diag, _ = scene_extent(scene)
+    for light in scene.lights:
+        # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
+        # ~ulp(1)/(that) relative precision in the solid angle (measured in tests/hard/test_lights.py).
+        # d: the light's distance to what the camera looks at.
+        d = min(diag, float(np.linalg.norm(np.subtract(light.center, scene.camera.target))))
+        ratio = light.radius / max(d, light.radius)
+        err = FLOAT32_CONE_PRECISION / max(ratio**2, tol.tiny)
+        if err > TINY_LIGHT_NOTICE:
+            notice(
+                f"notice: light '{light.name}' subtends only {ratio:.2g} rad from the camera target: Mitsuba's "
+                f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
+                "with the same pi r^2 L gives the same light to far surfaces"
+            )
+    if batches < 16 and scene.lights and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+        notice(
+            f"notice: {batches} batches: smooth plastic shapes reflect the small lights, and the rare bright "
+            "caustic paths make standard errors from few batches optimistic (docs/hard_cases.md); use 16 or more"
+        )
+
+
+def _target_stop(
+    scene: Scene, target: float, min_batches: int, max_spp: int, max_time: float | None
+) -> Callable[[Batches], bool]:
+    """Stop rule of ``--target-se``: every patch region's relative SE ≤ target, within the bounds."""
     ids, _ = id_map(scene)
-    if not any(
-        obj.role in ("standard_patch", "comparison_patch") and (ids == k).any()
-        for k, obj in enumerate(scene.objects, start=1)
-    ):
+    if not any(obj.role in PATCH_ROLES and (ids == k).any() for k, obj in enumerate(scene.objects, start=1)):
         raise SceneError("render --target-se", "the scene shows no standard_patch or comparison_patch region")
-    imgs: list[np.ndarray] = []
-    seeds: list[int] = []
     t0 = time.perf_counter()
-    achieved = np.inf
-    min_batches = max(min_batches, 4)
-    while True:
-        b = len(imgs)
-        tb = time.perf_counter()
-        seeds.append((seed * 100_003 + b) % 2**32)
-        imgs.append(np.asarray(mi.render(mscene, seed=seeds[-1], spp=per_batch), dtype=np.float32)[..., 0])
-        times.append(time.perf_counter() - tb)
-        if bar:
-            bar.update(per_batch)
-        if len(imgs) >= min_batches:
-            achieved = _patch_rel_se(scene, ids, np.stack(imgs))
-            if achieved <= target:
-                return np.stack(imgs), seeds, achieved
-        spp_done = len(imgs) * per_batch
-        if spp_done + per_batch > max_spp:
+    state = {"achieved": math.inf}
+
+    def done(b: Batches) -> bool:
+        n = len(b.images)
+        if n >= max(min_batches, 4):
+            state["achieved"] = patch_rel_se(scene, ids, np.stack(b.images))
+            if state["achieved"] <= target:
+                return True
+        per = b.spp_per_batch
+        why = None
+        if (n + 1) * per > max_spp:
+            why = f"{max_spp} spp"
+        elif max_time is not None and time.perf_counter() - t0 > max_time:
+            why = f"{max_time:g} s"
+        if why:
             raise SceneError(
                 "render --target-se",
-                f"target {target:g} not reached within {max_spp} spp (relative SE {achieved:.3g} after {spp_done} spp)",
+                f"target {target:g} not reached within {why} (relative SE {state['achieved']:.3g} after {n * per} spp)",
             )
-        if max_time is not None and time.perf_counter() - t0 > max_time:
-            raise SceneError(
-                "render --target-se",
-                f"target {target:g} not reached within {max_time:g} s "
-                f"(relative SE {achieved:.3g} after {spp_done} spp)",
-            )
+        return False
 
-
-@dataclass
-class ReferenceRender:
-    """Result of :func:`render_reference`.
-
-    Attributes
-    ----------
-    luminance
-        (H, W) float32 linear luminance, mean of the batches.
-    stderr
-        (H, W) float32 per-pixel standard error of ``luminance`` (NaN with one batch).
-    batches
-        (B, H, W) float32 independent renders of ``spp_per_batch`` samples each.
-    ids
-        (H, W) int32 object ids (0 = nothing, k = ``scene.objects[k-1]``).
-    regions
-        Per-object and per-group mean luminance ± standard error and pixel count.
-    meta
-        Renderer, versions, variant, spp, seeds, timings.
-    """
-
-    luminance: np.ndarray
-    stderr: np.ndarray
-    batches: np.ndarray
-    ids: np.ndarray
-    regions: dict[str, dict[str, Any]]
-    legend: dict[str, dict[str, Any]]
-    meta: dict[str, Any] = field(default_factory=dict)
+    done.state = state  # type: ignore[attr-defined]
+    return done
 
 
 def render_reference(
@@ -392,12 +389,13 @@ def render_reference(
     target_se: float | None = None,
     max_spp: int | None = None,
     max_time_s: float | None = None,
-) -> ReferenceRender:
+) -> RenderResult:
     """Path-trace ``scene`` with Mitsuba 3 and attach Monte Carlo error bars.
 
     The ``spp`` samples per pixel are split into ``batches`` independent
-    renders (seeds ``seed·batches + b``) of ``ceil(spp / batches)`` samples; the
-    spread of the batches gives the per-pixel and per-region standard errors.
+    renders of ``ceil(spp / batches)`` samples, seeded by
+    :func:`scene_ir.stats.batch_seed`; the spread of the batches gives the
+    per-pixel and per-region standard errors.
 
     With ``target_se`` (a relative standard error, e.g. 0.002), batches of
     ``ceil(spp / batches)`` samples are rendered until the relative standard
@@ -405,6 +403,8 @@ def render_reference(
     ``comparison_patch``) is at or below it, after at least ``batches``
     batches; ``max_spp`` (default 2^20) and ``max_time_s`` bound the work,
     and reaching a bound first raises :class:`SceneError`.
+
+    Returns a :class:`scene_ir.result.RenderResult` with ``stderr`` and ``batches``.
     """
     notice = notice or (lambda msg: print(msg, file=sys.stderr))
     spp = scene.render.spp if spp is None else spp
@@ -417,74 +417,22 @@ def render_reference(
     per_batch = -(-spp // batches)
     used_variant = choose_variant(variant, notice=notice)
     frame = render_frame(scene)
-    rscene = transform(scene, *frame) if frame else scene
-    gap = smallest_gap(rscene)
-    if gap is not None and gap[0] < mitsuba_ray_offset(rscene):
-        notice(
-            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart, less than Mitsuba's ray "
-            f"offset ({mitsuba_ray_offset(rscene):.2g}) at these coordinates: light may leak between them "
-            "(docs/hard_cases.md)"
-        )
-    _, diag, _ = scene_extent(scene)
-    for light in scene.lights:
-        # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
-        # ~ulp(1)/(that) relative precision in the solid angle (measured in tests/hard/test_lights.py).
-        # d: the light's distance to what the camera looks at.
-        d = min(diag, float(np.linalg.norm(np.subtract(light.center, scene.camera.target))))
-        ratio = light.radius / max(d, light.radius)
-        err = 1.2e-7 / max(ratio**2, 1e-300)
-        if err > 1e-3:
-            notice(
-                f"notice: light '{light.name}' subtends only {ratio:.2g} rad from the camera target: Mitsuba's "
-                f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
-                "with the same pi r^2 L gives the same light to far surfaces"
-            )
-    if batches < 16 and scene.lights and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
-        notice(
-            f"notice: {batches} batches: smooth plastic shapes reflect the small lights, and the rare bright "
-            "caustic paths make standard errors from few batches optimistic (docs/hard_cases.md); use 16 or more"
-        )
-    mi, dr = _import_mitsuba()
-    n_threads = threads or os.cpu_count() or 1
-    dr.set_thread_count(n_threads)
-
-    t0 = time.perf_counter()
     # A scene far from the origin, or very small or large, is rendered re-framed
     # (same image; see scene_ir.frame): Mitsuba's float32 ray offsets would
     # otherwise swallow small gaps.
+    rscene = transform(scene, *frame) if frame else scene
+    _warn_limits(scene, rscene, batches, notice)
+    mi, dr = _import_mitsuba()
+    n_threads = threads or os.cpu_count() or 1
+    dr.set_thread_count(n_threads)
+    t0 = time.perf_counter()
     mscene = load(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
     t_load = time.perf_counter() - t0
-    cam = scene.camera
-    out = np.empty((batches, cam.height, cam.width), dtype=np.float32)
-    times = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False)
-    seeds: list[int] = []
-    achieved: float | None = None
-    try:
-        if target_se is None:
-            for b in range(batches):
-                tb = time.perf_counter()
-                seeds.append(seed * batches + b)
-                img = mi.render(mscene, seed=seeds[-1], spp=per_batch)
-                out[b] = np.asarray(img, dtype=np.float32)[..., 0]  # forces evaluation
-                times.append(time.perf_counter() - tb)
-                if bar:
-                    bar.update(per_batch)
-        else:
-            out, seeds, achieved = _render_to_target(
-                scene, mi, mscene, out, times, seed, per_batch, batches, target_se, max_spp or 2**20, max_time_s, bar
-            )
-            batches = len(out)
-    finally:
-        if bar:
-            bar.close()
-    mean, se = pixel_stats(out)
+    stop = None if target_se is None else _target_stop(scene, target_se, batches, max_spp or 2**20, max_time_s)
+    out = _render_loop(mi, mscene, seed, per_batch, batches, stop, progress)
+    imgs = out.stack()
+    mean, se = pixel_stats(imgs)
     ids, _ = id_map(scene)
-    regions = region_stats(scene, ids, out)
     meta = {
         "renderer": "mitsuba",
         "mitsuba_version": mi.__version__,
@@ -495,20 +443,55 @@ def render_reference(
         "max_depth": scene.render.max_depth,
         "sampler": sampler,
         "rfilter": rfilter,
-        "spp": per_batch * batches,
+        "spp": per_batch * len(imgs),
         "spp_requested": spp,
-        "batches": batches,
+        "batches": len(imgs),
         "spp_per_batch": per_batch,
-        "seeds": seeds,
+        "seed": seed,
+        "seeds": out.seeds,
+        "seed_scheme": "batch b: (seed * 100003 + b) mod 2^32",
         "frame": None if frame is None else {"offset": list(frame[0]), "scale": frame[1]},
         "target_se": target_se,
-        "achieved_patch_rel_se": achieved,
-        "width": cam.width,
-        "height": cam.height,
+        "achieved_patch_rel_se": None if stop is None else stop.state["achieved"],  # type: ignore[attr-defined]
+        "width": scene.camera.width,
+        "height": scene.camera.height,
         "load_s": t_load,
-        "batch_s": times,
-        "first_batch_s": times[0],
-        "render_s": sum(times),
+        "batch_s": out.times_s,
+        "first_batch_s": out.times_s[0],
+        "render_s": sum(out.times_s),
         "wall_s": time.perf_counter() - t0,
     }
-    return ReferenceRender(mean.astype(np.float32), se.astype(np.float32), out, ids, regions, legend(scene), meta)
+    return RenderResult(
+        luminance=mean.astype(np.float32),
+        stderr=se.astype(np.float32),
+        batches=imgs,
+        ids=ids,
+        regions=region_stats(scene, ids, imgs),
+        legend=legend(scene),
+        meta=meta,
+    )
+
+
+def _render_loop(mi: Any, mscene: Any, seed: int, per_batch: int, batches: int, stop: Any, progress: bool) -> Batches:
+    """The batches: ``batches`` of them, or until ``stop`` says so; with a progress bar on request."""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False)
+
+    def one(s: int, n: int) -> np.ndarray:
+        return np.asarray(mi.render(mscene, seed=s, spp=n), dtype=np.float32)[..., 0]  # forces evaluation
+
+    try:
+        return render_batches(
+            one,
+            seed,
+            per_batch,
+            count=None if stop else batches,
+            until=stop,
+            on_batch=(lambda b: bar.update(per_batch)) if bar else None,
+        )
+    finally:
+        if bar:
+            bar.close()

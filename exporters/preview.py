@@ -39,14 +39,14 @@ from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range, intersect
-from scene_ir.regions import legend, region_stats
+from scene_ir.result import RenderResult
+from scene_ir.stats import legend, region_stats
 
 __all__ = [
     "to_pyrender",
     "render_preview",
     "approximations",
     "quantisation_bound",
-    "PreviewRender",
     "PyrenderScenes",
     "EXPOSURE_STEP",
 ]
@@ -571,19 +571,7 @@ def to_pyrender(scene: Scene) -> PyrenderScenes:
     return PyrenderScenes(passes, amb, (seg, seg_map), scene, frame, time.perf_counter() - t0)
 
 
-@dataclass
-class PreviewRender:
-    """Result of :func:`render_preview`: linear float32 luminance, id map, region means, metadata."""
-
-    luminance: np.ndarray
-    ids: np.ndarray
-    regions: dict[str, dict[str, Any]]
-    legend: dict[str, dict[str, Any]]
-    meta: dict[str, Any]
-    approximations: list[dict[str, str]]
-
-
-def render_preview(scene: Scene, notice: Any = None) -> PreviewRender:
+def render_preview(scene: Scene, notice: Any = None) -> RenderResult:
     """Draw :func:`to_pyrender`'s scenes headless, bracket the exposures, and return linear luminance.
 
     ``notice`` (default: print to stderr) hears when the depth buffer cannot
@@ -667,7 +655,14 @@ def render_preview(scene: Scene, notice: Any = None) -> PreviewRender:
         "draw_s": t_draw,
         "wall_s": time.perf_counter() - t0,
     }
-    return PreviewRender(lum, ids, region_stats(scene, ids, lum), legend(scene), meta, approximations(scene))
+    return RenderResult(
+        luminance=lum,
+        ids=ids,
+        regions=region_stats(scene, ids, lum),
+        legend=legend(scene),
+        meta=meta,
+        approximations=approximations(scene),
+    )
 
 
 def _bracket_pass(render_at, exposures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

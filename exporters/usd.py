@@ -46,6 +46,7 @@ from scene_ir.ir import (
     UniformEnvironment,
 )
 from scene_ir.raycast import clip_range
+from scene_ir.tol import tol
 
 __all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
 
@@ -369,7 +370,7 @@ def _from_usd(stage: Any) -> Scene:
             radiance = float(lt.GetIntensityAttr().Get()) * 2.0 ** float(lt.GetExposureAttr().Get() or 0.0)
             radiance *= float(lt.GetColorAttr().Get()[0])
             exact = prim.GetCustomDataByKey("scene_ir:radiance")
-            if exact is not None and math.isclose(exact, radiance, rel_tol=1e-6):
+            if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
                 radiance = float(exact)  # intensity is float32; the exact value rides along
             lights.append(
                 SphereLight(
@@ -384,7 +385,7 @@ def _from_usd(stage: Any) -> Scene:
             dome = UsdLux.DomeLight(prim)
             radiance = float(dome.GetIntensityAttr().Get()) * 2.0 ** float(dome.GetExposureAttr().Get() or 0.0)
             exact = prim.GetCustomDataByKey("scene_ir:radiance")
-            if exact is not None and math.isclose(exact, radiance, rel_tol=1e-6):
+            if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
                 radiance = float(exact)
             env = UniformEnvironment(radiance=radiance)
         elif prim.IsA(UsdGeom.Camera):
@@ -425,7 +426,7 @@ def _from_usd(stage: Any) -> Scene:
 
 
 def _v(a: np.ndarray) -> tuple[float, float, float]:
-    return tuple(0.0 if abs(float(x)) < 1e-15 else float(x) for x in a)  # type: ignore[return-value]
+    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
 
 
 def read(path: str | Path) -> Scene:

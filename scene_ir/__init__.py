@@ -3,7 +3,7 @@
 This package is the renderer-neutral core: the IR (:mod:`scene_ir.ir`), scene
 files (:mod:`scene_ir.scenefile`), scene builders (:mod:`scene_ir.snyder2005`),
 analytic ray casting for object-id maps (:mod:`scene_ir.raycast`) and
-per-region statistics (:mod:`scene_ir.regions`). It imports no renderer,
+statistics (:mod:`scene_ir.stats`), render results and their files (:mod:`scene_ir.result`, :mod:`scene_ir.bundle`). It imports no renderer,
 exporter, GUI, plotting or browser library: renderers and formats live in
 ``exporters``, commands in ``scene_ir_app``.
 """

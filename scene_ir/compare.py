@@ -5,16 +5,15 @@ pixels of each region (pixels whose neighbours within ``margin`` pixels show
 the same object), so that pixels mixing two objects — through a pixel's
 footprint or a reconstruction filter — do not bias a region's mean.
 
-Standard errors come from independent batches when a ``*.batches.exr`` sits
-beside an image (exact for any mask), else from the per-pixel standard-error
-image ``*.se.exr`` assuming independent pixels, else they are zero (a
+Standard errors come from :meth:`scene_ir.result.RenderResult.region`:
+independent batches when there are any (exact for any mask), else the
+per-pixel standard errors assuming independent pixels, else zero (a
 deterministic image such as a rasterized preview).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,50 +21,11 @@ import numpy as np
 from .errors import SceneError
 from .ir import Scene, replace
 from .raycast import id_map
-from .regions import GROUPS, interior
+from .result import RenderResult
+from .stats import interior, region_masks, zscore
+from .tol import tol
 
-__all__ = ["Image", "compare", "image_metrics", "region_table"]
-
-
-@dataclass
-class Image:
-    """A luminance image with what is known of its noise.
-
-    ``lum``: (H, W) linear luminance. ``batches``: optional (B, H, W)
-    independent renders whose mean is ``lum``. ``se``: optional (H, W)
-    per-pixel standard error. ``meta``: its sidecar (timings etc.).
-    """
-
-    lum: np.ndarray
-    batches: np.ndarray | None = None
-    se: np.ndarray | None = None
-    meta: dict[str, Any] | None = None
-    name: str = "image"
-
-    def region(self, mask: np.ndarray) -> tuple[float, float, str]:
-        """(mean, standard error, how the error was estimated) over ``mask``."""
-        n = int(mask.sum())
-        mean = float(self.lum[mask].mean())
-        if self.batches is not None and len(self.batches) > 1:
-            per = self.batches[:, mask].mean(axis=1)
-            return mean, float(per.std(ddof=1) / math.sqrt(len(per))), "batches"
-        if self.se is not None and np.isfinite(self.se[mask]).all():
-            return mean, float(math.sqrt(float((self.se[mask].astype(np.float64) ** 2).sum())) / n), "pixels"
-        return mean, 0.0, "none"
-
-
-def _masks(scene: Scene, ids: np.ndarray, keep: np.ndarray) -> dict[str, tuple[np.ndarray, str, str | None]]:
-    out: dict[str, tuple[np.ndarray, str, str | None]] = {}
-    groups: dict[str, np.ndarray] = {}
-    for k, obj in enumerate(scene.objects, start=1):
-        m = (ids == k) & keep
-        out[obj.name] = (m, "object", obj.role)
-        g = GROUPS.get(obj.role or "")
-        if g:
-            groups[g] = groups.get(g, np.zeros_like(m)) | m
-    for g, m in groups.items():
-        out.setdefault(g, (m, "group", None))
-    return out
+__all__ = ["compare", "image_metrics", "region_table"]
 
 
 def image_metrics(ref: np.ndarray, test: np.ndarray, mask: np.ndarray) -> dict[str, float]:
@@ -79,11 +39,11 @@ def image_metrics(ref: np.ndarray, test: np.ndarray, mask: np.ndarray) -> dict[s
     t = test[mask].astype(np.float64)
     if r.size == 0:
         raise SceneError("compare", "no pixel shows geometry: nothing to compare")
-    eps = 0.01 * max(float(r.mean()), 1e-12)
+    eps = 0.01 * max(float(r.mean()), tol.tiny)
     d = t - r
     return {
         "pixels": int(r.size),
-        "rel_mse": float(np.mean(d**2) / max(np.mean(r**2), 1e-300)),
+        "rel_mse": float(np.mean(d**2) / max(np.mean(r**2), tol.tiny)),
         "mare": float(np.mean(np.abs(d) / (np.abs(r) + eps))),
         "within_2pct": float(np.mean(np.abs(d) <= 0.02 * np.abs(r))),
         "within_5pct": float(np.mean(np.abs(d) <= 0.05 * np.abs(r))),
@@ -92,23 +52,23 @@ def image_metrics(ref: np.ndarray, test: np.ndarray, mask: np.ndarray) -> dict[s
     }
 
 
-def compare(scene: Scene, ref: Image, test: Image, margin: int = 2) -> dict[str, Any]:
+def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2) -> dict[str, Any]:
     """Per-region and image-level comparison of ``test`` against ``ref``.
 
     Returns a JSON-ready dict: ``regions`` (name -> ref mean ± SE, test mean ±
     SE, bias % of ref, z-score, pixels), ``image`` (metrics over every pixel
     that shows geometry, edges included) and ``timings`` from both sidecars.
     """
-    if ref.lum.shape != test.lum.shape:
+    if ref.luminance.shape != test.luminance.shape:
         raise SceneError(
             "compare",
-            f"image sizes differ: reference {ref.lum.shape[1]}x{ref.lum.shape[0]}, "
-            f"test {test.lum.shape[1]}x{test.lum.shape[0]}",
+            f"image sizes differ: reference {ref.luminance.shape[1]}x{ref.luminance.shape[0]}, "
+            f"test {test.luminance.shape[1]}x{test.luminance.shape[0]}",
         )
-    h, w = ref.lum.shape
+    h, w = ref.luminance.shape
     cam = scene.camera
     if (cam.width, cam.height) != (w, h):
-        if abs(cam.width / cam.height - w / h) > 1e-9:
+        if abs(cam.width / cam.height - w / h) > tol.aspect:
             raise SceneError(
                 "compare",
                 f"images are {w}x{h} but the scene's camera is {cam.width}x{cam.height} (another aspect ratio)",
@@ -117,21 +77,20 @@ def compare(scene: Scene, ref: Image, test: Image, margin: int = 2) -> dict[str,
     ids, _ = id_map(scene, cam)
     keep = interior(ids, margin)
     regions: dict[str, Any] = {}
-    for name, (m, kind, role) in _masks(scene, ids, keep).items():
-        n = int(m.sum())
-        entry: dict[str, Any] = {"kind": kind, "role": role, "pixels": n}
+    for name, reg in region_masks(scene, ids, keep).items():
+        n = int(reg.mask.sum())
+        entry: dict[str, Any] = {"kind": reg.kind, "role": reg.role, "pixels": n}
         if n:
-            rm, rse, rhow = ref.region(m)
-            tm, tse, thow = test.region(m)
-            se = math.hypot(rse, tse)
+            rm, rse, rhow = ref.region(reg.mask)
+            tm, tse, thow = test.region(reg.mask)
             entry.update(
                 ref_mean=rm,
                 ref_se=rse,
                 test_mean=tm,
                 test_se=tse,
                 bias_pct=100.0 * (tm - rm) / rm if rm else None,
-                bias_se_pct=100.0 * se / abs(rm) if rm else None,
-                z=(tm - rm) / se if se > 0 else None,
+                bias_se_pct=100.0 * math.hypot(rse, tse) / abs(rm) if rm else None,
+                z=zscore(tm, tse, rm, rse),
                 se_from={"ref": rhow, "test": thow},
             )
         regions[name] = entry
@@ -139,8 +98,8 @@ def compare(scene: Scene, ref: Image, test: Image, margin: int = 2) -> dict[str,
     out = {
         "margin_px": margin,
         "regions": regions,
-        "image": image_metrics(ref.lum, test.lum, geometry),
-        "image_interior": image_metrics(ref.lum, test.lum, geometry & keep),
+        "image": image_metrics(ref.luminance, test.luminance, geometry),
+        "image_interior": image_metrics(ref.luminance, test.luminance, geometry & keep),
         "ref": {"name": ref.name, **_timing(ref.meta)},
         "test": {"name": test.name, **_timing(test.meta)},
     }

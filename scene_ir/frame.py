@@ -17,8 +17,9 @@ import math
 import numpy as np
 
 from .ir import Rectangle, Scene, Sphere, replace
+from .tol import tol
 
-__all__ = ["transform", "extent", "render_frame", "smallest_gap", "mitsuba_ray_offset", "SAFE_MAX_COORD", "SAFE_EXTENT"]
+__all__ = ["transform", "extent", "render_frame", "smallest_gap", "SAFE_MAX_COORD", "SAFE_EXTENT"]
 
 #: Coordinates up to this magnitude (scene units) are left alone.
 SAFE_MAX_COORD = 100.0
@@ -100,7 +101,7 @@ def smallest_gap(scene: Scene) -> tuple[float, str, str] | None:
         ra = math.hypot(math.sqrt(sum(x * x for x in a.u)), math.sqrt(sum(x * x for x in a.v)))
         for b in rects[i + 1 :]:
             nb, cb = np.asarray(b.normal), np.asarray(b.center)
-            if abs(float(na @ nb)) < 1 - 1e-9:
+            if abs(float(na @ nb)) < 1 - tol.parallel:
                 continue
             d = cb - ca
             gap = abs(float(d @ na))
@@ -112,9 +113,3 @@ def smallest_gap(scene: Scene) -> tuple[float, str, str] | None:
             if best is None or gap < best[0]:
                 best = (gap, a.name, b.name)
     return best
-
-
-def mitsuba_ray_offset(scene: Scene) -> float:
-    """Mitsuba 3.9.1's secondary-ray offset at the scene's largest coordinate: (1 + max|p|)·8.94e-5."""
-    _, _, biggest = extent(scene)
-    return (1.0 + biggest) * 8.94e-5

@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pydantic_core import PydanticCustomError
 
 from .errors import SceneError
+from .tol import tol
 
 __all__ = [
     "FORMAT_NAME",
@@ -53,11 +54,6 @@ Role = Literal["wall", "standard_patch", "comparison_patch", "sphere", "light"]
 
 Vec3 = tuple[float, float, float]
 Name = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[A-Za-z_][A-Za-z0-9_.\-]*$")]
-
-# Relative tolerance for u ⟂ v: |u·v| <= PERP_TOL·|u||v|. Exact inputs (the
-# Snyder room) give 0; 1e-9 leaves room for values that went through a
-# float64 rotation.
-PERP_TOL = 1e-9
 
 
 def format_validation_error(exc: ValidationError, data: Any) -> str:
@@ -291,7 +287,7 @@ class Rectangle(_Named):
         if nv == 0.0:
             raise self._fail("v is the zero vector (zero-area rectangle)")
         d = _dot(self.u, self.v)
-        if abs(d) > PERP_TOL * nu * nv:
+        if abs(d) > tol.perpendicular * nu * nv:
             raise self._fail(f"u and v are not perpendicular (u·v = {d:.6g})")
         return self
 
@@ -426,7 +422,7 @@ class Camera(IRModel):
         nu = _norm(self.up)
         if nu == 0.0:
             raise self._fail("up is the zero vector")
-        if _norm(_cross(d, self.up)) <= 1e-9 * _norm(d) * nu:
+        if _norm(_cross(d, self.up)) <= tol.parallel * _norm(d) * nu:
             raise self._fail("up is parallel to the view direction")
         return self
 

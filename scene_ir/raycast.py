@@ -10,13 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
+from .tol import tol
 
-__all__ = ["camera_rays", "project", "id_map", "intersect", "clip_range", "EDGE_TOL"]
-
-#: Rectangle hits are accepted up to this far outside [−1, 1] in local
-#: coordinates, so that rays through a seam where two walls meet hit one of
-#: them instead of slipping through the crack between two float64 tests.
-EDGE_TOL = 1e-9
+__all__ = ["camera_rays", "project", "id_map", "cell_map", "intersect", "clip_range"]
 
 
 def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -58,7 +54,7 @@ def _hit_rectangle(o: np.ndarray, d: np.ndarray, r: Rectangle) -> np.ndarray:
         p = o + t[..., None] * d - c
         s = (p @ u) / (u @ u)
         q = (p @ v) / (v @ v)
-    ok = (np.abs(s) <= 1 + EDGE_TOL) & (np.abs(q) <= 1 + EDGE_TOL) & (t > 0) & np.isfinite(t)
+    ok = (np.abs(s) <= 1 + tol.edge) & (np.abs(q) <= 1 + tol.edge) & (t > 0) & np.isfinite(t)
     return np.where(ok, t, np.inf)
 
 
@@ -105,6 +101,32 @@ def id_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.n
     return ids, best
 
 
+def cell_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Which object and which check cell each pixel centre sees.
+
+    Returns ``(ids, cells)``: ``ids`` as :func:`id_map`; ``cells`` (H, W)
+    int64 the cell index ``row · cols + col`` of the rectangle's check grid
+    (row 0 at the −v edge, column 0 at the −u edge; 0 for a uniform
+    rectangle), −1 where the pixel sees a sphere or nothing.
+    """
+    cam = camera or scene.camera
+    o, d = camera_rays(cam)
+    ids, t = intersect(scene, o, d)
+    cells = np.full(ids.shape, -1, dtype=np.int64)
+    for k in np.unique(ids[ids > 0]):
+        obj = scene.objects[k - 1]
+        if not isinstance(obj, Rectangle):
+            continue
+        m = ids == k
+        rows, cols = obj.material.grid.shape
+        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
+        q = o + t[m][:, None] * d[m] - c
+        j = np.clip(np.floor(((q @ u) / (u @ u) + 1) / 2 * cols), 0, cols - 1).astype(np.int64)
+        i = np.clip(np.floor(((q @ v) / (v @ v) + 1) / 2 * rows), 0, rows - 1).astype(np.int64)
+        cells[m] = i * cols + j
+    return ids, cells
+
+
 def _corners(obj: Rectangle | Sphere | SphereLight) -> np.ndarray:
     if isinstance(obj, Rectangle):
         c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
@@ -120,7 +142,7 @@ def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float
     ``far`` is 1.01 × the largest distance from the camera to any object's
     bounding box; ``near`` is 0.5 × the smallest distance from the camera to
     the nearest visible surface (from the analytic id map at 64×64), bounded
-    below by far·1e-6.
+    below by far · ``tol.near_min_fraction``.
     """
     cam = camera or scene.camera
     o = np.asarray(cam.origin, dtype=np.float64)
@@ -130,4 +152,4 @@ def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float
     _, depth = id_map(scene, small)
     finite = depth[np.isfinite(depth)]
     near = 0.5 * float(finite.min()) if finite.size else far * 1e-3
-    return max(near, far * 1e-6), max(far, near * 2)
+    return max(near, far * tol.near_min_fraction), max(far, near * 2)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 import resource
 import subprocess
@@ -34,11 +33,14 @@ from scene_ir.errors import SceneError
 from scene_ir.ir import Diffuse, Rectangle, Scene
 from scene_ir.raycast import id_map
 from scene_ir.scenefile import dumps, loads, scene_hash
+from scene_ir.stats import PATCH_ROLES, interior, mean_se, region_masks, render_batches
+from scene_ir.tol import tol
 
 __all__ = ["Config", "CONFIGS", "run_bench", "published_dict", "BATCHES"]
 
 BATCHES = 4
 UPSAMPLE = 100  # the published stimulus upsampled each check to 100×100 texels
+REFERENCE_SEED = 7_000  # base seed of the converged reference (rungs use job seed · 1000 + rung)
 
 
 @dataclass(frozen=True)
@@ -146,18 +148,17 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
         np.asarray(mi.render(sc, seed=10**6, spp=1))
         out["jit_s"] = time.perf_counter() - tj  # first render: kernel compile (or cache load) + 1 spp
         out["load_s"] = tj - t0
-        for spp in job["ladder"]:
+
+        def one(seed: int, n: int) -> np.ndarray:
+            return np.asarray(mi.render(sc, seed=seed, spp=n), dtype=np.float32)[..., 0]
+
+        for rung, spp in enumerate(job["ladder"]):
             per = max(1, spp // BATCHES)
-            imgs, t = [], 0.0
-            for b in range(BATCHES):
-                tb = time.perf_counter()
-                img = np.asarray(mi.render(sc, seed=job["seed"] + 1000 * spp + b, spp=per), dtype=np.float32)[..., 0]
-                t += time.perf_counter() - tb
-                imgs.append(img)
+            b = render_batches(one, job["seed"] * 1000 + rung, per, count=BATCHES)
             actual = int(sc.sensors()[0].sampler().sample_count()) if cfg.sampler != "independent" else per
-            name = f"rung{len(out['rungs'])}.npy"
-            np.save(Path(job["dir"]) / name, np.stack(imgs))  # binary: keeps the harness out of the peak RSS
-            out["rungs"].append({"spp": actual * BATCHES, "spp_asked": spp, "time_s": t, "batches": name})
+            name = f"rung{rung}.npy"
+            np.save(Path(job["dir"]) / name, b.stack())  # binary: keeps the harness out of the peak RSS
+            out["rungs"].append({"spp": actual * BATCHES, "spp_asked": spp, "time_s": sum(b.times_s), "batches": name})
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return out
 
@@ -197,11 +198,14 @@ def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any)
     dr.set_thread_count(threads)
     sc = em_load(d)
     t = time.perf_counter()
-    b = []
-    for k in range(nb):
-        b.append(np.asarray(mi.render(sc, seed=7_000_000 + k, spp=spp // nb), dtype=np.float32)[..., 0])
-        progress(f"reference batch {k + 1}/{nb}")
-    b = np.stack(b).astype(np.float64)
+
+    def one(seed: int, n: int) -> np.ndarray:
+        return np.asarray(mi.render(sc, seed=seed, spp=n), dtype=np.float32)[..., 0]
+
+    done = render_batches(
+        one, REFERENCE_SEED, spp // nb, count=nb, on_batch=lambda r: progress(f"reference batch {len(r.images)}/{nb}")
+    )
+    b = done.stack().astype(np.float64)
     ref = {
         "mean": b.mean(axis=0),
         "var_mean": b.var(axis=0, ddof=1) / nb,
@@ -214,15 +218,9 @@ def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any)
 
 
 def _patch_masks(scene: Scene) -> dict[str, np.ndarray]:
-    from scene_ir.regions import interior
-
     ids, _ = id_map(scene)
-    keep = interior(ids, 2)
-    return {
-        o.name: (ids == k) & keep
-        for k, o in enumerate(scene.objects, start=1)
-        if o.role in ("standard_patch", "comparison_patch")
-    }
+    regions = region_masks(scene, ids, interior(ids, 2))
+    return {name: r.mask for name, r in regions.items() if r.role in PATCH_ROLES}
 
 
 def run_bench(
@@ -284,12 +282,10 @@ def run_bench(
                 }
                 for name, m in masks.items():
                     rv = float(r_mean[m].mean())
-                    per = b[:, m].mean(axis=1)
-                    row[f"{name}_bias_pct"] = 100 * (float(per.mean()) - rv) / rv
-                    row[f"{name}_se_pct"] = (
-                        100 * float(per.std(ddof=1)) / math.sqrt(len(per)) / rv if len(per) > 1 else 0.0
-                    )
-                row["efficiency"] = 1.0 / (max(row["rel_mse"], 1e-300) * row["time_s"])
+                    mean, se = mean_se(b[:, m].mean(axis=1))
+                    row[f"{name}_bias_pct"] = 100 * (mean - rv) / rv
+                    row[f"{name}_se_pct"] = 100 * (se or 0.0) / rv
+                row["efficiency"] = 1.0 / (max(row["rel_mse"], tol.tiny) * row["time_s"])
                 rows.append(row)
     summary = _summary(rows, ladder)
     result = {

@@ -17,13 +17,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-import numpy as np
-
 from scene_ir import __version__
+from scene_ir.bundle import bundle_paths, prefix_of, read_bundle, write_bundle
 from scene_ir.errors import SceneError
 from scene_ir.ir import Scene, replace
 from scene_ir.outputs import atomic_outputs, check_writable
 from scene_ir.scenefile import dumps, json_schema, load, scene_hash, to_data
+from scene_ir.stats import PATCH_ROLES
 
 EXIT_BAD_INPUT = 2
 
@@ -119,11 +119,6 @@ def _apply_overrides(scene: Scene, args: argparse.Namespace) -> Scene:
     return replace(scene, render=hints)
 
 
-def _prefix(path: str) -> Path:
-    p = Path(path)
-    return p.with_suffix("") if p.suffix.lower() in (".exr", ".png", ".json") else p
-
-
 def _region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> list[str]:
     lines = []
     for name, r in regions.items():
@@ -136,53 +131,9 @@ def _region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> l
     return lines
 
 
-def _stored_batches(batches: np.ndarray, most: int = 64) -> dict[str, np.ndarray]:
-    """Batches for the .batches.exr: as rendered, or (beyond ``most``) merged into equal groups.
-
-    Merging g consecutive batches of equal spp keeps the groups independent and
-    of equal weight, so their mean is still the image and their spread its error.
-    """
-    n = len(batches)
-    g = next(k for k in range(1, n + 1) if n % k == 0 and n // k <= most)
-    groups = batches.reshape(n // g, g, *batches.shape[1:]).mean(axis=1)
-    return {f"B{b}": img for b, img in enumerate(groups)}
-
-
-def _sidecar_head(scene: Scene, args: argparse.Namespace) -> dict[str, Any]:
-    return {
-        "tool": f"scene-ir {__version__}",
-        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "scene_file": str(args.scene),
-        "scene_sha256": scene_hash(scene),
-        "scene_content_sha256": scene_hash(scene, content_only=True),
-        "units": "linear luminance, same scale as the scene's radiances",
-    }
-
-
-def _output_paths(output: str, kinds: dict[str, str]) -> dict[str, Path]:
-    """kind -> PREFIX + extension, each checked writable before any work starts."""
-    prefix = _prefix(output)
-    paths = {k: Path(f"{prefix}{ext}") for k, ext in kinds.items()}
-    for p in paths.values():
-        check_writable(p)
-    return paths
-
-
-def _write_images(outs: Any, paths: dict[str, Path], lum: np.ndarray, ids: np.ndarray, sidecar: dict) -> None:
-    from scene_ir.images import write_exr, write_ids_png, write_png
-
-    outs.write(paths["exr"], lambda p: write_exr(p, lum))
-    outs.write(paths["png"], lambda p: write_png(p, lum))
-    outs.write(paths["ids"], lambda p: write_ids_png(p, ids))
-    outs.write(paths["json"], lambda p: p.write_text(json.dumps(sidecar, indent=1) + "\n", encoding="utf-8"))
-
-
 def cmd_render(args: argparse.Namespace) -> int:
     scene = _apply_overrides(load(args.scene), args)
-    paths = _output_paths(
-        args.output,
-        {"exr": ".exr", "se": ".se.exr", "batches": ".batches.exr", "png": ".png", "ids": ".ids.png", "json": ".json"},
-    )
+    paths = bundle_paths(args.output, error_bars=True)
     from exporters.mitsuba import render_reference
 
     progress = sys.stderr.isatty() and not args.quiet
@@ -198,33 +149,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         max_spp=args.max_spp,
         max_time_s=args.max_time,
     )
-    from scene_ir.images import write_exr, write_exr_channels
-
-    sidecar = {
-        **_sidecar_head(scene, args),
-        **result.meta,
-        "files": {k: p.name for k, p in paths.items()},
-        "file_contents": {
-            "exr": "float32 linear luminance (channel Y)",
-            "se": "float32 per-pixel standard error of the luminance (channel Y), from the batches' spread",
-            "batches": "float32 luminance of each independent batch (channels B0, B1, ...); their mean is exr",
-            "png": "8-bit sRGB-encoded luminance, clipped at 1",
-            "ids": "object id per pixel (0 = nothing); see ids_legend",
-        },
-        "ids_legend": result.legend,
-        "regions": result.regions,
-    }
-    with atomic_outputs() as outs:
-        outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
-        outs.write(paths["batches"], lambda p: write_exr_channels(p, _stored_batches(result.batches)))
-        _write_images(outs, paths, result.luminance, result.ids, sidecar)
+    write_bundle(paths, result, scene, args.scene)
     m = result.meta
     print(
         f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
         f"in {m['batches']} batches, {m['wall_s']:.1f} s"
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
-    print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    print("\n".join(_region_table(result.regions, PATCH_ROLES)))
     if m.get("target_se") is not None:
         print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
     return 0
@@ -232,69 +164,32 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_preview(args: argparse.Namespace) -> int:
     scene = _resized(load(args.scene), args)
-    paths = _output_paths(args.output, {"exr": ".exr", "png": ".png", "ids": ".ids.png", "json": ".json"})
+    paths = bundle_paths(args.output, error_bars=False)
     from exporters.preview import render_preview
 
     result = render_preview(scene, notice=None)
-
-    sidecar = {
-        **_sidecar_head(scene, args),
-        **result.meta,
-        "approximations": result.approximations,
-        "files": {k: p.name for k, p in paths.items()},
-        "ids_legend": result.legend,
-        "regions": result.regions,
-    }
-    with atomic_outputs() as outs:
-        _write_images(outs, paths, result.luminance, result.ids, sidecar)
+    write_bundle(paths, result, scene, args.scene)
     m = result.meta
     print(
         f"previewed {scene.name} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} in "
         f"{m['wall_s']:.1f} s (bake {m['bake_s']:.1f} s, {m['draw_calls']} draws {m['draw_s']:.1f} s)"
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
-    print("\n".join(_region_table(result.regions, ("standard_patch", "comparison_patch"))))
+    print("\n".join(_region_table(result.regions, PATCH_ROLES)))
     _print_approximations(result.approximations)
     return 0
 
 
-def _load_image(path: str) -> Any:
-    from scene_ir.compare import Image
-    from scene_ir.images import read_exr, read_exr_channels
-
-    p = Path(path)
-    lum = read_exr(p)
-    prefix = _prefix(str(p))
-    batches = se = meta = None
-    bpath, spath, jpath = (Path(f"{prefix}{e}") for e in (".batches.exr", ".se.exr", ".json"))
-    if bpath.is_file():
-        ch = read_exr_channels(bpath)
-        keys = sorted((k for k in ch if k.startswith("B")), key=lambda k: int(k[1:]))
-        batches = np.stack([ch[k] for k in keys]) if keys else None
-        if batches is not None and batches.shape[1:] != lum.shape:
-            raise SceneError(
-                str(bpath), f"batches are {batches.shape[2]}x{batches.shape[1]}, image is {lum.shape[1]}x{lum.shape[0]}"
-            )
-    if spath.is_file():
-        se = read_exr(spath)
-    if jpath.is_file():
-        try:
-            meta = json.loads(jpath.read_text(encoding="utf-8"))
-        except (ValueError, UnicodeDecodeError):
-            raise SceneError(str(jpath), "sidecar is not valid JSON") from None
-    return Image(lum=lum, batches=batches, se=se, meta=meta, name=str(p))
-
-
 def cmd_compare(args: argparse.Namespace) -> int:
     scene = load(args.scene)
-    prefix = _prefix(args.output)
+    prefix = prefix_of(args.output)
     jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
     for p in (jpath, ppath):
         check_writable(p)
     from scene_ir.compare import compare, region_table
     from scene_ir_app.compare_plot import plot_comparison
 
-    ref, test = _load_image(args.reference), _load_image(args.test)
+    ref, test = read_bundle(args.reference), read_bundle(args.test)
     result = compare(scene, ref, test, margin=args.margin)
     result["scene_file"] = str(args.scene)
     result["scene_content_sha256"] = scene_hash(scene, content_only=True)
@@ -304,7 +199,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             result[key]["scene_mismatch"] = True
     with atomic_outputs() as outs:
         outs.write(jpath, lambda p: p.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8"))
-        outs.write(ppath, lambda p: plot_comparison(p, ref.lum, test.lum, result, "reference", "test"))
+        outs.write(ppath, lambda p: plot_comparison(p, ref.luminance, test.luminance, result, "reference", "test"))
     im = result["image_interior"]
     print(
         f"compared {args.test} against {args.reference}: relMSE {im['rel_mse']:.3e}, "
@@ -333,7 +228,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise SceneError("--ladder", f"expected comma-separated whole numbers (got {args.ladder!r})") from None
         if not ladder or min(ladder) < 4:
             raise SceneError("--ladder", "every rung needs at least 4 spp (4 batches)")
-    prefix = _prefix(args.output)
+    prefix = prefix_of(args.output)
     for ext in (".csv", ".json", ".png", ".md"):
         check_writable(Path(f"{prefix}{ext}"))
     from scene_ir_app.bench import run_bench

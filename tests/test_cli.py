@@ -66,7 +66,8 @@ def test_render_outputs(rendered):
     assert side["ids_legend"][str(ids.max())]["name"] == scene.objects[ids.max() - 1].name
     for key in ("scene_sha256", "mitsuba_version", "drjit_version", "variant", "spp", "seeds", "wall_s", "regions"):
         assert key in side
-    assert side["spp"] == 16 and side["seeds"] == [28, 29, 30, 31]
+    # the one seed scheme (scene_ir.stats): batch b of base seed s uses (s·100003 + b) mod 2^32
+    assert side["spp"] == 16 and side["seeds"] == [7 * 100_003 + b for b in range(4)]
     std = side["regions"]["standard"]
     assert std["pixels"] > 0 and std["se"] > 0 and std["mean"] > 0
     assert np.mean(lum[ids == scene.objects.index(scene.get("standard")) + 1]) == pytest.approx(std["mean"], rel=1e-5)

@@ -12,7 +12,7 @@ import pytest
 import exporters.mitsuba as em
 from scene_ir import Camera, Diffuse, Plastic, Rectangle, Scene, SceneError, Sphere, UniformEnvironment, replace
 from scene_ir.raycast import id_map
-from scene_ir.regions import interior
+from scene_ir.stats import interior
 
 Z = 4.5  # z-score bound: false alarm rate ~1e-5 per check
 

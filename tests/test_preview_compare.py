@@ -9,9 +9,10 @@ import pytest
 import exporters.mitsuba as em
 from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, SphereLight, UniformEnvironment, snyder2005
-from scene_ir.compare import Image, compare, image_metrics
+from scene_ir.compare import compare, image_metrics
 from scene_ir.raycast import id_map
-from scene_ir.regions import interior
+from scene_ir.result import RenderResult
+from scene_ir.stats import interior
 from tests.conftest import run_cli
 
 
@@ -89,7 +90,7 @@ def test_room_preview_within_a_few_percent_of_the_reference(room_preview):
     """
     s, p = room_preview
     ref = em.render_reference(s, spp=128, batches=8, rfilter="box")
-    res = compare(s, Image(ref.luminance, batches=ref.batches), Image(p.luminance), margin=2)
+    res = compare(s, RenderResult(ref.luminance, batches=ref.batches), RenderResult(p.luminance), margin=2)
     for name in ("walls", "floor", "back", "standard", "comparison"):
         r = res["regions"][name]
         assert abs(r["bias_pct"]) < 6 + 3 * r["bias_se_pct"], (name, r)
@@ -103,20 +104,20 @@ def test_compare_known_bias_and_noise():
     truth = np.where(ids > 0, 0.1 + 0.01 * (ids % 5), 0.0)
     B, sigma = 16, 0.02
     batches = truth[None] + rng.normal(0, sigma, size=(B, 48, 48))
-    ref = Image(batches.mean(axis=0), batches=batches)
-    res = compare(s, ref, Image(truth * 1.05), margin=1)
+    ref = RenderResult(batches.mean(axis=0), batches=batches)
+    res = compare(s, ref, RenderResult(truth * 1.05), margin=1)
     w = res["regions"]["walls"]
     assert w["bias_pct"] == pytest.approx(5.0, abs=4 * w["bias_se_pct"])
     n = w["pixels"]
     assert w["ref_se"] == pytest.approx(sigma / math.sqrt(n * B), rel=0.5)
-    same = compare(s, ref, Image(truth), margin=1)
+    same = compare(s, ref, RenderResult(truth), margin=1)
     zs = [r["z"] for r in same["regions"].values() if r.get("z") is not None and r["kind"] == "object"]
     assert np.abs(zs).max() < 4.5 and abs(np.mean(zs)) < 1.5  # unbiased test: z ~ N(0, 1)
     m = image_metrics(truth, truth * 1.03, ids > 0)
     assert m["within_2pct"] == 0.0 and m["within_5pct"] == 1.0
     assert m["rel_mse"] == pytest.approx(0.03**2, rel=1e-9)
     with pytest.raises(SceneError, match="sizes differ"):
-        compare(s, ref, Image(truth[:40]))
+        compare(s, ref, RenderResult(truth[:40]))
 
 
 def test_cli_preview_and_compare(tmp_path):

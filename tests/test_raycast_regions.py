@@ -7,7 +7,7 @@ import pytest
 
 from scene_ir import Camera, Diffuse, Rectangle, Scene, replace, snyder2005
 from scene_ir.raycast import camera_rays, id_map, project
-from scene_ir.regions import interior, legend, pixel_stats, region_stats
+from scene_ir.stats import interior, legend, pixel_stats, region_stats
 
 
 @pytest.mark.parametrize("size", [64, 127, 512])

@@ -7,7 +7,7 @@ import exporters.mitsuba as em
 from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
 from scene_ir.raycast import clip_range, id_map
-from scene_ir.regions import interior
+from scene_ir.stats import interior
 
 GAPS = [1e-2, 1e-3, 1e-4, 1e-5]
 
@@ -68,7 +68,8 @@ def test_preview_keeps_showing_the_patch(gap, record):
 
 def test_gaps_are_detected_and_warned_about(record):
     """The renderers warn before rendering when the smallest gap is below what they can resolve."""
-    from scene_ir.frame import mitsuba_ray_offset, smallest_gap
+    from exporters.mitsuba import ray_offset as mitsuba_ray_offset
+    from scene_ir.frame import smallest_gap
     from scene_ir.snyder2005 import snyder2005
 
     gap, a, b = smallest_gap(snyder2005())

@@ -9,7 +9,7 @@ import exporters.mitsuba as em
 from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
 from scene_ir.raycast import id_map
-from scene_ir.regions import interior
+from scene_ir.stats import interior
 
 
 @pytest.mark.parametrize("angle", [60.0, 80.0, 85.0, 88.0])

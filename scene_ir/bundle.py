@@ -1,0 +1,159 @@
+"""The render bundle: the files one render writes beside a prefix, and reading them back.
+
+=====================  ==============================================================
+``PREFIX.exr``         float32 linear luminance, channel ``Y``
+``PREFIX.se.exr``      float32 per-pixel standard error of that luminance (``Y``)
+``PREFIX.batches.exr`` float32 luminance of each independent batch (``B0``, ``B1``, …)
+``PREFIX.png``         8-bit sRGB-encoded luminance (clipped at 1), for looking at
+``PREFIX.ids.png``     object id per pixel (0 = nothing), legend in the sidecar
+``PREFIX.json``        sidecar: scene hashes, renderer, settings, timings, regions
+=====================  ==============================================================
+
+The ``se`` and ``batches`` files exist only for renders with error bars.
+Every file of a bundle is written atomically (all or none).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .errors import SceneError
+from .images import read_exr, read_exr_channels, write_exr, write_exr_channels, write_ids_png, write_png
+from .ir import Scene
+from .outputs import atomic_outputs, check_writable
+from .result import RenderResult
+from .scenefile import scene_hash
+
+__all__ = ["EXTENSIONS", "prefix_of", "bundle_paths", "sidecar", "write_bundle", "read_bundle", "stored_batches"]
+
+#: kind -> file name suffix after the prefix.
+EXTENSIONS = {
+    "exr": ".exr",
+    "se": ".se.exr",
+    "batches": ".batches.exr",
+    "png": ".png",
+    "ids": ".ids.png",
+    "json": ".json",
+}
+
+FILE_CONTENTS = {
+    "exr": "float32 linear luminance (channel Y)",
+    "se": "float32 per-pixel standard error of the luminance (channel Y), from the batches' spread",
+    "batches": "float32 luminance of each independent batch (channels B0, B1, ...); their mean is exr",
+    "png": "8-bit sRGB-encoded luminance, clipped at 1",
+    "ids": "object id per pixel (0 = nothing); see ids_legend",
+}
+
+#: Stored batches beyond this many are merged into equal groups (see :func:`stored_batches`).
+MOST_STORED_BATCHES = 64
+
+
+def prefix_of(path: str | Path) -> Path:
+    """``out/ref`` for ``out/ref``, ``out/ref.exr``, ``out/ref.png`` or ``out/ref.json``."""
+    p = Path(path)
+    return p.with_suffix("") if p.suffix.lower() in (".exr", ".png", ".json") else p
+
+
+def bundle_paths(output: str | Path, *, error_bars: bool) -> dict[str, Path]:
+    """kind -> path of every file the bundle will hold, each checked writable now (before a long render)."""
+    prefix = prefix_of(output)
+    kinds = [k for k in EXTENSIONS if error_bars or k not in ("se", "batches")]
+    paths = {k: Path(f"{prefix}{EXTENSIONS[k]}") for k in kinds}
+    for p in paths.values():
+        check_writable(p)
+    return paths
+
+
+def stored_batches(batches: np.ndarray, most: int = MOST_STORED_BATCHES) -> dict[str, np.ndarray]:
+    """Batches for the .batches.exr: as rendered, or (beyond ``most``) merged into equal groups.
+
+    Merging g consecutive batches of equal spp keeps the groups independent and
+    of equal weight, so their mean is still the image and their spread its error.
+    """
+    n = len(batches)
+    g = next(k for k in range(1, n + 1) if n % k == 0 and n // k <= most)
+    groups = batches.reshape(n // g, g, *batches.shape[1:]).mean(axis=1)
+    return {f"B{b}": img for b, img in enumerate(groups)}
+
+
+def sidecar(result: RenderResult, scene: Scene, paths: dict[str, Path], scene_file: str | None) -> dict[str, Any]:
+    """The JSON sidecar of a bundle."""
+    out: dict[str, Any] = {
+        "tool": f"scene-ir {__version__}",
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "scene_file": None if scene_file is None else str(scene_file),
+        "scene_sha256": scene_hash(scene),
+        "scene_content_sha256": scene_hash(scene, content_only=True),
+        "units": "linear luminance, same scale as the scene's radiances",
+        **result.meta,
+        "files": {k: p.name for k, p in paths.items()},
+        "file_contents": {k: v for k, v in FILE_CONTENTS.items() if k in paths},
+        "ids_legend": result.legend,
+        "regions": result.regions,
+    }
+    if result.approximations:
+        out["approximations"] = result.approximations
+    return out
+
+
+def write_bundle(
+    paths: dict[str, Path], result: RenderResult, scene: Scene, scene_file: str | None = None
+) -> dict[str, Any]:
+    """Write ``result`` to the files of :func:`bundle_paths` atomically; returns the sidecar written."""
+    meta = sidecar(result, scene, paths, scene_file)
+    text = json.dumps(meta, indent=1) + "\n"
+    with atomic_outputs() as outs:
+        if "se" in paths:
+            outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
+        if "batches" in paths:
+            outs.write(paths["batches"], lambda p: write_exr_channels(p, stored_batches(result.batches)))
+        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
+        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
+        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
+        outs.write(paths["json"], lambda p: p.write_text(text, encoding="utf-8"))
+    return meta
+
+
+def read_bundle(path: str | Path) -> RenderResult:
+    """Read a luminance EXR and whatever of its bundle lies beside it (batches, SE, sidecar)."""
+    p = Path(path)
+    lum = read_exr(p)
+    prefix = prefix_of(p)
+    bpath, spath, jpath = (Path(f"{prefix}{EXTENSIONS[k]}") for k in ("batches", "se", "json"))
+    batches = _read_batches(bpath, lum.shape) if bpath.is_file() else None
+    se = read_exr(spath) if spath.is_file() else None
+    meta: dict[str, Any] = {}
+    if jpath.is_file():
+        try:
+            meta = json.loads(jpath.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError):
+            raise SceneError(str(jpath), "sidecar is not valid JSON") from None
+    return RenderResult(
+        luminance=lum,
+        stderr=se,
+        batches=batches,
+        meta=meta,
+        regions=meta.get("regions", {}),
+        legend=meta.get("ids_legend", {}),
+        approximations=meta.get("approximations", []),
+        name=str(p),
+    )
+
+
+def _read_batches(path: Path, shape: tuple[int, ...]) -> np.ndarray | None:
+    ch = read_exr_channels(path)
+    keys = sorted((k for k in ch if k.startswith("B") and k[1:].isdigit()), key=lambda k: int(k[1:]))
+    if not keys:
+        return None
+    batches = np.stack([ch[k] for k in keys])
+    if batches.shape[1:] != shape:
+        raise SceneError(
+            str(path), f"batches are {batches.shape[2]}x{batches.shape[1]}, image is {shape[1]}x{shape[0]}"
+        )
+    return batches

@@ -1,0 +1,65 @@
+"""One result type for every renderer: reference, preview and viewer renders share it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["RenderResult"]
+
+
+@dataclass
+class RenderResult:
+    """A rendered luminance image with what is known of its noise.
+
+    Attributes
+    ----------
+    luminance
+        (H, W) float32 linear luminance (the scene's radiance units).
+    ids
+        (H, W) int32 object ids (0 = nothing, k = ``scene.objects[k-1]``), or None when unknown.
+    regions
+        Per-object and per-group mean luminance ± standard error and pixel count
+        (:func:`scene_ir.stats.region_stats`).
+    legend
+        id (as a string) -> {name, role, type}.
+    meta
+        Renderer, versions, settings, seeds and timings (s); becomes the sidecar.
+    stderr
+        (H, W) per-pixel standard error of ``luminance``, or None for a deterministic image.
+    batches
+        (B, H, W) independent renders of equal sample count whose mean is ``luminance``, or None.
+    approximations
+        What the renderer does differently from the path-traced reference ({item, approximation, error}).
+    name
+        Where it came from (a file name), for messages.
+    """
+
+    luminance: np.ndarray
+    ids: np.ndarray | None = None
+    regions: dict[str, dict[str, Any]] = field(default_factory=dict)
+    legend: dict[str, dict[str, Any]] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    stderr: np.ndarray | None = None
+    batches: np.ndarray | None = None
+    approximations: list[dict[str, str]] = field(default_factory=list)
+    name: str = "image"
+
+    def region(self, mask: np.ndarray) -> tuple[float, float, str]:
+        """(mean, standard error, how the error was estimated) of the luminance over ``mask``.
+
+        From the batches when there are two or more (exact for any mask), else
+        from the per-pixel standard errors assuming independent pixels, else 0
+        ('none': a deterministic image such as a rasterized preview).
+        """
+        n = int(mask.sum())
+        mean = float(self.luminance[mask].astype(np.float64).mean())
+        if self.batches is not None and len(self.batches) > 1:
+            per = self.batches[:, mask].astype(np.float64).mean(axis=1)
+            return mean, float(per.std(ddof=1) / math.sqrt(len(per))), "batches"
+        if self.stderr is not None and np.isfinite(self.stderr[mask]).all():
+            return mean, float(math.sqrt(float((self.stderr[mask].astype(np.float64) ** 2).sum())) / n), "pixels"
+        return mean, 0.0, "none"
