@@ -52,6 +52,7 @@ from scene_ir.ir import (
     UniformEnvironment,
 )
 from scene_ir.raycast import clip_range
+from scene_ir.sandbox import inside_folder
 from scene_ir.tol import tol
 
 __all__ = ["to_gltf", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
@@ -435,11 +436,12 @@ def decode(data: bytes, source: str = "glTF", base_dir: Path | None = None) -> t
         else:
             doc = json.loads(data)
             binary = b""
+            _check_uris(doc, base_dir or Path("."), source)
             uri = (doc.get("buffers") or [{}])[0].get("uri", "")
             if uri.startswith("data:"):
                 binary = base64.b64decode(uri.split(",", 1)[1])
             elif uri:
-                binary = ((base_dir or Path(".")) / uri).read_bytes()
+                binary = inside_folder(uri, base_dir or Path("."), source).read_bytes()
     except SceneError:
         raise
     except (ValueError, struct.error, IndexError, KeyError, OSError, UnicodeDecodeError) as exc:
@@ -447,6 +449,17 @@ def decode(data: bytes, source: str = "glTF", base_dir: Path | None = None) -> t
     if not isinstance(doc, dict) or doc.get("asset", {}).get("version") != "2.0":
         raise SceneError(source, "not a glTF 2.0 document (asset.version is not '2.0')")
     return doc, binary
+
+
+def _check_uris(doc: Any, folder: Path, source: str) -> None:
+    """Every buffer and image URI is a data URI or a file beside the document (see :mod:`scene_ir.sandbox`)."""
+    if not isinstance(doc, dict):
+        return
+    for key in ("buffers", "images"):
+        for i, item in enumerate(doc.get(key) or []):
+            uri = item.get("uri") if isinstance(item, dict) else None
+            if isinstance(uri, str) and uri and not uri.startswith("data:"):
+                inside_folder(uri, folder, f"{source}: {key}[{i}].uri")
 
 
 def _accessor(doc: dict[str, Any], binary: bytes, index: int) -> np.ndarray:

@@ -46,6 +46,7 @@ from scene_ir.ir import (
     UniformEnvironment,
 )
 from scene_ir.raycast import clip_range
+from scene_ir.sandbox import inside_folder, silenced_stderr
 from scene_ir.tol import tol
 
 __all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
@@ -429,14 +430,47 @@ def _v(a: np.ndarray) -> tuple[float, float, float]:
     return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
 
 
+#: Longest chain of layers (sublayers, references, payloads) followed when checking a file's dependencies.
+MAX_LAYERS = 256
+
+
+def check_dependencies(path: Path) -> None:
+    """Refuse a USD file whose sublayers, references or payloads (followed through every layer) leave its folder.
+
+    Only the layers themselves are opened (nothing is composed), with USD's
+    diagnostics kept off the terminal.
+    """
+    _, Sdf, *_ = _pxr()
+    folder = path.parent
+    todo, seen = [path.resolve()], set()
+    while todo and len(seen) < MAX_LAYERS:
+        layer_path = todo.pop()
+        if layer_path in seen:
+            continue
+        seen.add(layer_path)
+        try:
+            with silenced_stderr():
+                layer = Sdf.Layer.FindOrOpen(str(layer_path))
+        except Exception:  # pxr raises Tf.ErrorException for unreadable layers
+            layer = None
+        if layer is None:
+            raise SceneError(str(path), f"not a readable USD file ({layer_path.name} cannot be parsed)")
+        for dep in layer.GetCompositionAssetDependencies():
+            target = inside_folder(dep, layer_path.parent, str(path), root=folder, decode=False)
+            if target.is_file() and target.suffix.lower() in (".usd", ".usda", ".usdc"):
+                todo.append(target)
+
+
 def read(path: str | Path) -> Scene:
-    """Read a ``.usda``/``.usdc``/``.usdz`` file into the IR."""
+    """Read a ``.usda``/``.usdc``/``.usdz`` file into the IR (nothing outside its folder is read)."""
     _, _, Usd, *_ = _pxr()
     p = Path(path)
     if not p.is_file():
         raise SceneError(str(p), "no such file")
+    check_dependencies(p)
     try:
-        stage = Usd.Stage.Open(str(p))
+        with silenced_stderr():
+            stage = Usd.Stage.Open(str(p))
     except Exception as exc:  # pxr raises Tf.ErrorException
         first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
         raise SceneError(str(p), f"not a readable USD file ({first.strip()[:160]})") from None
