@@ -1,7 +1,8 @@
 """The checkerboard room of Snyder, Doerschner & Maloney (2005).
 
 :func:`snyder2005` with its defaults reproduces the room specified in
-SNYDER2005.md value for value, including the order of the random draws: one
+``docs/snyder2005.md`` (the project's specification of Snyder, Doerschner &
+Maloney, 2005, J. Vision 5(10):863–877) value for value, including the order of the random draws: one
 ``numpy.random.RandomState(seed)`` stream gives first the sphere centres,
 then each wall's check grid (floor, roof, back, left, right, mid_left,
 mid_right, mid_top), each quantised to 8 bits (``round(x·255)/255``) and

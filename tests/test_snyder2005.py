@@ -1,4 +1,7 @@
-"""The builder against the facts of SNYDER2005.md."""
+"""The builder against its specification, docs/snyder2005.md."""
+
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -6,7 +9,7 @@ import pytest
 from scene_ir import Diffuse, Plastic, Rectangle, SceneError, Sphere, snyder2005
 from scene_ir.snyder2005 import WALLS
 
-SPEC = {  # name: c, u, v, rows, cols, two_sided  (SNYDER2005.md, "Room surfaces")
+SPEC = {  # name: c, u, v, rows, cols, two_sided  (docs/snyder2005.md, "The room")
     "floor": ((0, -2.5, -5), (2.5, 0, 0), (0, 0, -5), 20, 10, False),
     "roof": ((0, 2.5, -5), (2.5, 0, 0), (0, 0, 5), 20, 10, False),
     "back": ((0, 0, -10), (2.5, 0, 0), (0, 2.5, 0), 10, 10, False),
@@ -16,6 +19,23 @@ SPEC = {  # name: c, u, v, rows, cols, two_sided  (SNYDER2005.md, "Room surfaces
     "mid_right": ((1.75, 0, -5), (0.75, 0, 0), (0, 2.5, 0), 10, 3, True),
     "mid_top": ((0, 2, -5), (1, 0, 0), (0, 0.5, 0), 2, 4, True),
 }
+
+
+def _spec_table() -> dict:
+    """The surface table of docs/snyder2005.md, parsed: the written specification, not a copy of it."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "snyder2005.md").read_text(encoding="utf-8")
+    vec = r"\(([^)]*)\)"
+    out = {}
+    for m in re.finditer(
+        rf"^\| (\w+) \| {vec} \| {vec} \| {vec} \| (\d+) × (\d+) \| (front only|both) \|$", text, re.M
+    ):
+        c, u, v = (tuple(float(x.replace("−", "-")) for x in m.group(k).split(",")) for k in (2, 3, 4))
+        out[m.group(1)] = (c, u, v, int(m.group(5)), int(m.group(6)), m.group(7) == "both")
+    return out
+
+
+def test_documented_room_is_the_built_room():
+    assert _spec_table() == SPEC
 
 
 def test_facts(room):
