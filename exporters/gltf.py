@@ -13,7 +13,9 @@ Exactness:
   ``translation`` (centre) and ``scale`` (radius): exact values, tessellated
   surface (the error is recorded).
 
-What glTF cannot express goes to ``extras.scene_ir`` and is listed in the
+The document, its buffers, accessors and the GLB container are pygltflib
+objects (:func:`to_gltf_document` is the pure IR -> ``pygltflib.GLTF2``
+step). What glTF cannot express goes to ``extras.scene_ir`` and is listed in the
 document's approximations record (``extras.scene_ir.approximations``),
 which the CLI prints.
 """
@@ -55,7 +57,7 @@ from scene_ir.raycast import clip_range
 from scene_ir.sandbox import inside_folder
 from scene_ir.tol import tol
 
-__all__ = ["to_gltf", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
+__all__ = ["to_gltf", "to_gltf_document", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
 
 #: UV-sphere tessellation (longitude segments, latitude rings) for spheres and lights.
 SPHERE_SEGMENTS = (64, 32)
@@ -157,250 +159,255 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
 # --------------------------------------------------------------------------- export
 
 
-class _Buffer:
-    def __init__(self) -> None:
-        self.data = bytearray()
-        self.views: list[dict[str, Any]] = []
-        self.accessors: list[dict[str, Any]] = []
-
-    def add(self, arr: np.ndarray, type_: str, target: int, minmax: bool = False) -> int:
-        raw = np.ascontiguousarray(arr).tobytes()
-        while len(self.data) % 4:
-            self.data.append(0)
-        self.views.append({"buffer": 0, "byteOffset": len(self.data), "byteLength": len(raw), "target": target})
-        self.data += raw
-        comp = UINT32 if arr.dtype == np.uint32 else FLOAT
-        acc: dict[str, Any] = {
-            "bufferView": len(self.views) - 1,
-            "componentType": comp,
-            "count": int(arr.shape[0]),
-            "type": type_,
-        }
-        if minmax:
-            acc["min"] = [float(x) for x in arr.min(axis=0)]
-            acc["max"] = [float(x) for x in arr.max(axis=0)]
-        self.accessors.append(acc)
-        return len(self.accessors) - 1
+def _gltf():
+    try:
+        import pygltflib
+    except ImportError:  # pragma: no cover
+        raise SceneError("glTF", "pygltflib is not installed; run: pip install pygltflib") from None
+    return pygltflib
 
 
-def _diffuse_material(name: str, mat: Diffuse) -> dict[str, Any]:
+def _diffuse_material(G: Any, name: str, mat: Diffuse) -> Any:
     rho = 1.0 if not mat.is_uniform else float(mat.reflectance)
+    return G.Material(
+        name=name,
+        pbrMetallicRoughness=G.PbrMetallicRoughness(
+            baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+        ),
+        doubleSided=bool(mat.two_sided),
+        extensions={"KHR_materials_specular": {"specularFactor": 0.0}},
+    )
+
+
+def _plastic_material(G: Any, name: str, mat: Plastic) -> Any:
+    rho = float(mat.diffuse_reflectance)
+    return G.Material(
+        name=name,
+        pbrMetallicRoughness=G.PbrMetallicRoughness(
+            baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=0.0
+        ),
+        extensions={"KHR_materials_ior": {"ior": mat.eta}},
+        extras={"scene_ir": {"material": "plastic", "ext_ior": mat.ext_ior}},
+    )
+
+
+def _emitter_material(G: Any, light: SphereLight) -> Any:
+    ext: dict[str, Any] = {"KHR_materials_specular": {"specularFactor": 0.0}}
+    if light.radiance > 0:
+        ext["KHR_materials_emissive_strength"] = {"emissiveStrength": float(light.radiance)}
+    return G.Material(
+        name=light.name,
+        pbrMetallicRoughness=G.PbrMetallicRoughness(
+            baseColorFactor=[0.0, 0.0, 0.0, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+        ),
+        emissiveFactor=[1.0, 1.0, 1.0] if light.radiance > 0 else [0.0, 0.0, 0.0],
+        extensions=ext,
+    )
+
+
+class _Builder:
+    """Accumulates one glTF document (pygltflib objects) and its binary buffer."""
+
+    def __init__(self, segments: tuple[int, int]) -> None:
+        self.G = _gltf()
+        self.doc = self.G.GLTF2(asset=self.G.Asset(version="2.0", generator="scene-ir"), scene=0)
+        self.data = bytearray()
+        self.segments = segments
+        self.roots: list[int] = []
+        self.lights: list[dict[str, Any]] = []
+        self._sphere: tuple[int, int, int] | None = None
+
+    def accessor(self, arr: np.ndarray, type_: str, target: int, minmax: bool = False) -> int:
+        """Append ``arr`` to the buffer (4-byte aligned) with a buffer view and an accessor; returns its index."""
+        G = self.G
+        raw = np.ascontiguousarray(arr).tobytes()
+        self.data += b"\0" * (-len(self.data) % 4)
+        self.doc.bufferViews.append(
+            G.BufferView(buffer=0, byteOffset=len(self.data), byteLength=len(raw), target=target)
+        )
+        self.data += raw
+        acc = G.Accessor(
+            bufferView=len(self.doc.bufferViews) - 1,
+            componentType=UINT32 if arr.dtype == np.uint32 else FLOAT,
+            count=int(arr.shape[0]),
+            type=type_,
+        )
+        if minmax:
+            acc.min, acc.max = [float(x) for x in arr.min(axis=0)], [float(x) for x in arr.max(axis=0)]
+        self.doc.accessors.append(acc)
+        return len(self.doc.accessors) - 1
+
+    def mesh(self, name: str, attributes: dict[str, int], indices: int, material: Any) -> int:
+        G = self.G
+        self.doc.materials.append(material)
+        prim = G.Primitive(
+            attributes=G.Attributes(**attributes), indices=indices, material=len(self.doc.materials) - 1, mode=4
+        )
+        self.doc.meshes.append(G.Mesh(name=name, primitives=[prim]))
+        return len(self.doc.meshes) - 1
+
+    def node(self, root: bool = True, **fields: Any) -> int:
+        self.doc.nodes.append(self.G.Node(**fields))
+        if root:
+            self.roots.append(len(self.doc.nodes) - 1)
+        return len(self.doc.nodes) - 1
+
+    def sphere_mesh(self, name: str, material: Any) -> int:
+        """A mesh on the shared unit UV sphere (its accessors written once)."""
+        if self._sphere is None:
+            pos, tri = unit_sphere(*self.segments)
+            nrm = (pos / np.linalg.norm(pos, axis=1, keepdims=True)).astype(np.float32)
+            self._sphere = (
+                self.accessor(pos, "VEC3", ARRAY_BUFFER, True),
+                self.accessor(nrm, "VEC3", ARRAY_BUFFER),
+                self.accessor(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
+            )
+        p, n, i = self._sphere
+        return self.mesh(name, {"POSITION": p, "NORMAL": n}, i, material)
+
+    def rectangle(self, obj: Rectangle) -> None:
+        """Unit-square quads (one per check, linear COLOR_0) under an orthonormal frame node and a scale child."""
+        mat = obj.material
+        rows, cols = mat.grid.shape
+        pos, cell, tri = grid_quads(rows, cols)
+        nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (len(pos), 1))
+        attrs = {
+            "POSITION": self.accessor(pos, "VEC3", ARRAY_BUFFER, True),
+            "NORMAL": self.accessor(nrm, "VEC3", ARRAY_BUFFER),
+        }
+        if not mat.is_uniform:
+            col = np.repeat(mat.grid[cell[:, 0], cell[:, 1]][:, None], 3, axis=1).astype(np.float32)
+            attrs["COLOR_0"] = self.accessor(col, "VEC3", ARRAY_BUFFER)
+        idx = self.accessor(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER)
+        mesh = self.mesh(obj.name, attrs, idx, _diffuse_material(self.G, obj.name, mat))
+        # Parent: rotation + translation (orthonormal, so every validator decomposes it
+        # into TRS); child: the half-edge lengths as an exact scale.
+        frame = rect_matrix(obj)
+        lu, lv = float(np.linalg.norm(obj.u)), float(np.linalg.norm(obj.v))
+        frame[:3, 0] /= lu
+        frame[:3, 1] /= lv
+        child = len(self.doc.nodes) + 1
+        self.node(name=obj.name, matrix=_col_major(frame), children=[child], extras=_object_extras(obj))
+        self.node(root=False, name=f"{obj.name}.quads", mesh=mesh, scale=[lu, lv, 1.0])
+
+    def sphere(self, obj: Sphere) -> None:
+        mat = obj.material
+        material = (
+            _plastic_material(self.G, obj.name, mat)
+            if isinstance(mat, Plastic)
+            else _diffuse_material(self.G, obj.name, mat)
+        )
+        mesh = self.sphere_mesh(obj.name, material)
+        t, r = [float(x) for x in obj.center], float(obj.radius)
+        self.node(name=obj.name, mesh=mesh, translation=t, scale=[r] * 3, extras=_object_extras(obj))
+
+    def light(self, light: SphereLight) -> None:
+        """An emissive sphere plus a KHR_lights_punctual point light of intensity π r² L at its centre."""
+        mesh = self.sphere_mesh(light.name, _emitter_material(self.G, light))
+        self.lights.append(
+            {"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity}
+        )
+        t, r = [float(x) for x in light.center], float(light.radius)
+        self.node(
+            name=light.name,
+            mesh=mesh,
+            translation=t,
+            scale=[r] * 3,
+            extensions={"KHR_lights_punctual": {"light": len(self.lights) - 1}},
+            extras={"scene_ir": {"type": "sphere_light", "role": light.role}},
+        )
+
+    def camera(self, scene: Scene) -> None:
+        cam = scene.camera
+        near, far = clip_range(scene)
+        persp = self.G.Perspective(
+            yfov=math.radians(cam.fov_y_deg), aspectRatio=cam.width / cam.height, znear=near, zfar=far
+        )
+        self.doc.cameras.append(self.G.Camera(name="camera", type="perspective", perspective=persp))
+        self.node(name="camera", camera=0, matrix=_col_major(camera_matrix(cam)))
+
+    def finish(self, scene: Scene) -> Any:
+        doc = self.doc
+        doc.scenes = [self.G.Scene(name=scene.name, nodes=self.roots)]
+        used = {"KHR_materials_specular"}
+        for m in doc.materials:
+            used |= set(m.extensions or {})
+        if self.lights:
+            doc.extensions = {"KHR_lights_punctual": {"lights": self.lights}}
+            used.add("KHR_lights_punctual")
+        doc.extensionsUsed = sorted(used)
+        doc.extras = {"scene_ir": _document_extras(scene, self.segments)}
+        if self.data:
+            doc.buffers = [self.G.Buffer(byteLength=len(self.data))]
+            doc.set_binary_blob(bytes(self.data))
+        return doc
+
+
+def _object_extras(obj: Rectangle | Sphere) -> dict[str, Any]:
+    return {"scene_ir": {"type": obj.type, "role": obj.role}}
+
+
+def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
+    """What glTF cannot hold, for the importer and the user: roles, environment, hints, image size, the record."""
+    cam = scene.camera
     return {
-        "name": name,
-        "pbrMetallicRoughness": {
-            "baseColorFactor": [rho, rho, rho, 1.0],
-            "metallicFactor": 0.0,
-            "roughnessFactor": 1.0,
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "name": scene.name,
+        "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
+        "render": scene.render.model_dump(mode="json"),
+        "camera": {
+            "width": cam.width,
+            "height": cam.height,
+            "fov_axis": cam.fov_axis,
+            "fov_deg": cam.fov_deg,
+            "up": list(cam.up),
+            "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
         },
-        "doubleSided": bool(mat.two_sided),
-        "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}},
+        "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela",
+        "approximations": approximations(scene, segments),
     }
+
+
+def to_gltf_document(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Any:
+    """IR -> ``pygltflib.GLTF2`` (pure; its binary blob holds the buffer)."""
+    b = _Builder(segments)
+    for obj in scene.shapes:
+        if isinstance(obj, Rectangle):
+            b.rectangle(obj)
+        else:
+            b.sphere(obj)
+    for light in scene.lights:
+        b.light(light)
+    b.camera(scene)
+    return b.finish(scene)
 
 
 def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[dict[str, Any], bytes]:
-    """The glTF document (JSON-ready dict, without the buffer's ``uri``) and its binary buffer."""
-    buf = _Buffer()
-    materials: list[dict[str, Any]] = []
-    meshes: list[dict[str, Any]] = []
-    nodes: list[dict[str, Any]] = []
-    lights: list[dict[str, Any]] = []
-    used = {"KHR_materials_specular"}
-    sphere_acc: tuple[int, int, int] | None = None
-    roots: list[int] = []
-
-    def sphere_accessors() -> tuple[int, int, int]:
-        nonlocal sphere_acc
-        if sphere_acc is None:
-            pos, tri = unit_sphere(*segments)
-            nrm = (pos / np.linalg.norm(pos, axis=1, keepdims=True)).astype(np.float32)
-            sphere_acc = (
-                buf.add(pos, "VEC3", ARRAY_BUFFER, True),
-                buf.add(nrm, "VEC3", ARRAY_BUFFER),
-                buf.add(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
-            )
-        return sphere_acc
-
-    def sphere_mesh(name: str) -> dict[str, Any]:
-        """The shared unit sphere with the material appended last."""
-        p, n, i = sphere_accessors()
-        prim = {"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": len(materials) - 1, "mode": 4}
-        return {"name": name, "primitives": [prim]}
-
-    for obj in scene.shapes:
-        extras = {"scene_ir": {"type": obj.type, "role": obj.role}}
-        if isinstance(obj, Rectangle):
-            mat = obj.material
-            assert isinstance(mat, Diffuse)
-            rows, cols = mat.grid.shape
-            pos, cell, tri = grid_quads(rows, cols)
-            nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (len(pos), 1))
-            attrs = {"POSITION": buf.add(pos, "VEC3", ARRAY_BUFFER, True), "NORMAL": buf.add(nrm, "VEC3", ARRAY_BUFFER)}
-            if not mat.is_uniform:
-                col = np.repeat(mat.grid[cell[:, 0], cell[:, 1]][:, None], 3, axis=1).astype(np.float32)
-                attrs["COLOR_0"] = buf.add(col, "VEC3", ARRAY_BUFFER)
-            materials.append(_diffuse_material(obj.name, mat))
-            meshes.append(
-                {
-                    "name": obj.name,
-                    "primitives": [
-                        {
-                            "attributes": attrs,
-                            "indices": buf.add(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
-                            "material": len(materials) - 1,
-                            "mode": 4,
-                        }
-                    ],
-                }
-            )
-            # Parent: rotation + translation (orthonormal, so every validator decomposes it
-            # into TRS); child: the half-edge lengths as an exact scale.
-            frame = rect_matrix(obj)
-            lu, lv = float(np.linalg.norm(obj.u)), float(np.linalg.norm(obj.v))
-            frame[:3, 0] /= lu
-            frame[:3, 1] /= lv
-            nodes.append(
-                {"name": obj.name, "matrix": _col_major(frame), "children": [len(nodes) + 1], "extras": extras}
-            )
-            roots.append(len(nodes) - 1)
-            nodes.append({"name": f"{obj.name}.quads", "mesh": len(meshes) - 1, "scale": [lu, lv, 1.0]})
-            continue
-        else:
-            assert isinstance(obj, Sphere)
-            mat = obj.material
-            if isinstance(mat, Plastic):
-                rho = float(mat.diffuse_reflectance)
-                materials.append(
-                    {
-                        "name": obj.name,
-                        "pbrMetallicRoughness": {
-                            "baseColorFactor": [rho, rho, rho, 1.0],
-                            "metallicFactor": 0.0,
-                            "roughnessFactor": 0.0,
-                        },
-                        "extensions": {"KHR_materials_ior": {"ior": mat.eta}},
-                        "extras": {"scene_ir": {"material": "plastic", "ext_ior": mat.ext_ior}},
-                    }
-                )
-                used.add("KHR_materials_ior")
-            else:
-                materials.append(_diffuse_material(obj.name, mat))
-            meshes.append(sphere_mesh(obj.name))
-            roots.append(len(nodes))
-            nodes.append(
-                {
-                    "name": obj.name,
-                    "mesh": len(meshes) - 1,
-                    "translation": [float(x) for x in obj.center],
-                    "scale": [float(obj.radius)] * 3,
-                    "extras": extras,
-                }
-            )
-    for light in scene.lights:
-        emissive: dict[str, Any] = {"KHR_materials_specular": {"specularFactor": 0.0}}
-        if light.radiance > 0:
-            emissive["KHR_materials_emissive_strength"] = {"emissiveStrength": float(light.radiance)}
-            used.add("KHR_materials_emissive_strength")
-        materials.append(
-            {
-                "name": light.name,
-                "pbrMetallicRoughness": {
-                    "baseColorFactor": [0.0, 0.0, 0.0, 1.0],
-                    "metallicFactor": 0.0,
-                    "roughnessFactor": 1.0,
-                },
-                "emissiveFactor": [1.0, 1.0, 1.0] if light.radiance > 0 else [0.0, 0.0, 0.0],
-                "extensions": emissive,
-            }
-        )
-        meshes.append(sphere_mesh(light.name))
-        lights.append({"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity})
-        used.add("KHR_lights_punctual")
-        roots.append(len(nodes))
-        nodes.append(
-            {
-                "name": light.name,
-                "mesh": len(meshes) - 1,
-                "translation": [float(x) for x in light.center],
-                "scale": [float(light.radius)] * 3,
-                "extensions": {"KHR_lights_punctual": {"light": len(lights) - 1}},
-                "extras": {"scene_ir": {"type": "sphere_light", "role": light.role}},
-            }
-        )
-    cam = scene.camera
-    near, far = clip_range(scene)
-    roots.append(len(nodes))
-    nodes.append({"name": "camera", "camera": 0, "matrix": _col_major(camera_matrix(cam))})
-    doc: dict[str, Any] = {
-        "asset": {"version": "2.0", "generator": "scene-ir"},
-        "extensionsUsed": sorted(used),
-        "scene": 0,
-        "scenes": [{"name": scene.name, "nodes": roots}],
-        "nodes": nodes,
-        "meshes": meshes,
-        "materials": materials,
-        "cameras": [
-            {
-                "name": "camera",
-                "type": "perspective",
-                "perspective": {
-                    "yfov": math.radians(cam.fov_y_deg),
-                    "aspectRatio": cam.width / cam.height,
-                    "znear": near,
-                    "zfar": far,
-                },
-            }
-        ],
-        "accessors": buf.accessors,
-        "bufferViews": buf.views,
-        "buffers": [{"byteLength": len(buf.data)}],
-        "extras": {
-            "scene_ir": {
-                "format": FORMAT_NAME,
-                "version": FORMAT_VERSION,
-                "name": scene.name,
-                "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
-                "render": scene.render.model_dump(mode="json"),
-                "camera": {
-                    "width": cam.width,
-                    "height": cam.height,
-                    "fov_axis": cam.fov_axis,
-                    "fov_deg": cam.fov_deg,
-                    "up": list(cam.up),
-                    "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
-                },
-                "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela",
-                "approximations": approximations(scene, segments),
-            }
-        },
-    }
-    if lights:
-        doc["extensions"] = {"KHR_lights_punctual": {"lights": lights}}
-    for key in ("meshes", "materials", "accessors", "bufferViews", "extensionsUsed"):
-        if not doc[key]:
-            del doc[key]  # glTF forbids empty arrays
-    if not buf.data:
-        del doc["buffers"]
-    return doc, bytes(buf.data)
+    """The glTF document as a JSON-ready dict (without the buffer's ``uri``) and its binary buffer."""
+    g = to_gltf_document(scene, segments)
+    return json.loads(g.to_json()), g.binary_blob() or b""
 
 
 def encode_glb(doc: dict[str, Any], binary: bytes) -> bytes:
-    """Pack a document and its buffer as GLB bytes."""
-    js = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
-    js += b" " * (-len(js) % 4)
-    bn = binary + b"\0" * (-len(binary) % 4)
-    total = 12 + 8 + len(js) + (8 + len(bn) if bn else 0)
-    out = struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
-    if bn:
-        out += struct.pack("<I4s", len(bn), b"BIN\0") + bn
-    return out
+    """Pack a document and its buffer as GLB bytes (pygltflib's container writer)."""
+    if not binary:
+        # A scene with no shapes or lights has no buffer; pygltflib would still write an empty
+        # BIN chunk and a zero-length buffer, which glTF forbids: pack the JSON chunk alone.
+        js = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+        js += b" " * (-len(js) % 4)
+        return struct.pack("<4sII", b"glTF", 2, 20 + len(js)) + struct.pack("<I4s", len(js), b"JSON") + js
+    G = _gltf()
+    g = G.GLTF2().from_dict(json.loads(json.dumps(doc)))
+    g.set_binary_blob(binary)
+    return b"".join(g.save_to_bytes())
 
 
 def encode_gltf(doc: dict[str, Any], binary: bytes) -> bytes:
     """A self-contained ``.gltf``: JSON with the buffer as a base64 data URI."""
     d = json.loads(json.dumps(doc))
-    if not binary:
-        return (json.dumps(d, indent=1, allow_nan=False) + "\n").encode()
-    d["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(binary).decode()
+    if binary:
+        d["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(binary).decode()
     return (json.dumps(d, indent=1, allow_nan=False) + "\n").encode()
 
 
@@ -423,16 +430,11 @@ def decode(data: bytes, source: str = "glTF", base_dir: Path | None = None) -> t
     """Parse GLB or glTF bytes into (document, buffer 0 bytes)."""
     try:
         if data[:4] == b"glTF":
-            _, version, total = struct.unpack_from("<4sII", data, 0)
+            _, version, _ = struct.unpack_from("<4sII", data, 0)
             if version != 2:
                 raise SceneError(source, f"GLB version {version}; only glTF 2.0 is read")
-            jlen, jtype = struct.unpack_from("<I4s", data, 12)
-            doc = json.loads(data[20 : 20 + jlen])
-            off = 20 + jlen
-            binary = b""
-            if off + 8 <= len(data):
-                blen, _ = struct.unpack_from("<I4s", data, off)
-                binary = data[off + 8 : off + 8 + blen]
+            g = _gltf().GLTF2.load_from_bytes(data)
+            doc, binary = json.loads(g.to_json()), g.binary_blob() or b""
         else:
             doc = json.loads(data)
             binary = b""
@@ -444,7 +446,16 @@ def decode(data: bytes, source: str = "glTF", base_dir: Path | None = None) -> t
                 binary = inside_folder(uri, base_dir or Path("."), source).read_bytes()
     except SceneError:
         raise
-    except (ValueError, struct.error, IndexError, KeyError, OSError, UnicodeDecodeError) as exc:
+    except (
+        ValueError,
+        struct.error,
+        IndexError,
+        KeyError,
+        OSError,
+        UnicodeDecodeError,
+        TypeError,
+        AttributeError,
+    ) as exc:
         raise SceneError(source, f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})") from None
     if not isinstance(doc, dict) or doc.get("asset", {}).get("version") != "2.0":
         raise SceneError(source, "not a glTF 2.0 document (asset.version is not '2.0')")

@@ -290,6 +290,65 @@ def to_pyrender(scene: Scene, bake: Bake | None = None) -> PyrenderScenes:
     return PyrenderScenes(passes, amb, (seg, seg_map), scene, frame, time.perf_counter() - t0)
 
 
+def _depth_notice(ps: PyrenderScenes, notice: Any) -> tuple[float, float, float, Any]:
+    """(near, far, depth step at the far plane, smallest gap); a notice when they may z-fight."""
+    near, far = clip_range(ps.scene)
+    depth_step = far**2 / (near * 2**24)  # eye-space step of a 24-bit depth buffer at the far plane
+    gap = smallest_gap(ps.scene)
+    if gap is not None and depth_step > gap[0] / 4:
+        notice(
+            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart but the depth buffer "
+            f"resolves only {depth_step:.2g} at the far plane: they may z-fight in the preview"
+        )
+    return near, far, depth_step, gap
+
+
+def _offscreen(pr: Any, cam: Any) -> Any:
+    try:
+        return pr.OffscreenRenderer(cam.width, cam.height)
+    except Exception as exc:
+        raise SceneError(
+            "pyrender",
+            f"cannot open a headless OpenGL context ({type(exc).__name__}: {exc}); "
+            "needs EGL (libegl-mesa0, libgl1-mesa-dri)",
+        ) from None
+
+
+def _draw_all(
+    pr: Any, r: Any, ps: PyrenderScenes, exposures: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Every light pass and the ambient pass, bracketed, summed; then the id map. Returns (lum, clipped, ids, draws)."""
+    cam = ps.scene.camera
+    total = np.zeros((cam.height, cam.width))
+    clipped_any = np.zeros_like(total, dtype=bool)
+    draws = 0
+
+    def draw(sc: Any) -> np.ndarray:
+        nonlocal draws
+        draws += 1
+        return r.render(sc)[0][..., 1]  # grey: all channels equal
+
+    def at_light(sc: Any, node: Any, intensity: float):
+        def at(e: float) -> np.ndarray:
+            node.light.intensity = intensity * e
+            return draw(sc)
+
+        return at
+
+    def at_ambient(e: float) -> np.ndarray:
+        ps.ambient.ambient_light = np.array([e, e, e])
+        return draw(ps.ambient)
+
+    for render_at in [at_light(*p) for p in ps.light_passes] + [at_ambient]:
+        img, clip = _bracket_pass(render_at, exposures)
+        total += img
+        clipped_any |= clip
+    seg, seg_map = ps.segmentation
+    colour, _ = r.render(seg, flags=pr.RenderFlags.SEG, seg_node_map=seg_map)
+    ids = colour[..., 0].astype(np.int32) + 256 * colour[..., 1].astype(np.int32)
+    return total.astype(np.float32), clipped_any, ids, draws
+
+
 def render_preview(scene: Scene, notice: Any = None) -> RenderResult:
     """Draw :func:`to_pyrender`'s scenes headless, bracket the exposures, and return linear luminance.
 
@@ -301,60 +360,16 @@ def render_preview(scene: Scene, notice: Any = None) -> RenderResult:
     notice = notice or (lambda m: print(m, file=sys.stderr))
     t0 = time.perf_counter()
     ps = to_pyrender(scene)
-    near, far = clip_range(ps.scene)
-    depth_step = far**2 / (near * 2**24)  # eye-space step of a 24-bit depth buffer at the far plane
-    gap = smallest_gap(ps.scene)
-    if gap is not None and depth_step > gap[0] / 4:
-        notice(
-            f"notice: rectangles '{gap[1]}' and '{gap[2]}' are {gap[0]:.3g} apart but the depth buffer "
-            f"resolves only {depth_step:.2g} at the far plane: they may z-fight in the preview"
-        )
+    near, far, depth_step, gap = _depth_notice(ps, notice)
     pr = _pyrender()
     cam = ps.scene.camera
-    try:
-        r = pr.OffscreenRenderer(cam.width, cam.height)
-    except Exception as exc:
-        raise SceneError(
-            "pyrender",
-            f"cannot open a headless OpenGL context ({type(exc).__name__}: {exc}); "
-            "needs EGL (libegl-mesa0, libgl1-mesa-dri)",
-        ) from None
+    r = _offscreen(pr, cam)
     exposures = EXPOSURE_STEP ** (np.arange(N_EXPOSURES) - 4.0)
-    total = np.zeros((cam.height, cam.width))
-    clipped_any = np.zeros_like(total, dtype=bool)
-    draws = 0
     t1 = time.perf_counter()
-
-    def draw(sc: Any) -> np.ndarray:
-        nonlocal draws
-        draws += 1
-        return r.render(sc)[0][..., 1]  # grey: all channels equal
-
     try:
-        for sc, node, intensity in ps.light_passes:
-
-            def at(e: float, sc=sc, node=node, intensity=intensity) -> np.ndarray:
-                node.light.intensity = intensity * e
-                return draw(sc)
-
-            img, clip = _bracket_pass(at, exposures)
-            total += img
-            clipped_any |= clip
-
-        def at_ambient(e: float) -> np.ndarray:
-            ps.ambient.ambient_light = np.array([e, e, e])
-            return draw(ps.ambient)
-
-        img, clip = _bracket_pass(at_ambient, exposures)
-        total += img
-        clipped_any |= clip
-        seg, seg_map = ps.segmentation
-        colour, _ = r.render(seg, flags=pr.RenderFlags.SEG, seg_node_map=seg_map)
-        ids = colour[..., 0].astype(np.int32) + 256 * colour[..., 1].astype(np.int32)
+        lum, clipped_any, ids, draws = _draw_all(pr, r, ps, exposures)
     finally:
         r.delete()
-    t_draw = time.perf_counter() - t1
-    lum = total.astype(np.float32)
     meta = {
         "renderer": "pyrender",
         "pyrender_version": pr.__version__ if hasattr(pr, "__version__") else "0.1.45",
@@ -371,17 +386,11 @@ def render_preview(scene: Scene, notice: Any = None) -> RenderResult:
         "smallest_gap": None if gap is None else {"gap": gap[0], "between": [gap[1], gap[2]]},
         "quantisation_bound": quantisation_bound(),
         "bake_s": ps.bake_s,
-        "draw_s": t_draw,
+        "draw_s": time.perf_counter() - t1,
         "wall_s": time.perf_counter() - t0,
     }
-    return RenderResult(
-        luminance=lum,
-        ids=ids,
-        regions=region_stats(scene, ids, lum),
-        legend=legend(scene),
-        meta=meta,
-        approximations=approximations(scene),
-    )
+    regions = region_stats(scene, ids, lum)
+    return RenderResult(lum, ids, regions, legend(scene), meta, approximations=approximations(scene))
 
 
 def _bracket_pass(render_at, exposures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -146,75 +146,86 @@ def _surface(
     return mat
 
 
-def to_usd(scene: Scene) -> Any:
-    """An in-memory ``Usd.Stage`` holding ``scene``."""
-    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+def _tag(prim: Any, obj: Any) -> None:
+    prim.SetCustomDataByKey("scene_ir:name", obj.name)
+    if obj.role:
+        prim.SetCustomDataByKey("scene_ir:role", obj.role)
+
+
+class _PrimNames:
+    """IR names -> valid, unique USD prim names (other characters become '_')."""
+
+    def __init__(self) -> None:
+        self.used: dict[str, str] = {}
+
+    def __call__(self, name: str) -> str:
+        clean = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
+        if not clean or clean[0].isdigit():
+            clean = "_" + clean
+        while clean in self.used and self.used[clean] != name:
+            clean += "_"
+        self.used[clean] = name
+        return clean
+
+
+def _new_stage() -> Any:
+    """An in-memory stage: Y up, metres, /World as default prim, /World/Looks for materials."""
+    _, _, Usd, UsdGeom, *_ = _pxr()
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     world = UsdGeom.Xform.Define(stage, "/World")
     stage.SetDefaultPrim(world.GetPrim())
     UsdGeom.Scope.Define(stage, "/World/Looks")
+    return stage
 
-    def tag(prim: Any, obj: Any) -> None:
-        prim.SetCustomDataByKey("scene_ir:name", obj.name)
-        if obj.role:
-            prim.SetCustomDataByKey("scene_ir:role", obj.role)
 
-    used_names: dict[str, str] = {}
+def _add_rectangle(stage: Any, obj: Rectangle, pn: str) -> tuple[Any, Any]:
+    """One quad per check in the unit square, per-face displayColor, placed by an exact double transform."""
+    Gf, _, _, UsdGeom, _, _, Vt = _pxr()
+    mat = obj.material
+    rows, cols = mat.grid.shape
+    pos, _, _ = grid_quads(rows, cols)
+    mesh = UsdGeom.Mesh.Define(stage, f"/World/{pn}")
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pos))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * (rows * cols)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * rows * cols))))
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreateDoubleSidedAttr(bool(mat.two_sided))
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, 0), Gf.Vec3f(1, 1, 0)]))
+    mesh.CreateNormalsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)] * len(pos)))
+    mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    colours = np.repeat(mat.grid.reshape(-1)[:, None], 3, axis=1).astype(np.float32)
+    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(colours))
+    mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, rect_matrix(obj)))
+    look = _surface(stage, f"/World/Looks/{pn}", "displayColor", diffuse=None, roughness=1.0)
+    return mesh.GetPrim(), look
 
-    def prim_name(name: str) -> str:
-        clean = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
-        if not clean or clean[0].isdigit():
-            clean = "_" + clean
-        while clean in used_names and used_names[clean] != name:
-            clean += "_"
-        used_names[clean] = name
-        return clean
 
-    for obj in scene.shapes:
-        pn = prim_name(obj.name)
-        path = f"/World/{pn}"
-        mat = obj.material
-        if isinstance(obj, Rectangle):
-            assert isinstance(mat, Diffuse)
-            rows, cols = mat.grid.shape
-            pos, cell, tri = grid_quads(rows, cols)
-            mesh = UsdGeom.Mesh.Define(stage, path)
-            mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pos))
-            mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * (rows * cols)))
-            mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * rows * cols))))
-            mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-            mesh.CreateDoubleSidedAttr(bool(mat.two_sided))
-            mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, 0), Gf.Vec3f(1, 1, 0)]))
-            mesh.CreateNormalsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)] * len(pos)))
-            mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
-            colours = np.repeat(mat.grid.reshape(-1)[:, None], 3, axis=1).astype(np.float32)
-            pv = mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform)
-            pv.Set(Vt.Vec3fArray.FromNumpy(colours))
-            mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, rect_matrix(obj)))
-            look = _surface(stage, f"/World/Looks/{pn}", "displayColor", diffuse=None, roughness=1.0)
-            prim = mesh.GetPrim()
-        else:
-            assert isinstance(obj, Sphere)
-            sph = UsdGeom.Sphere.Define(stage, path)
-            sph.CreateRadiusAttr(float(obj.radius))
-            r = float(obj.radius)
-            sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)]))
-            sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
-            if isinstance(mat, Plastic):
-                look = _surface(
-                    stage, f"/World/Looks/{pn}", None, diffuse=mat.diffuse_reflectance, roughness=0.0, ior=mat.eta
-                )
-                sph.GetPrim().SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
-                sph.GetPrim().SetCustomDataByKey("scene_ir:material", "plastic")
-                sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [mat.diffuse_reflectance]))]))
-            else:
-                look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=mat.reflectance, roughness=1.0)
-                sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [mat.reflectance]))]))
-            prim = sph.GetPrim()
-        UsdShade.MaterialBindingAPI.Apply(prim).Bind(look)
-        tag(prim, obj)
+def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
+    """A UsdGeom.Sphere (double radius and translate) with a matte or plastic surface."""
+    Gf, _, _, UsdGeom, _, _, Vt = _pxr()
+    mat = obj.material
+    sph = UsdGeom.Sphere.Define(stage, f"/World/{pn}")
+    r = float(obj.radius)
+    sph.CreateRadiusAttr(r)
+    sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)]))
+    sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
+    if isinstance(mat, Plastic):
+        rho = mat.diffuse_reflectance
+        look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
+        sph.GetPrim().SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
+        sph.GetPrim().SetCustomDataByKey("scene_ir:material", "plastic")
+    else:
+        rho = mat.reflectance
+        look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=1.0)
+    sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [rho]))]))
+    return sph.GetPrim(), look
+
+
+def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
+    """Sphere lights (intensity = radiance, normalize off) and the environment as a texture-less DomeLight."""
+    Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
     for light in scene.lights:
         lt = UsdLux.SphereLight.Define(stage, f"/World/{prim_name(light.name)}")
         lt.CreateRadiusAttr(float(light.radius))
@@ -223,7 +234,7 @@ def to_usd(scene: Scene) -> Any:
         lt.CreateNormalizeAttr(False)
         lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
         lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
-        tag(lt.GetPrim(), light)
+        _tag(lt.GetPrim(), light)
         lt.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
     if scene.environment is not None:
         dome = UsdLux.DomeLight.Define(stage, "/World/environment")
@@ -231,6 +242,11 @@ def to_usd(scene: Scene) -> Any:
         dome.CreateExposureAttr(0.0)
         dome.CreateNormalizeAttr(False)
         dome.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(scene.environment.radiance))
+
+
+def _add_camera(stage: Any, scene: Scene) -> None:
+    """A perspective camera from focal length and apertures (tenths of a scene unit)."""
+    Gf, _, _, UsdGeom, *_ = _pxr()
     cam = scene.camera
     ucam = UsdGeom.Camera.Define(stage, "/World/camera")
     ucam.CreateProjectionAttr(UsdGeom.Tokens.perspective)
@@ -240,6 +256,12 @@ def to_usd(scene: Scene) -> Any:
     near, far = clip_range(scene)
     ucam.CreateClippingRangeAttr(Gf.Vec2f(near, far))
     ucam.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, camera_matrix(cam)))
+
+
+def _layer_data(stage: Any, scene: Scene) -> None:
+    """What USD cannot hold, and the approximations record, in the root layer's customLayerData."""
+    *_, Vt = _pxr()
+    cam = scene.camera
     meta = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
@@ -256,14 +278,28 @@ def to_usd(scene: Scene) -> Any:
         "units": "lengths in scene units (metersPerUnit 1); light intensity = emitted radiance",
     }
     approx = approximations(scene)
-    layer = stage.GetRootLayer()
-    layer.customLayerData = {
+    stage.GetRootLayer().customLayerData = {
         "scene_ir:meta": json.dumps(meta),
         "scene_ir:approximations": json.dumps(approx),
         "scene_ir:approximations_text": Vt.StringArray(
             [f"{a['item']}: {a['approximation']} ({a['error']})" for a in approx]
         ),
     }
+
+
+def to_usd(scene: Scene) -> Any:
+    """IR -> an in-memory ``Usd.Stage`` holding ``scene`` (pure: writes no file)."""
+    *_, UsdShade, _ = _pxr()
+    stage = _new_stage()
+    prim_name = _PrimNames()
+    for obj in scene.shapes:
+        pn = prim_name(obj.name)
+        prim, look = _add_rectangle(stage, obj, pn) if isinstance(obj, Rectangle) else _add_sphere(stage, obj, pn)
+        UsdShade.MaterialBindingAPI.Apply(prim).Bind(look)
+        _tag(prim, obj)
+    _add_lights(stage, scene, prim_name)
+    _add_camera(stage, scene)
+    _layer_data(stage, scene)
     return stage
 
 
