@@ -41,8 +41,6 @@ from scene_ir.geometry import (
     unit_sphere,
 )
 from scene_ir.ir import (
-    FORMAT_NAME,
-    FORMAT_VERSION,
     Camera,
     Diffuse,
     Plastic,
@@ -55,6 +53,7 @@ from scene_ir.ir import (
 )
 from scene_ir.raycast import clip_range
 from scene_ir.sandbox import inside_folder
+from scene_ir.scenefile import format_record
 from scene_ir.tol import tol
 
 __all__ = ["to_gltf", "to_gltf_document", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
@@ -349,21 +348,9 @@ def _object_extras(obj: Rectangle | Sphere) -> dict[str, Any]:
 
 def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
     """What glTF cannot hold, for the importer and the user: roles, environment, hints, image size, the record."""
-    cam = scene.camera
     return {
-        "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
-        "name": scene.name,
+        **format_record(scene),
         "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
-        "render": scene.render.model_dump(mode="json"),
-        "camera": {
-            "width": cam.width,
-            "height": cam.height,
-            "fov_axis": cam.fov_axis,
-            "fov_deg": cam.fov_deg,
-            "up": list(cam.up),
-            "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
-        },
         "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela",
         "approximations": approximations(scene, segments),
     }

@@ -33,8 +33,6 @@ import numpy as np
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_from_cells, grid_quads, rect_matrix
 from scene_ir.ir import (
-    FORMAT_NAME,
-    FORMAT_VERSION,
     Camera,
     Diffuse,
     Plastic,
@@ -47,6 +45,7 @@ from scene_ir.ir import (
 )
 from scene_ir.raycast import clip_range
 from scene_ir.sandbox import inside_folder, silenced_stderr
+from scene_ir.scenefile import format_record
 from scene_ir.tol import tol
 
 __all__ = ["to_usd", "from_usd", "write", "read", "validate", "FOCAL_LENGTH"]
@@ -261,20 +260,8 @@ def _add_camera(stage: Any, scene: Scene) -> None:
 def _layer_data(stage: Any, scene: Scene) -> None:
     """What USD cannot hold, and the approximations record, in the root layer's customLayerData."""
     *_, Vt = _pxr()
-    cam = scene.camera
     meta = {
-        "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
-        "name": scene.name,
-        "render": scene.render.model_dump(mode="json"),
-        "camera": {
-            "width": cam.width,
-            "height": cam.height,
-            "fov_axis": cam.fov_axis,
-            "fov_deg": cam.fov_deg,
-            "up": list(cam.up),
-            "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
-        },
+        **format_record(scene),
         "units": "lengths in scene units (metersPerUnit 1); light intensity = emitted radiance",
     }
     approx = approximations(scene)

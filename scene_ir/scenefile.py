@@ -12,12 +12,13 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from .errors import SceneError
 from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
 
-__all__ = ["dumps", "loads", "load", "save", "json_schema", "scene_hash", "MAX_FILE_BYTES"]
+__all__ = ["dumps", "loads", "load", "save", "json_schema", "scene_hash", "format_record", "MAX_FILE_BYTES"]
 
 #: Scene files larger than this are refused before parsing (a Snyder room is ~30 kB).
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -113,3 +114,27 @@ def scene_hash(scene: Scene, content_only: bool = False) -> str:
         data["camera"] = {k: v for k, v in data["camera"].items() if k not in ("width", "height")}
     canon = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(canon.encode()).hexdigest()
+
+
+def format_record(scene: Scene) -> dict[str, Any]:
+    """What a 3D format without the IR's notions keeps beside its content (glTF extras, USD layer data).
+
+    The scene's name and render hints, and the camera fields a format's
+    camera cannot hold (image size, field-of-view axis, up vector, target
+    distance). Importers read these back; viewers ignore them.
+    """
+    cam = scene.camera
+    return {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "name": scene.name,
+        "render": scene.render.model_dump(mode="json"),
+        "camera": {
+            "width": cam.width,
+            "height": cam.height,
+            "fov_axis": cam.fov_axis,
+            "fov_deg": cam.fov_deg,
+            "up": list(cam.up),
+            "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
+        },
+    }
