@@ -535,85 +535,91 @@ def _walk(doc: dict[str, Any]):
             stack.append((child, m, own))
 
 
+def _read_camera(doc: dict[str, Any], node: dict[str, Any], m: np.ndarray, meta: dict[str, Any]) -> Camera:
+    """The IR camera from a glTF perspective camera node (image size, axis, up, target distance from extras)."""
+    cdoc = doc["cameras"][node["camera"]]["perspective"]
+    cm = meta.get("camera", {})
+    aspect = cdoc.get("aspectRatio", 1.0)
+    width = int(cm.get("width", 512))
+    height = int(cm.get("height", round(width / aspect)))
+    axis = cm.get("fov_axis", "y")
+    fov_y = math.degrees(cdoc["yfov"])
+    fov = fov_y if axis == "y" else math.degrees(2 * math.atan(math.tan(cdoc["yfov"] / 2) * aspect))
+    origin = m[:3, 3]
+    fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+    dist = float(cm.get("target_distance", 1.0))
+    up = cm.get("up", list(m[:3, 1]))
+    return Camera(
+        origin=_vec(origin),
+        target=_vec(origin + dist * fwd),
+        up=tuple(up),
+        fov_deg=fov,
+        fov_axis=axis,
+        width=width,
+        height=height,
+    )
+
+
+def _read_light(
+    doc: dict[str, Any], node: dict[str, Any], m: np.ndarray, mat: dict[str, Any], name: str, role
+) -> SphereLight:
+    """A sphere light from its emissive sphere; its point light must carry π r² L."""
+    lights_ext = doc.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+    ext = mat.get("extensions", {})
+    strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
+    radiance = float(mat.get("emissiveFactor", [0, 0, 0])[0]) * strength
+    lt = lights_ext[node["extensions"]["KHR_lights_punctual"]["light"]]
+    radius = float(m[0, 0]) if "scale" not in node else float(node["scale"][0])
+    light = SphereLight(name=name, role=role or "light", center=_vec(m[:3, 3]), radius=radius, radiance=radiance)
+    expect = math.pi * radius**2 * radiance
+    if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=tol.readback_f64, abs_tol=tol.tiny):
+        raise SceneError(f"light '{name}'", f"point intensity {lt.get('intensity')} is not pi*r^2*L = {expect}")
+    return light
+
+
+def _read_shape(doc, binary, node, m, prim, mat, name, role) -> Rectangle | Sphere:
+    """A rectangle (a unit square in z = 0, checks from COLOR_0) or a sphere (matte, or plastic by its ior)."""
+    pbr = mat.get("pbrMetallicRoughness", {})
+    ext = mat.get("extensions", {})
+    pos = _accessor(doc, binary, prim["attributes"]["POSITION"])
+    if np.all(pos[:, 2] == 0.0):
+        two = bool(mat.get("doubleSided", False))
+        if "COLOR_0" in prim["attributes"]:
+            material: Diffuse | Plastic = Diffuse(checks=_grid_from_mesh(doc, binary, prim), two_sided=two)
+        else:
+            material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]), two_sided=two)
+        c, u, v = _vec(m[:3, 3]), _vec(m[:3, 0]), _vec(m[:3, 1])
+        return Rectangle(name=name, role=role, center=c, u=u, v=v, material=material)
+    if "KHR_materials_ior" in ext:
+        ext_ior = float(mat.get("extras", {}).get("scene_ir", {}).get("ext_ior", 1.0))
+        material = Plastic(
+            diffuse_reflectance=float(pbr.get("baseColorFactor", [0.0])[0]),
+            int_ior=float(ext["KHR_materials_ior"]["ior"]) * ext_ior,
+            ext_ior=ext_ior,
+        )
+    else:
+        material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]))
+    radius = float(node["scale"][0]) if "scale" in node else float(np.linalg.norm(m[:3, 0]))
+    return Sphere(name=name, role=role, center=_vec(m[:3, 3]), radius=radius, material=material)
+
+
 def _from_gltf(doc: dict[str, Any], binary: bytes) -> Scene:
     meta = doc.get("extras", {}).get("scene_ir", {})
-    lights_ext = doc.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
     shapes: list[Rectangle | Sphere] = []
     lights: list[SphereLight] = []
     camera = None
     for ni, node, m, owner in _walk(doc):
-        extras = owner.get("extras", {}).get("scene_ir", {})
-        role = extras.get("role")
+        role = owner.get("extras", {}).get("scene_ir", {}).get("role")
         name = owner.get("name") or f"node{ni}"
         if "camera" in node:
-            cdoc = doc["cameras"][node["camera"]]["perspective"]
-            cm = meta.get("camera", {})
-            aspect = cdoc.get("aspectRatio", 1.0)
-            width = int(cm.get("width", 512))
-            height = int(cm.get("height", round(width / aspect)))
-            fov_y = math.degrees(cdoc["yfov"])
-            axis = cm.get("fov_axis", "y")
-            fov = fov_y if axis == "y" else math.degrees(2 * math.atan(math.tan(cdoc["yfov"] / 2) * aspect))
-            origin = m[:3, 3]
-            fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
-            dist = float(cm.get("target_distance", 1.0))
-            up = cm.get("up", list(m[:3, 1]))
-            camera = Camera(
-                origin=_vec(origin),
-                target=_vec(origin + dist * fwd),
-                up=tuple(up),
-                fov_deg=fov,
-                fov_axis=axis,
-                width=width,
-                height=height,
-            )
-            continue
-        if "mesh" not in node:
+            camera = _read_camera(doc, node, m, meta)
             continue
         prim = doc["meshes"][node["mesh"]]["primitives"][0]
         mat = doc["materials"][prim["material"]] if "material" in prim else {}
-        pbr = mat.get("pbrMetallicRoughness", {})
-        ext = mat.get("extensions", {})
         if "KHR_lights_punctual" in node.get("extensions", {}):
-            strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
-            radiance = float(mat.get("emissiveFactor", [0, 0, 0])[0]) * strength
-            lt = lights_ext[node["extensions"]["KHR_lights_punctual"]["light"]]
-            radius = float(m[0, 0]) if "scale" not in node else float(node["scale"][0])
-            lights.append(
-                SphereLight(name=name, role=role or "light", center=_vec(m[:3, 3]), radius=radius, radiance=radiance)
-            )
-            expect = math.pi * radius**2 * radiance
-            if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=tol.readback_f64, abs_tol=tol.tiny):
-                raise SceneError(f"light '{name}'", f"point intensity {lt.get('intensity')} is not pi*r^2*L = {expect}")
-            continue
-        pos = _accessor(doc, binary, prim["attributes"]["POSITION"])
-        if np.all(pos[:, 2] == 0.0):  # a unit square in z = 0: a rectangle
-            if "COLOR_0" in prim["attributes"]:
-                material: Diffuse | Plastic = Diffuse(
-                    checks=_grid_from_mesh(doc, binary, prim), two_sided=bool(mat.get("doubleSided", False))
-                )
-            else:
-                material = Diffuse(
-                    reflectance=float(pbr.get("baseColorFactor", [1.0])[0]),
-                    two_sided=bool(mat.get("doubleSided", False)),
-                )
-            shapes.append(
-                Rectangle(
-                    name=name, role=role, center=_vec(m[:3, 3]), u=_vec(m[:3, 0]), v=_vec(m[:3, 1]), material=material
-                )
-            )
+            lights.append(_read_light(doc, node, m, mat, name, role))
         else:
-            if "KHR_materials_ior" in ext:
-                ext_ior = float(mat.get("extras", {}).get("scene_ir", {}).get("ext_ior", 1.0))
-                material = Plastic(
-                    diffuse_reflectance=float(pbr.get("baseColorFactor", [0.0])[0]),
-                    int_ior=float(ext["KHR_materials_ior"]["ior"]) * ext_ior,
-                    ext_ior=ext_ior,
-                )
-            else:
-                material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]))
-            radius = float(node["scale"][0]) if "scale" in node else float(np.linalg.norm(m[:3, 0]))
-            shapes.append(Sphere(name=name, role=role, center=_vec(m[:3, 3]), radius=radius, material=material))
+            shapes.append(_read_shape(doc, binary, node, m, prim, mat, name, role))
     if camera is None:
         raise SceneError("cameras", "the file has no camera node")
     env = meta.get("environment")

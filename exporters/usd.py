@@ -341,102 +341,105 @@ def _local(xf: Any) -> np.ndarray:
     return np.array(xf.GetLocalTransformation(), dtype=np.float64).T
 
 
+def _read_mesh(prim: Any, name: str, role: Any) -> Rectangle:
+    """A rectangle from a quad mesh in the unit square: the grid from per-face displayColor."""
+    _, _, _, UsdGeom, *_ = _pxr()
+    mesh = UsdGeom.Mesh(prim)
+    m = _local(mesh)
+    pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float64)
+    counts = np.array(mesh.GetFaceVertexCountsAttr().Get())
+    idx = np.array(mesh.GetFaceVertexIndicesAttr().Get())
+    if not (counts == 4).all():
+        raise SceneError(f"mesh '{name}'", "only quad meshes of rectangles are read")
+    col = np.array(mesh.GetDisplayColorPrimvar().Get(), dtype=np.float64)
+    cen = pts[idx.reshape(-1, 4)].mean(axis=1)
+    vals = col[:, 0] if len(col) == len(cen) else np.full(len(cen), col[0, 0])
+    grid = grid_from_cells(pts, cen, vals, f"mesh '{name}'")
+    two = bool(mesh.GetDoubleSidedAttr().Get())
+    if grid.size == 1:
+        mat = Diffuse(reflectance=float(grid[0, 0]), two_sided=two)
+    else:
+        mat = Diffuse(checks=tuple(tuple(float(x) for x in r) for r in grid), two_sided=two)
+    return Rectangle(name=name, role=role, center=_v(m[:3, 3]), u=_v(m[:3, 0]), v=_v(m[:3, 1]), material=mat)
+
+
+def _read_sphere(stage: Any, prim: Any, name: str, role: Any) -> Sphere:
+    """A sphere: matte by displayColor, or plastic with the ior of its bound surface."""
+    _, _, _, UsdGeom, _, UsdShade, _ = _pxr()
+    sph = UsdGeom.Sphere(prim)
+    m = _local(sph)
+    colour = float(sph.GetDisplayColorAttr().Get()[0][0])
+    if prim.GetCustomDataByKey("scene_ir:material") == "plastic":
+        ext = float(prim.GetCustomDataByKey("scene_ir:ext_ior") or 1.0)
+        look = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]
+        shader = UsdShade.Shader(stage.GetPrimAtPath(look.GetPath().AppendChild("surface")))
+        ior = float(shader.GetInput("ior").Get())
+        mat: Diffuse | Plastic = Plastic(diffuse_reflectance=colour, int_ior=ior * ext, ext_ior=ext)
+    else:
+        mat = Diffuse(reflectance=colour)
+    radius = float(sph.GetRadiusAttr().Get())
+    return Sphere(name=name, role=role, center=_v(m[:3, 3]), radius=radius, material=mat)
+
+
+def _light_radiance(light: Any, prim: Any) -> float:
+    """intensity · 2^exposure (· colour); the exact float64 value rides along in customData (float32 attributes)."""
+    radiance = float(light.GetIntensityAttr().Get()) * 2.0 ** float(light.GetExposureAttr().Get() or 0.0)
+    colour = light.GetColorAttr().Get()
+    if colour is not None:
+        radiance *= float(colour[0])
+    exact = prim.GetCustomDataByKey("scene_ir:radiance")
+    if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
+        radiance = float(exact)
+    return radiance
+
+
+def _read_camera(prim: Any, meta: dict[str, Any]) -> Camera:
+    """The IR camera from focal length and apertures; image size, axis, up and target distance from layer data."""
+    _, _, _, UsdGeom, *_ = _pxr()
+    ucam = UsdGeom.Camera(prim)
+    m = _local(ucam)
+    f = float(ucam.GetFocalLengthAttr().Get())
+    fovx = math.degrees(2 * math.atan(float(ucam.GetHorizontalApertureAttr().Get()) / (2 * f)))
+    fovy = math.degrees(2 * math.atan(float(ucam.GetVerticalApertureAttr().Get()) / (2 * f)))
+    cm = meta.get("camera", {})
+    axis = cm.get("fov_axis", "x")
+    origin = m[:3, 3]
+    fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+    width = int(cm.get("width", 512))
+    aspect_h = max(1, round(width * math.tan(math.radians(fovy) / 2) / math.tan(math.radians(fovx) / 2)))
+    return Camera(
+        origin=_v(origin),
+        target=_v(origin + float(cm.get("target_distance", 1.0)) * fwd),
+        up=tuple(cm.get("up", list(m[:3, 1]))),
+        fov_deg=fovx if axis == "x" else fovy,
+        fov_axis=axis,
+        width=width,
+        height=int(cm.get("height", aspect_h)),
+    )
+
+
 def _from_usd(stage: Any) -> Scene:
-    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+    _, _, Usd, UsdGeom, UsdLux, *_ = _pxr()
     meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
     shapes: list[Rectangle | Sphere] = []
     lights: list[SphereLight] = []
-    env = None
-    camera = None
-    root = stage.GetDefaultPrim() or stage.GetPseudoRoot()
-    for prim in Usd.PrimRange(root):
+    env = camera = None
+    for prim in Usd.PrimRange(stage.GetDefaultPrim() or stage.GetPseudoRoot()):
         name = prim.GetCustomDataByKey("scene_ir:name") or prim.GetName()
         role = prim.GetCustomDataByKey("scene_ir:role")
         if prim.IsA(UsdGeom.Mesh):
-            mesh = UsdGeom.Mesh(prim)
-            m = _local(mesh)
-            pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float64)
-            counts = np.array(mesh.GetFaceVertexCountsAttr().Get())
-            idx = np.array(mesh.GetFaceVertexIndicesAttr().Get())
-            if not (counts == 4).all():
-                raise SceneError(f"mesh '{name}'", "only quad meshes of rectangles are read")
-            col = np.array(mesh.GetDisplayColorPrimvar().Get(), dtype=np.float64)
-            cen = pts[idx.reshape(-1, 4)].mean(axis=1)
-            vals = col[:, 0] if len(col) == len(cen) else np.full(len(cen), col[0, 0])
-            grid = grid_from_cells(pts, cen, vals, f"mesh '{name}'")
-            two = bool(mesh.GetDoubleSidedAttr().Get())
-            mat = (
-                Diffuse(reflectance=float(grid[0, 0]), two_sided=two)
-                if grid.size == 1
-                else Diffuse(checks=tuple(tuple(float(x) for x in r) for r in grid), two_sided=two)
-            )
-            shapes.append(
-                Rectangle(name=name, role=role, center=_v(m[:3, 3]), u=_v(m[:3, 0]), v=_v(m[:3, 1]), material=mat)
-            )
+            shapes.append(_read_mesh(prim, name, role))
         elif prim.IsA(UsdGeom.Sphere):
-            sph = UsdGeom.Sphere(prim)
-            m = _local(sph)
-            colour = float(sph.GetDisplayColorAttr().Get()[0][0])
-            if prim.GetCustomDataByKey("scene_ir:material") == "plastic":
-                ext = float(prim.GetCustomDataByKey("scene_ir:ext_ior") or 1.0)
-                look = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]
-                shader = UsdShade.Shader(stage.GetPrimAtPath(look.GetPath().AppendChild("surface")))
-                ior = float(shader.GetInput("ior").Get())
-                mat = Plastic(diffuse_reflectance=colour, int_ior=ior * ext, ext_ior=ext)
-            else:
-                mat = Diffuse(reflectance=colour)
-            shapes.append(
-                Sphere(name=name, role=role, center=_v(m[:3, 3]), radius=float(sph.GetRadiusAttr().Get()), material=mat)
-            )
+            shapes.append(_read_sphere(stage, prim, name, role))
         elif prim.IsA(UsdLux.SphereLight):
             lt = UsdLux.SphereLight(prim)
-            m = _local(lt)
-            radiance = float(lt.GetIntensityAttr().Get()) * 2.0 ** float(lt.GetExposureAttr().Get() or 0.0)
-            radiance *= float(lt.GetColorAttr().Get()[0])
-            exact = prim.GetCustomDataByKey("scene_ir:radiance")
-            if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
-                radiance = float(exact)  # intensity is float32; the exact value rides along
-            lights.append(
-                SphereLight(
-                    name=name,
-                    role=role or "light",
-                    center=_v(m[:3, 3]),
-                    radius=float(lt.GetRadiusAttr().Get()),
-                    radiance=radiance,
-                )
-            )
+            center, radius = _v(_local(lt)[:3, 3]), float(lt.GetRadiusAttr().Get())
+            radiance = _light_radiance(lt, prim)
+            lights.append(SphereLight(name=name, role=role or "light", center=center, radius=radius, radiance=radiance))
         elif prim.IsA(UsdLux.DomeLight):
-            dome = UsdLux.DomeLight(prim)
-            radiance = float(dome.GetIntensityAttr().Get()) * 2.0 ** float(dome.GetExposureAttr().Get() or 0.0)
-            exact = prim.GetCustomDataByKey("scene_ir:radiance")
-            if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
-                radiance = float(exact)
-            env = UniformEnvironment(radiance=radiance)
+            env = UniformEnvironment(radiance=_light_radiance(UsdLux.DomeLight(prim), prim))
         elif prim.IsA(UsdGeom.Camera):
-            ucam = UsdGeom.Camera(prim)
-            m = _local(ucam)
-            f = float(ucam.GetFocalLengthAttr().Get())
-            fovx = math.degrees(2 * math.atan(float(ucam.GetHorizontalApertureAttr().Get()) / (2 * f)))
-            fovy = math.degrees(2 * math.atan(float(ucam.GetVerticalApertureAttr().Get()) / (2 * f)))
-            cm = meta.get("camera", {})
-            axis = cm.get("fov_axis", "x")
-            origin = m[:3, 3]
-            fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
-            width = int(cm.get("width", 512))
-            height = int(
-                cm.get(
-                    "height", max(1, round(width * math.tan(math.radians(fovy) / 2) / math.tan(math.radians(fovx) / 2)))
-                )
-            )
-            camera = Camera(
-                origin=_v(origin),
-                target=_v(origin + float(cm.get("target_distance", 1.0)) * fwd),
-                up=tuple(cm.get("up", list(m[:3, 1]))),
-                fov_deg=fovx if axis == "x" else fovy,
-                fov_axis=axis,
-                width=width,
-                height=height,
-            )
+            camera = _read_camera(prim, meta)
     if camera is None:
         raise SceneError("camera", "the stage has no UsdGeom.Camera")
     return Scene(

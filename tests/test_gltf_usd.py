@@ -320,3 +320,36 @@ def test_importers_reject_bad_files(tmp_path, content, ext, frag):
     with pytest.raises(SceneError, match=frag) as info:
         exporters.import_scene(p)
     assert "\n" not in str(info.value)
+
+
+def test_an_independent_reader_sees_the_same_room(written, room):
+    """trimesh, a third-party glTF reader, puts every surface and sphere where the IR says.
+
+    Rectangles: every vertex on the IR's plane, the corners c ± u ± v reached.
+    Spheres and lights: a closed mesh (once seam vertices are merged) centred on
+    the IR's centre, its volume within the stated tessellation error of 4/3 π r³.
+    """
+    import trimesh
+
+    sc = trimesh.load(str(written["room", ".glb"]), force="scene")
+    for obj in room.objects:
+        node = f"{obj.name}.quads" if obj.type == "rectangle" else obj.name
+        T, geom = sc.graph[node]
+        m = sc.geometry[geom].copy()
+        m.apply_transform(T)
+        v = m.vertices
+        c = np.asarray(obj.center)
+        if obj.type == "rectangle":
+            n = np.asarray(obj.normal)
+            assert np.abs((v - c) @ n).max() < 1e-5, obj.name
+            corners = np.array([c + a * np.asarray(obj.u) + b * np.asarray(obj.v) for a in (-1, 1) for b in (-1, 1)])
+            assert min(np.linalg.norm(v - k, axis=1).min() for k in corners) < 1e-5, obj.name
+            assert np.allclose(v.min(axis=0), corners.min(axis=0), atol=1e-5)
+            assert np.allclose(v.max(axis=0), corners.max(axis=0), atol=1e-5)
+        else:
+            m.merge_vertices()
+            assert m.is_watertight, obj.name
+            np.testing.assert_allclose(m.bounds.mean(axis=0), c, atol=1e-5 * max(1.0, np.abs(c).max()))
+            exact = 4 / 3 * math.pi * obj.radius**3
+            err = gltf.sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
+            assert exact * (1 - err) ** 3 <= m.volume <= exact, (obj.name, m.volume / exact)
