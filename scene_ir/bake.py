@@ -37,7 +37,7 @@ import numpy as np
 
 from .geometry import unit_sphere
 from .ir import Camera, Plastic, Rectangle, Scene, Sphere, SphereLight
-from .raycast import camera_rays, intersect
+from .raycast import camera_rays, intersect, intersect_bundle
 from .tol import tol
 
 __all__ = ["BakeSettings", "BakedFace", "Bake", "bake", "radiance_image", "cached_bake", "fibonacci_sphere"]
@@ -229,8 +229,8 @@ def visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereLi
         + cos_t[..., None] * w[:, None]
     )
     above = np.einsum("nkj,nj->nk", d, n) > 0
-    ids, _ = intersect(scene, np.repeat(origin[:, None], samples, axis=1).reshape(-1, 3), d.reshape(-1, 3))
-    clear = (ids.reshape(len(p), samples) == light_id) & above
+    ids, _ = intersect_bundle(scene, origin, d)
+    clear = (ids == light_id) & above
     return np.where(inside, 0.0, clear.mean(axis=1))
 
 
@@ -317,10 +317,10 @@ def _gather_targets(scene: Scene, faces: list[BakedFace], sm: _Samples, settings
     local = _cosine_hemisphere(n_dir)
     t1, t2 = _frame(sm.nrm)
     D = local[None, :, 0:1] * t1[:, None] + local[None, :, 1:2] * t2[:, None] + local[None, :, 2:3] * sm.nrm[:, None]
-    orig = np.repeat((sm.pos + _ray_eps(scene) * sm.nrm)[:, None], n_dir, axis=1).reshape(-1, 3)
-    dflat = D.reshape(-1, 3)
-    ids, t = intersect(scene, orig, dflat)
-    hitp = orig + np.where(np.isfinite(t), t, 0.0)[:, None] * dflat
+    orig = sm.pos + _ray_eps(scene) * sm.nrm
+    ids, t = intersect_bundle(scene, orig, D)
+    ids, t, dflat = ids.reshape(-1), t.reshape(-1), D.reshape(-1, 3)
+    hitp = np.repeat(orig, n_dir, axis=0) + np.where(np.isfinite(t), t, 0.0)[:, None] * dflat
     target = np.full(len(ids), -2, dtype=np.int64)
     target[ids == 0] = -1
     for k in np.unique(ids[ids > 0]):

@@ -12,7 +12,7 @@ import numpy as np
 from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
 from .tol import tol
 
-__all__ = ["camera_rays", "project", "id_map", "cell_map", "intersect", "clip_range"]
+__all__ = ["camera_rays", "project", "id_map", "cell_map", "intersect", "intersect_bundle", "clip_range"]
 
 
 def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -83,6 +83,42 @@ def intersect(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.n
         t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
         closer = t < best
         best = np.where(closer, t, best)
+        ids[closer] = k
+    return ids, best
+
+
+def intersect_bundle(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First hit of K rays from each of P origins: ``origins`` (P, 3), unit ``dirs`` (P, K, 3).
+
+    The same answer as :func:`intersect` on the repeated origins, about twice as
+    fast: every per-origin term is computed once per origin instead of once
+    per ray. Returns ``(ids, t)`` of shape (P, K).
+    """
+    o = np.asarray(origins, dtype=np.float64)
+    d = np.asarray(dirs, dtype=np.float64)
+    P, K = d.shape[:2]
+    best = np.full((P, K), np.inf)
+    ids = np.zeros((P, K), dtype=np.int32)
+    flat = d.reshape(-1, 3)
+    for k, obj in enumerate(scene.objects, start=1):
+        oc = o - np.asarray(obj.center, dtype=np.float64)
+        if isinstance(obj, Rectangle):
+            n = np.asarray(obj.normal)
+            u, v = (np.asarray(a, dtype=np.float64) for a in (obj.u, obj.v))
+            u, v = u / (u @ u), v / (v @ v)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                t = (-(oc @ n))[:, None] / (flat @ n).reshape(P, K)
+                s = (oc @ u)[:, None] + t * (flat @ u).reshape(P, K)
+                q = (oc @ v)[:, None] + t * (flat @ v).reshape(P, K)
+            ok = (np.abs(s) <= 1 + tol.edge) & (np.abs(q) <= 1 + tol.edge) & (t > 0) & np.isfinite(t)
+        else:
+            b = np.einsum("pkj,pj->pk", d, oc)
+            disc = b * b - (np.einsum("pj,pj->p", oc, oc) - obj.radius**2)[:, None]
+            root = np.sqrt(np.maximum(disc, 0.0))
+            t = np.where(-b - root > 0, -b - root, -b + root)
+            ok = (disc >= 0) & (t > 0)
+        closer = ok & (t < best)
+        best[closer] = t[closer]
         ids[closer] = k
     return ids, best
 
