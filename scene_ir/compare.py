@@ -20,12 +20,15 @@ import numpy as np
 
 from .errors import SceneError
 from .ir import Scene, replace
-from .raycast import id_map
+from .raycast import cell_map
 from .result import RenderResult
 from .stats import interior, region_masks, zscore
 from .tol import tol
 
-__all__ = ["compare", "image_metrics", "region_table"]
+__all__ = ["compare", "image_metrics", "region_table", "cell_table"]
+
+#: Check cells with fewer interior pixels than this are not reported.
+MIN_CELL_PIXELS = 16
 
 
 def image_metrics(ref: np.ndarray, test: np.ndarray, mask: np.ndarray) -> dict[str, float]:
@@ -74,7 +77,7 @@ def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2
                 f"images are {w}x{h} but the scene's camera is {cam.width}x{cam.height} (another aspect ratio)",
             )
         cam = replace(cam, width=w, height=h)
-    ids, _ = id_map(scene, cam)
+    ids, cells = cell_map(scene, cam)
     keep = interior(ids, margin)
     regions: dict[str, Any] = {}
     for name, reg in region_masks(scene, ids, keep).items():
@@ -100,10 +103,83 @@ def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2
         "regions": regions,
         "image": image_metrics(ref.luminance, test.luminance, geometry),
         "image_interior": image_metrics(ref.luminance, test.luminance, geometry & keep),
+        "cells": check_cells(scene, ids, cells, ref, test, margin),
         "ref": {"name": ref.name, **_timing(ref.meta)},
         "test": {"name": test.name, **_timing(test.meta)},
     }
     return out
+
+
+def _per_label(img: RenderResult, labels: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and standard error of ``img`` over each label 0..n−1 (labels −1 are ignored), as in RenderResult.region."""
+    keep = labels >= 0
+    lab = labels[keep]
+    count = np.maximum(np.bincount(lab, minlength=n), 1)
+    mean = np.bincount(lab, weights=img.luminance[keep].astype(np.float64), minlength=n) / count
+    if img.batches is not None and len(img.batches) > 1:
+        per = np.stack([np.bincount(lab, weights=b[keep].astype(np.float64), minlength=n) / count for b in img.batches])
+        return mean, per.std(axis=0, ddof=1) / math.sqrt(len(per))
+    if img.stderr is not None and np.isfinite(img.stderr[keep]).all():
+        return mean, np.sqrt(np.bincount(lab, weights=img.stderr[keep].astype(np.float64) ** 2, minlength=n)) / count
+    return mean, np.zeros(n)
+
+
+def check_cells(
+    scene: Scene, ids: np.ndarray, cells: np.ndarray, ref: RenderResult, test: RenderResult, margin: int
+) -> dict[str, Any]:
+    """Per check cell of every rectangle (interior pixels): how many are within 3%, and the worst ones."""
+    key = np.where(cells >= 0, ids.astype(np.int64) * 1_000_000 + cells, -1)
+    keep = interior(key, margin) & (key >= 0)
+    uniq, labels = np.unique(np.where(keep, key, -1), return_inverse=True)
+    labels = labels.reshape(key.shape) - (1 if uniq[0] == -1 else 0)
+    uniq = uniq[uniq >= 0]
+    n = len(uniq)
+    pixels = np.bincount(labels[labels >= 0], minlength=n)
+    rm, rse = _per_label(ref, labels, n)
+    tm, tse = _per_label(test, labels, n)
+    rows = []
+    for i in np.nonzero((pixels >= MIN_CELL_PIXELS) & (rm > 0))[0]:
+        obj = scene.objects[int(uniq[i] // 1_000_000) - 1]
+        cols = obj.material.grid.shape[1]
+        c = int(uniq[i] % 1_000_000)
+        se = math.hypot(rse[i], tse[i])
+        rows.append(
+            {
+                "object": obj.name,
+                "row": c // cols,
+                "col": c % cols,
+                "pixels": int(pixels[i]),
+                "ref_mean": float(rm[i]),
+                "ref_se": float(rse[i]),
+                "test_mean": float(tm[i]),
+                "bias_pct": float(100 * (tm[i] - rm[i]) / rm[i]),
+                "bias_se_pct": float(100 * se / rm[i]),
+                "z": zscore(float(tm[i]), float(tse[i]), float(rm[i]), float(rse[i])),
+            }
+        )
+    rows.sort(key=lambda r: -abs(r["bias_pct"]))
+    within = [abs(r["bias_pct"]) <= 3.0 for r in rows]
+    return {
+        "min_pixels": MIN_CELL_PIXELS,
+        "count": len(rows),
+        "within_3pct": float(np.mean(within)) if rows else None,
+        "worst": rows[:10],
+    }
+
+
+def cell_table(result: dict[str, Any], most: int = 3) -> list[str]:
+    """Lines naming the worst check cells."""
+    c = result.get("cells")
+    if not c or not c["count"]:
+        return []
+    lines = [f"  check cells ({c['count']} with >= {c['min_pixels']} interior px): {c['within_3pct']:.1%} within 3%"]
+    for r in c["worst"][:most]:
+        z = f", z {r['z']:.1f}" if r["z"] is not None else ""
+        lines.append(
+            f"    worst: {r['object']}[{r['row']},{r['col']}] {r['bias_pct']:+.2f} ± {r['bias_se_pct']:.2f}% "
+            f"({r['pixels']} px{z})"
+        )
+    return lines
 
 
 def _timing(meta: dict[str, Any] | None) -> dict[str, Any]:

@@ -132,12 +132,7 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {"rungs": []}
     t0 = time.perf_counter()
     if cfg.kind == "preview":
-        from exporters.preview import render_preview
-
-        p = render_preview(scene)
-        out["jit_s"] = 0.0
-        np.save(Path(job["dir"]) / "rung0.npy", p.luminance[None].astype(np.float32))
-        out["rungs"].append({"spp": 0, "time_s": p.meta["wall_s"], "batches": "rung0.npy"})
+        _preview_rungs(scene, Path(job["dir"]), out)
     else:
         import drjit as dr
 
@@ -161,6 +156,40 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
             out["rungs"].append({"spp": actual * BATCHES, "spp_asked": spp, "time_s": sum(b.times_s), "batches": name})
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return out
+
+
+def _preview_rungs(scene: Scene, wd: Path, out: dict[str, Any]) -> None:
+    """The preview, cold (bake computed) and warm (bake from the cache): in this process and as a whole CLI process."""
+    from exporters.preview import render_preview
+
+    cache = wd / "cache"
+    cold = render_preview(scene, cache_dir=cache)
+    warm = render_preview(scene, cache_dir=cache)
+    out["jit_s"] = 0.0
+    np.save(wd / "rung0.npy", warm.luminance[None].astype(np.float32))
+    scene_file = wd / "scene.json"
+    scene_file.write_text(dumps(scene))
+    process = []
+    for run in ("cold", "warm"):  # the whole command: interpreter start, imports, bake or cache, draw, shade, files
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "scene_ir_app.cli", "preview", str(scene_file), "-o", str(wd / f"cli_{run}")]
+            + ["--cache", str(wd / "cli_cache")],
+            check=True,
+            capture_output=True,
+        )
+        process.append(time.perf_counter() - t0)
+    for note, p, proc in (("cold", cold, process[0]), ("warm", warm, process[1])):
+        out["rungs"].append(
+            {
+                "spp": 0,
+                "time_s": p.meta["wall_s"],
+                "process_s": proc,
+                "bake_s": p.meta["bake_s"],
+                "note": note,
+                "batches": "rung0.npy",
+            }
+        )
 
 
 def _run_child(job: dict[str, Any], tmp: Path) -> dict[str, Any]:
@@ -279,6 +308,8 @@ def run_bench(
                     "peak_rss_mb": res["peak_rss_mb"],
                     "rel_mse": mse / denom,
                     "biased": cfg.biased,
+                    "note": rung.get("note", ""),
+                    "process_s": rung.get("process_s"),
                 }
                 for name, m in masks.items():
                     rv = float(r_mean[m].mean())
@@ -412,7 +443,9 @@ def markdown(result: dict[str, Any]) -> str:
         sb = f"{r.get('standard_bias_pct', float('nan')):+.2f} ± {r.get('standard_se_pct', float('nan')):.2f}"
         cb = f"{r.get('comparison_bias_pct', float('nan')):+.2f} ± {r.get('comparison_se_pct', float('nan')):.2f}"
         lines.append(
-            f"| {r['config']} | {r['spp']} | {r['time_s']:.2f} | {r['jit_s']:.2f} | {r['peak_rss_mb']:.0f} "
+            f"| {r['config']}{' (' + r['note'] + ')' if r.get('note') else ''} | {r['spp']} | {r['time_s']:.2f}"
+            f"{' (process ' + format(r['process_s'], '.2f') + ')' if r.get('process_s') else ''} "
+            f"| {r['jit_s']:.2f} | {r['peak_rss_mb']:.0f} "
             f"| {r['rel_mse']:.3e} | {sb} | {cb} | {r['efficiency']:.3g} |"
         )
     lines += [

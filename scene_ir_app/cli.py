@@ -167,12 +167,15 @@ def cmd_preview(args: argparse.Namespace) -> int:
     paths = bundle_paths(args.output, error_bars=False)
     from exporters.preview import render_preview
 
-    result = render_preview(scene, notice=None)
+    cache = None if args.no_cache else (args.cache or default_cache_dir())
+    result = render_preview(scene, notice=None, cache_dir=cache)
     write_bundle(paths, result, scene, args.scene)
     m = result.meta
+    how = "not cached" if m["bake_cache"] is None else f"cache {m['bake_cache']}"
     print(
         f"previewed {scene.name} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} in "
-        f"{m['wall_s']:.1f} s (bake {m['bake_s']:.1f} s, {m['draw_calls']} draws {m['draw_s']:.1f} s)"
+        f"{m['wall_s']:.2f} s (bake {m['bake_s']:.2f} s, {how}; {m['draw_calls']} draw {m['draw_s']:.2f} s; "
+        f"shading {m['shade_s']:.2f} s)"
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
     print("\n".join(_region_table(result.regions, PATCH_ROLES)))
@@ -186,7 +189,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
     for p in (jpath, ppath):
         check_writable(p)
-    from scene_ir.compare import compare, region_table
+    from scene_ir.compare import cell_table, compare, region_table
     from scene_ir_app.compare_plot import plot_comparison
 
     ref, test = read_bundle(args.reference), read_bundle(args.test)
@@ -205,7 +208,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"compared {args.test} against {args.reference}: relMSE {im['rel_mse']:.3e}, "
         f"mean |rel err| {im['mare']:.2%}, within 2%: {im['within_2pct']:.0%}, within 5%: {im['within_5pct']:.0%}"
     )
-    print("\n".join(region_table(result)))
+    print("\n".join(region_table(result) + cell_table(result)))
     print(f"wrote {jpath} {ppath}")
     return 0
 
@@ -247,6 +250,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(markdown(res).split("\n\n", 3)[-1])
     print(f"wrote {prefix}.csv {prefix}.json {prefix}.png {prefix}.md in {time.perf_counter() - t0:.0f} s")
     return 0
+
+
+def default_cache_dir() -> Path:
+    """Where light bakes are kept by content hash: $SCENE_IR_CACHE, else ~/.cache/scene-ir."""
+    import os
+
+    env = os.environ.get("SCENE_IR_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "scene-ir"
 
 
 def _print_approximations(approx: list[dict[str, str]]) -> None:
@@ -367,6 +378,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.exr/.png/.ids.png/.json")
     s.add_argument("--width", type=_positive_int)
     s.add_argument("--height", type=_positive_int)
+    s.add_argument(
+        "--cache", help="folder of light bakes by scene content (default $SCENE_IR_CACHE or ~/.cache/scene-ir)"
+    )
+    s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
     s.set_defaults(func=cmd_preview)
 
     s = sub.add_parser("compare", help="compare two luminance EXRs of one scene, per region")

@@ -10,6 +10,9 @@ if str(ROOT) not in sys.path:
 
 from scene_ir import snyder2005  # noqa: E402
 
+# Light bakes made by CLI runs in the tests go to a scratch folder, not the user's cache.
+os.environ.setdefault("SCENE_IR_CACHE", str(Path(__import__("tempfile").mkdtemp(prefix="scene-ir-cache-"))))
+
 
 @pytest.fixture(scope="session")
 def room():

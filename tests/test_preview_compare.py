@@ -31,8 +31,9 @@ def test_preview_renders_the_room_with_every_region(room_preview):
     inner = interior(ids, 1)
     assert np.array_equal(p.ids[inner], ids[inner])  # pixel for pixel away from edges
     assert (p.ids == ids).mean() > 0.98
-    assert p.meta["clipped_fraction"] == 0.0
-    assert {a["item"] for a in p.approximations} >= {"shadows", "interreflection", "environment", "8-bit output"}
+    assert p.meta["draw_calls"] == 1
+    items = {a["item"] for a in p.approximations}
+    assert items >= {"pixels", "direct light and shadows", "interreflection and environment", "plastic spheres"}
 
 
 def test_sphere_light_over_plane_preview_mitsuba_formula():
@@ -71,29 +72,35 @@ def test_wall_between_light_and_patch_blocks_it_in_the_preview():
     assert blocked.regions["patch"]["mean"] < 1e-3 * lit
 
 
-def test_uniform_environment_and_quantisation_bound():
-    """An open plane under a uniform environment shows rho*L to within the stated 8-bit bound."""
+def test_uniform_environment_in_linear_float():
+    """An open plane under a uniform environment shows rho*L to float32 precision, over eight decades.
+
+    The preview writes linear float: there is no 8-bit step to bracket (the old
+    pyrender path quantised to 0.6% per pixel).
+    """
     plane = Rectangle(name="plane", center=(0, 0, 0), u=(1, 0, 0), v=(0, 1, 0), material=Diffuse(reflectance=0.37))
     cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=30, width=16, height=16)
-    for L in (0.013, 0.05, 0.9):
+    for L in (1e-4, 0.013, 0.05, 0.9, 1e4):
         p = pv.render_preview(Scene(shapes=(plane,), environment=UniformEnvironment(radiance=L), camera=cam))
         inner = interior(p.ids, 1) & (p.ids == 1)
+        assert p.luminance.dtype == np.float32 and inner.sum() > 50
         err = np.abs(p.luminance[inner] / (0.37 * L) - 1).max()
-        assert err <= pv.quantisation_bound() + 1e-6, (L, err)
-    assert pv.quantisation_bound() < 0.01
+        assert err <= 1e-6, (L, err)
 
 
 def test_room_preview_within_a_few_percent_of_the_reference(room_preview):
-    """Interior region means of the 64x64 preview against a box-filtered reference.
+    """Interior region means of the 64x64 preview against the path tracer (its default Gaussian filter).
 
-    Measured at 128x128 (interior pixels): every wall within 3.3%, the patches within 3%.
+    Measured at 64x64 (2-pixel margins leave few pixels per region): walls -1.4%, floor -2.9%,
+    mid_right -4.9%, patches +2.2 ± 1.3%, spheres +9.3 ± 0.3% (at 512x512, docs/bench: walls -0.02%,
+    spheres -1.2%). The spheres' bound fails a preview without mirror reflections (-51%).
     """
     s, p = room_preview
-    ref = em.render_reference(s, spp=128, batches=8, rfilter="box")
-    res = compare(s, RenderResult(ref.luminance, batches=ref.batches), RenderResult(p.luminance), margin=2)
-    for name in ("walls", "floor", "back", "standard", "comparison"):
+    ref = em.render_reference(s, spp=256, batches=16, notice=lambda m: None)
+    res = compare(s, ref, RenderResult(p.luminance), margin=2)
+    for name, bound in (("walls", 6), ("floor", 6), ("back", 6), ("standard", 6), ("comparison", 6), ("spheres", 15)):
         r = res["regions"][name]
-        assert abs(r["bias_pct"]) < 6 + 3 * r["bias_se_pct"], (name, r)
+        assert abs(r["bias_pct"]) < bound + 3 * r["bias_se_pct"], (name, r)
 
 
 def test_compare_known_bias_and_noise():
@@ -148,3 +155,56 @@ def test_cli_preview_and_compare(tmp_path):
     )
     assert r.returncode == 2 and "sizes differ" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not list(tmp_path.glob("bad*"))
+
+
+def test_cli_preview_bake_cache(tmp_path):
+    """The second preview of a scene reuses the bake (also at another size); any change of the scene misses."""
+    cache = tmp_path / "cache"
+    r = run_cli("snyder2005", "-o", tmp_path / "s.json", "--width", "32", "--height", "32", "--no-spheres")
+    assert r.returncode == 0, r.stderr
+
+    def preview(scene_file, out, *extra):
+        r = run_cli("preview", scene_file, "-o", tmp_path / out, "--cache", cache, *extra)
+        assert r.returncode == 0, r.stderr
+        return json.loads((tmp_path / f"{out}.json").read_text())
+
+    cold = preview(tmp_path / "s.json", "a")
+    warm = preview(tmp_path / "s.json", "b", "--width", "48", "--height", "48")
+    assert (cold["bake_cache"], warm["bake_cache"]) == ("miss", "hit")
+    assert warm["bake_s"] < cold["bake_s"] / 5
+    assert len(list(cache.glob("bake_*.npz"))) == 1
+    scene = json.loads((tmp_path / "s.json").read_text())
+    scene["environment"]["radiance"] = 0.06
+    (tmp_path / "t.json").write_text(json.dumps(scene))
+    assert preview(tmp_path / "t.json", "c")["bake_cache"] == "miss"
+    assert len(list(cache.glob("bake_*.npz"))) == 2
+    assert preview(tmp_path / "s.json", "d", "--no-cache")["bake_cache"] is None
+
+
+def test_compare_finds_the_worst_check_cell():
+    """One floor check 8% bright in an otherwise exact test image: compare names that cell, with its error bar."""
+    from scene_ir.raycast import cell_map
+
+    rng = np.random.default_rng(11)
+    s = snyder2005(width=128, height=128)
+    ids, cells = cell_map(s)
+    truth = np.where(ids > 0, 0.05 + 0.002 * (cells % 7), 0.0)
+    B, sigma = 16, 0.005
+    batches = truth[None] + rng.normal(0, sigma, size=(B, *truth.shape))
+    ref = RenderResult(batches.mean(axis=0), batches=batches)
+    floor = [o.name for o in s.objects].index("floor") + 1
+    # a floor check the camera sees large: the one with the most pixels
+    seen = np.bincount(cells[ids == floor])
+    target = int(np.argmax(seen))
+    test = truth.copy()
+    test[(ids == floor) & (cells == target)] *= 1.08
+    res = compare(s, ref, RenderResult(test), margin=1)["cells"]
+    worst = res["worst"][0]
+    cols = s.get("floor").material.grid.shape[1]
+    assert (worst["object"], worst["row"], worst["col"]) == ("floor", target // cols, target % cols)
+    assert worst["bias_pct"] == pytest.approx(8.0, abs=4 * worst["bias_se_pct"])
+    assert worst["z"] > 10
+    assert abs(res["worst"][1]["bias_pct"]) < 3  # the next worst is noise
+    assert res["count"] > 50 and res["within_3pct"] == pytest.approx(1 - 1 / res["count"])
+    exact = compare(s, ref, RenderResult(truth), margin=1)["cells"]
+    assert exact["within_3pct"] == 1.0 and abs(exact["worst"][0]["z"]) < 5

@@ -1,0 +1,152 @@
+"""Shading surface points from the light bake: what a preview or a viewer shows at each pixel.
+
+Given where each pixel's ray first hits the scene (from any rasterizer's
+id and depth buffers, or the analytic ray caster), :func:`shade` returns the
+linear outgoing radiance towards the eye:
+
+* **Diffuse surfaces**: ρ/π · (E_direct + E_env + E_ind). E_direct is
+  computed at the point itself (Σ visibility · π r² L cos θ / d², with only the
+  visibility interpolated from the bake's vertices); E_env and E_ind are the
+  bake's, interpolated within the check cell.
+* **Emitters**: their radiance L.
+* **Plastic** (Mitsuba's smooth ``plastic``, linear): the coat's mirror
+  reflection F(θ) · L(reflected ray), with F the unpolarized dielectric
+  Fresnel reflectance for the IR's relative index, plus the base
+  ρ/(1 − F_dr,int) · (1 − F(θ_i))(1 − F(θ_o)) / η² · E/π with the bake's
+  irradiance E. The reflected ray is traced on the IR and shaded the same
+  way (``bounces`` deep; beyond that a plastic surface shows only its base).
+  Rays that escape see the uniform environment.
+
+Pure numpy: no renderer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .bake import Bake, BakedFace, _rect_lookup, _sphere_lookup
+from .ir import Plastic, Rectangle, Scene
+from .raycast import intersect
+from .tol import tol
+
+__all__ = ["fresnel", "diffuse_fresnel", "shade", "surface_normals"]
+
+
+def fresnel(cos_i: np.ndarray, eta: float) -> np.ndarray:
+    """Unpolarized Fresnel reflectance of a dielectric of relative index ``eta``, light arriving from outside."""
+    c = np.clip(np.asarray(cos_i, dtype=np.float64), 0.0, 1.0)
+    sin_t2 = (1.0 - c * c) / (eta * eta)
+    cos_t = np.sqrt(np.maximum(0.0, 1.0 - sin_t2))
+    rs = (c - eta * cos_t) / (c + eta * cos_t)
+    rp = (eta * c - cos_t) / (eta * c + cos_t)
+    return np.where(sin_t2 >= 1.0, 1.0, 0.5 * (rs * rs + rp * rp))
+
+
+def diffuse_fresnel(eta: float, n: int = 4096) -> float:
+    """Hemispherical (cosine-weighted) average of the Fresnel reflectance, 2∫F(μ)μ dμ (midpoint rule)."""
+    mu = (np.arange(n) + 0.5) / n
+    return float(2.0 * np.mean(fresnel(mu, eta) * mu))
+
+
+def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Geometric front normals at hit points (rectangles: normalize(u × v); spheres: outward)."""
+    n = np.zeros_like(points)
+    for k in np.unique(ids[ids > 0]):
+        m = ids == k
+        obj = scene.objects[k - 1]
+        if isinstance(obj, Rectangle):
+            n[m] = obj.normal
+        else:
+            d = points[m] - np.asarray(obj.center)
+            n[m] = d / np.linalg.norm(d, axis=1, keepdims=True)
+    return n
+
+
+def _interp(b: Bake, face: BakedFace, values: np.ndarray, p: np.ndarray) -> np.ndarray:
+    obj = face.obj
+    if isinstance(obj, Rectangle):
+        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
+        q = p - c
+        st = np.stack([q @ u / (u @ u), q @ v / (v @ v)], axis=-1)
+        return _rect_lookup(face, values, st, b.settings.subdiv)
+    d = p - np.asarray(obj.center)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return _sphere_lookup(face, values, d, b.settings.sphere_segments)
+
+
+def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """E_direct (at the point, visibility interpolated) + E_env + E_ind (interpolated) at points on one face."""
+    e = _interp(b, face, face.environment + face.indirect, p)
+    for light in scene.lights:
+        vis = _interp(b, face, face.visibility[light.name], p)
+        d = np.asarray(light.center) - p
+        dist = np.linalg.norm(d, axis=1)
+        cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
+        e += vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+    return e
+
+
+def _albedo(face: BakedFace, p: np.ndarray) -> np.ndarray:
+    obj = face.obj
+    if not isinstance(obj, Rectangle):
+        return np.full(len(p), face.albedo[0])
+    grid = obj.material.grid
+    rows, cols = grid.shape
+    c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
+    q = p - c
+    j = np.clip(np.floor(((q @ u) / (u @ u) + 1) / 2 * cols), 0, cols - 1).astype(int)
+    i = np.clip(np.floor(((q @ v) / (v @ v) + 1) / 2 * rows), 0, rows - 1).astype(int)
+    return grid[i, j]
+
+
+def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.ndarray, bounces: int = 2) -> np.ndarray:
+    """Radiance leaving each hit point towards −``dirs`` (N,); ``ids`` 0 means the ray escaped."""
+    env = scene.environment.radiance if scene.environment is not None else 0.0
+    out = np.full(len(ids), float(env))
+    for k in np.unique(ids[ids > 0]):
+        m = np.nonzero(ids == k)[0]
+        obj = scene.objects[k - 1]
+        p, d = points[m], dirs[m]
+        faces = b.faces_of(int(k))
+        if isinstance(obj, Rectangle):
+            n = np.tile(np.asarray(obj.normal), (len(m), 1))
+            front = d @ np.asarray(obj.normal) < 0
+            out[m] = 0.0
+            for face, sel in ((faces[0], front), (faces[1], ~front)):
+                if sel.any() and face.kind == "diffuse":
+                    nn = n[sel] if face is faces[0] else -n[sel]
+                    out[m[sel]] = _albedo(face, p[sel]) / math.pi * _irradiance(b, scene, face, p[sel], nn)
+            continue
+        face = faces[0]
+        if face.kind == "emitter":
+            out[m] = face.albedo[0]
+            continue
+        n = surface_normals(scene, ids[m], p)
+        e = _irradiance(b, scene, face, p, n)
+        if face.kind == "diffuse":
+            out[m] = face.albedo[0] / math.pi * e
+        else:
+            out[m] = _plastic(b, scene, obj.material, p, d, n, e, bounces)
+    return out
+
+
+def _plastic(b: Bake, scene: Scene, mat: Plastic, p, d, n, e, bounces: int) -> np.ndarray:
+    """Smooth plastic: Fresnel-weighted mirror reflection plus the base under the coat."""
+    eta = mat.eta
+    cos_o = np.clip(-np.einsum("ij,ij->i", d, n), 0.0, 1.0)
+    f = fresnel(cos_o, eta)
+    base = np.zeros(len(p))
+    if mat.diffuse_reflectance > 0:
+        rho = mat.diffuse_reflectance
+        fdr_int = diffuse_fresnel(1.0 / eta)
+        # (1 − F(θ_i)) averaged over the cosine-weighted incident hemisphere is (1 − F_dr,ext)
+        base = rho / (1.0 - fdr_int) * (1.0 - diffuse_fresnel(eta)) * (1.0 - f) / eta**2 * e / math.pi
+    if bounces <= 0:
+        return base
+    r = d - 2.0 * np.einsum("ij,ij->i", d, n)[:, None] * n
+    origin = p + tol.ray_offset * max(1.0, float(np.abs(p).max())) * n
+    hid, t = intersect(scene, origin, r)
+    hit = origin + np.where(np.isfinite(t), t, 0.0)[:, None] * r
+    return f * shade(b, scene, hid, hit, r, bounces - 1) + base
