@@ -260,6 +260,55 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "scene-ir"
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from scene_ir.display import load_display
+    from scene_ir_app.study import load_design, print_progress, run_study
+
+    design = load_design(args.design)
+    display = load_display(args.display) if args.display else None
+    out = Path(args.output)
+    check_writable(out / "manifest.json")
+    t0 = time.perf_counter()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=None, unit="condition", desc=design.name, file=sys.stderr)
+
+    def progress(row: dict[str, Any], done: int, total: int) -> None:
+        if bar is None:
+            print_progress(row, done, total)
+        else:
+            bar.total = total
+            bar.update(1)
+
+    try:
+        result = run_study(
+            design,
+            out,
+            scheduler=args.scheduler,
+            retries=args.retries,
+            force=args.force,
+            cache=default_cache_dir(),
+            display=display,
+            progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    counts = {s: sum(r["status"] == s for r in result.rows) for s in ("done", "skipped", "failed")}
+    print(
+        f"study {design.name}: {len(result.rows)} conditions on {result.scheduler} in {time.perf_counter() - t0:.1f} s "
+        f"({counts['done']} rendered, {counts['skipped']} already done, {counts['failed']} failed)"
+    )
+    print(f"wrote {out / 'manifest.csv'} {out / 'manifest.json'} {out / 'summary.csv'} {out / 'summary.png'}")
+    if result.failed:
+        names = ", ".join(f"{r['id']} ({r['error']})" for r in result.failed)
+        _say(f"error: study: {len(result.failed)} of {len(result.rows)} conditions failed: {names}")
+        return 1
+    return 0
+
+
 def _print_approximations(approx: list[dict[str, str]]) -> None:
     if approx:
         print("approximations:")
@@ -391,6 +440,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.json and PREFIX.png")
     s.add_argument("--margin", type=_nonneg_int, default=2, help="pixels dropped at region edges (default 2)")
     s.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser("study", help="render every condition of a design (TOML) with Dask, resumably")
+    s.add_argument("design", help="design file (.toml): [study] [factors] [fixed] [outputs]")
+    s.add_argument("-o", "--output", required=True, help="study folder (manifest, summary, conditions/<id>/)")
+    s.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    s.add_argument("--resume", action="store_true", help="skip finished conditions (also the default)")
+    s.add_argument("--force", action="store_true", help="render every condition again")
+    s.add_argument("--retries", type=_nonneg_int, default=2, help="retries of a failing condition (default 2)")
+    s.add_argument("--display", help="display file (.json): peak white, black, bit depth, gamma or LUT")
+    s.set_defaults(func=cmd_study)
 
     s = sub.add_parser("import", help="rebuild a scene file from a glTF or USD file (.glb .gltf .usda .usdc .usdz)")
     s.add_argument("input")
