@@ -59,6 +59,8 @@ RAY_OFFSET_PER_UNIT = 8.94e-5
 FLOAT32_CONE_PRECISION = 1.2e-7
 #: Warn about a light whose irradiance float32 cone sampling makes uncertain by more than this (relative).
 TINY_LIGHT_NOTICE = 1e-3
+#: Samples per batch slot in the first round of ``--target-se``.
+PILOT_SPP = 4
 #: Near clip of the perspective sensor (scene units).
 NEAR_CLIP = 1e-3
 _LLVM_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib", "/usr/local/lib", "/usr/lib64")
@@ -92,10 +94,20 @@ def llvm_library() -> str | None:
     return best[1] if best else None
 
 
+def cuda_usable() -> bool:
+    """True when Dr.Jit finds a CUDA device and this Mitsuba build has the cuda_ad_mono variant."""
+    mi, dr = _import_mitsuba()
+    try:
+        return "cuda_ad_mono" in mi.variants() and bool(dr.has_backend(dr.JitBackend.CUDA))
+    except Exception:  # an old or broken driver: no GPU
+        return False
+
+
 def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None) -> str:
     """Pick and activate a Mitsuba variant.
 
-    ``auto`` takes ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (2.9–3.6×
+    ``auto`` takes ``cuda_ad_mono`` when a CUDA device is usable
+    (:func:`cuda_usable`), else ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (2.9–3.6×
     faster than the published scalar configuration at equal error on 2 cores,
     same expected image; see docs/bench), else
     ``scalar_rgb`` with a one-line notice. Asking for an llvm variant without
@@ -104,6 +116,8 @@ def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None
     if requested != "auto" and requested not in VARIANTS:
         raise SceneError("variant", f"unknown variant {requested!r}; choose auto or one of {', '.join(VARIANTS)}")
     lib = llvm_library()
+    if requested == "auto" and cuda_usable():
+        requested = "cuda_ad_mono"  # a usable CUDA device: the GPU variant (same luminance, grey IR)
     if requested == "auto":
         # llvm_ad_mono: the IR is grey, so mono gives the rgb variant's luminance
         # bit for bit, and measured fastest of the unbiased configurations (docs/bench).
@@ -341,37 +355,55 @@ def _warn_limits(scene: Scene, rscene: Scene, batches: int, notice: Callable[[st
         )
 
 
-def _target_stop(
-    scene: Scene, target: float, min_batches: int, max_spp: int, max_time: float | None
-) -> Callable[[Batches], bool]:
-    """Stop rule of ``--target-se``: every patch region's relative SE ≤ target, within the bounds."""
+def _render_to_target(
+    scene: Scene,
+    one: Callable[[int, int], np.ndarray],
+    seed: int,
+    slots: int,
+    target: float,
+    max_spp: int,
+    max_time: float | None,
+    on_batch: Any,
+) -> tuple[Batches, list[int], float]:
+    """``--target-se``: grow ``slots`` equal-weight batches in rounds until every patch's relative SE ≤ target.
+
+    Round 0 gives each slot ``PILOT_SPP`` samples. After each round the
+    samples every slot still needs are predicted from the measured error
+    (SE ∝ 1/√spp), with 10% to spare and at least half again what the slot has,
+    and the next round adds them to every slot (a sample-weighted mean, so the
+    slots stay independent and of equal weight). Slot b of round r is batch
+    r·slots + b of the seed scheme. Returns (the slots, spp added per round, the achieved SE).
+    """
     ids, _ = id_map(scene)
     if not any(obj.role in PATCH_ROLES and (ids == k).any() for k, obj in enumerate(scene.objects, start=1)):
         raise SceneError("render --target-se", "the scene shows no standard_patch or comparison_patch region")
     t0 = time.perf_counter()
-    state = {"achieved": math.inf}
-
-    def done(b: Batches) -> bool:
-        n = len(b.images)
-        if n >= max(min_batches, 4):
-            state["achieved"] = patch_rel_se(scene, ids, np.stack(b.images))
-            if state["achieved"] <= target:
-                return True
-        per = b.spp_per_batch
-        why = None
-        if (n + 1) * per > max_spp:
-            why = f"{max_spp} spp"
-        elif max_time is not None and time.perf_counter() - t0 > max_time:
-            why = f"{max_time:g} s"
-        if why:
+    acc: Batches | None = None
+    rounds: list[int] = []
+    add, achieved = PILOT_SPP, math.inf
+    while True:
+        done = 0 if acc is None else acc.spp_per_batch * slots
+        if done + add * slots > max_spp or (max_time is not None and rounds and time.perf_counter() - t0 > max_time):
+            bound = f"{max_spp} spp" if done + add * slots > max_spp else f"{max_time:g} s"
             raise SceneError(
                 "render --target-se",
-                f"target {target:g} not reached within {why} (relative SE {state['achieved']:.3g} after {n * per} spp)",
+                f"target {target:g} not reached within {bound} (relative SE {achieved:.3g} after {done} spp)",
             )
-        return False
+        new = render_batches(one, seed, add, slots, first=len(rounds) * slots, on_batch=on_batch)
+        acc = new if acc is None else _merge(acc, new)
+        rounds.append(add)
+        achieved = patch_rel_se(scene, ids, acc.stack())
+        if achieved <= target:
+            return acc, rounds, achieved
+        n = acc.spp_per_batch
+        add = max(math.ceil(1.1 * n * (achieved / target) ** 2) - n, math.ceil(n / 2))
 
-    done.state = state  # type: ignore[attr-defined]
-    return done
+
+def _merge(a: Batches, b: Batches) -> Batches:
+    """Slot-wise sample-weighted mean of two rounds (the slots keep equal sample counts)."""
+    na, nb = a.spp_per_batch, b.spp_per_batch
+    imgs = [(x * na + y * nb) / (na + nb) for x, y in zip(a.images, b.images, strict=True)]
+    return Batches(na + nb, imgs, a.seeds + b.seeds, a.times_s + b.times_s)
 
 
 def render_reference(
@@ -397,12 +429,13 @@ def render_reference(
     :func:`scene_ir.stats.batch_seed`; the spread of the batches gives the
     per-pixel and per-region standard errors.
 
-    With ``target_se`` (a relative standard error, e.g. 0.002), batches of
-    ``ceil(spp / batches)`` samples are rendered until the relative standard
-    error of every patch region's mean luminance (roles ``standard_patch`` and
-    ``comparison_patch``) is at or below it, after at least ``batches``
-    batches; ``max_spp`` (default 2^20) and ``max_time_s`` bound the work,
-    and reaching a bound first raises :class:`SceneError`.
+    With ``target_se`` (a relative standard error, e.g. 0.002), ``spp`` is not
+    used: ``batches`` (at least 4) equal batches grow in rounds, sized from the
+    measured error, until the relative standard error of every patch region's
+    mean luminance (roles ``standard_patch`` and ``comparison_patch``) is at or
+    below it (see :func:`_render_to_target`); ``max_spp`` (default 2^20) and
+    ``max_time_s`` bound the work, and reaching a bound first raises
+    :class:`SceneError`.
 
     Returns a :class:`scene_ir.result.RenderResult` with ``stderr`` and ``batches``.
     """
@@ -428,9 +461,10 @@ def render_reference(
     t0 = time.perf_counter()
     mscene = load(to_mitsuba_dict(rscene, spp=per_batch, sampler=sampler, rfilter=rfilter))
     t_load = time.perf_counter() - t0
-    stop = None if target_se is None else _target_stop(scene, target_se, batches, max_spp or 2**20, max_time_s)
-    out = _render_loop(mi, mscene, seed, per_batch, batches, stop, progress)
+    target = None if target_se is None else (target_se, max_spp or 2**20, max_time_s)
+    out, rounds, achieved = _render_loop(scene, mi, mscene, seed, per_batch, batches, target, progress)
     imgs = out.stack()
+    per_batch = out.spp_per_batch
     mean, se = pixel_stats(imgs)
     ids, _ = id_map(scene)
     meta = {
@@ -449,10 +483,11 @@ def render_reference(
         "spp_per_batch": per_batch,
         "seed": seed,
         "seeds": out.seeds,
-        "seed_scheme": "batch b: (seed * 100003 + b) mod 2^32",
+        "seed_scheme": "batch b: (seed * 100003 + b) mod 2^32; --target-se round r slot j is batch r * batches + j",
         "frame": None if frame is None else {"offset": list(frame[0]), "scale": frame[1]},
         "target_se": target_se,
-        "achieved_patch_rel_se": None if stop is None else stop.state["achieved"],  # type: ignore[attr-defined]
+        "achieved_patch_rel_se": achieved,
+        "target_rounds_spp_per_batch": rounds,
         "width": scene.camera.width,
         "height": scene.camera.height,
         "load_s": t_load,
@@ -472,26 +507,26 @@ def render_reference(
     )
 
 
-def _render_loop(mi: Any, mscene: Any, seed: int, per_batch: int, batches: int, stop: Any, progress: bool) -> Batches:
-    """The batches: ``batches`` of them, or until ``stop`` says so; with a progress bar on request."""
+def _render_loop(
+    scene: Scene, mi: Any, mscene: Any, seed: int, per_batch: int, batches: int, target: Any, progress: bool
+) -> tuple[Batches, list[int] | None, float | None]:
+    """``batches`` batches of ``per_batch`` samples, or (``target``) adaptive rounds; with a progress bar on request."""
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False)
+        bar = tqdm(
+            total=None if target else batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False
+        )
 
     def one(s: int, n: int) -> np.ndarray:
         return np.asarray(mi.render(mscene, seed=s, spp=n), dtype=np.float32)[..., 0]  # forces evaluation
 
+    tick = (lambda b: bar.update(b.spp_per_batch)) if bar else None
     try:
-        return render_batches(
-            one,
-            seed,
-            per_batch,
-            count=None if stop else batches,
-            until=stop,
-            on_batch=(lambda b: bar.update(per_batch)) if bar else None,
-        )
+        if target is None:
+            return render_batches(one, seed, per_batch, batches, on_batch=tick), None, None
+        return _render_to_target(scene, one, seed, max(batches, 4), *target, tick)
     finally:
         if bar:
             bar.close()

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -211,36 +211,22 @@ def render_batches(
     render: Callable[[int, int], np.ndarray],
     seed: int,
     spp_per_batch: int,
+    count: int,
     *,
-    until: Callable[[Batches], bool] | None = None,
-    count: int | None = None,
+    first: int = 0,
     on_batch: Callable[[Batches], None] | None = None,
 ) -> Batches:
-    """The batch loop: ``render(seed, spp)`` for b = 0, 1, … with seeds :func:`batch_seed` (seed, b).
+    """The batch loop: ``render(seed, spp)`` for batches b = first … first + count − 1, seeds :func:`batch_seed`.
 
-    Renders exactly ``count`` batches, or, with ``until``, batches until
-    ``until(batches)`` is true (it may raise to stop the loop with an error).
     ``on_batch`` hears each finished batch (a progress bar).
     """
-    if (count is None) == (until is None):
-        raise ValueError("give exactly one of count and until")
     out = Batches(spp_per_batch=spp_per_batch)
-    for b in _counter(count):
+    for b in range(first, first + count):
         t0 = time.perf_counter()
         s = batch_seed(seed, b)
-        img = np.asarray(render(s, spp_per_batch), dtype=np.float32)
-        out.images.append(img)
+        out.images.append(np.asarray(render(s, spp_per_batch), dtype=np.float32))
         out.seeds.append(s)
         out.times_s.append(time.perf_counter() - t0)
         if on_batch:
             on_batch(out)
-        if until is not None and until(out):
-            break
     return out
-
-
-def _counter(count: int | None) -> Iterator[int]:
-    b = 0
-    while count is None or b < count:
-        yield b
-        b += 1

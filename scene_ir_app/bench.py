@@ -149,7 +149,7 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
 
         for rung, spp in enumerate(job["ladder"]):
             per = max(1, spp // BATCHES)
-            b = render_batches(one, job["seed"] * 1000 + rung, per, count=BATCHES)
+            b = render_batches(one, job["seed"] * 1000 + rung, per, BATCHES)
             actual = int(sc.sensors()[0].sampler().sample_count()) if cfg.sampler != "independent" else per
             name = f"rung{rung}.npy"
             np.save(Path(job["dir"]) / name, b.stack())  # binary: keeps the harness out of the peak RSS
@@ -232,7 +232,7 @@ def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any)
         return np.asarray(mi.render(sc, seed=seed, spp=n), dtype=np.float32)[..., 0]
 
     done = render_batches(
-        one, REFERENCE_SEED, spp // nb, count=nb, on_batch=lambda r: progress(f"reference batch {len(r.images)}/{nb}")
+        one, REFERENCE_SEED, spp // nb, nb, on_batch=lambda r: progress(f"reference batch {len(r.images)}/{nb}")
     )
     b = done.stack().astype(np.float64)
     ref = {

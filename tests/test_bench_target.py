@@ -88,12 +88,28 @@ def test_target_se_is_met_and_matches_repeats():
         p = r.regions["patch"]
         assert r.meta["achieved_patch_rel_se"] <= target
         assert p["se"] / p["mean"] <= target + 1e-12
-        assert r.meta["spp"] == 4 * len(r.batches) and len(r.batches) >= 8
+        assert r.meta["spp"] == r.meta["spp_per_batch"] * len(r.batches) and len(r.batches) == 8
+        assert r.meta["target_rounds_spp_per_batch"][0] == em.PILOT_SPP
         means.append(p["mean"])
         ses.append(p["se"])
     spread = float(np.std(means, ddof=1))
     ratio = spread / float(np.mean(ses))
     assert 0.35 < ratio < 2.5, (spread, ses)  # the reported SE is the real spread of repeats
+
+
+def test_target_se_stops_near_the_samples_it_needs():
+    """A target that needs several rounds: the samples used are (target / achieved)² of what it needed.
+
+    Measured over 6 seeds at 0.0008 with 8 slots: median 1.24, range 1.03-2.54 (the 8-slot SE is itself noisy).
+    """
+    s = small_patch_scene()
+    target = 0.0008
+    over = []
+    for seed in range(6):
+        r = em.render_reference(s, spp=32, batches=8, seed=seed, target_se=target, notice=lambda m: None)
+        assert len(r.meta["target_rounds_spp_per_batch"]) >= 2  # the pilot alone is not enough here
+        over.append((target / r.meta["achieved_patch_rel_se"]) ** 2)
+    assert float(np.median(over)) < 1.6, over
 
 
 def test_target_se_bounds_stop_with_a_clear_error():

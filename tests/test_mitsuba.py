@@ -151,3 +151,20 @@ def test_llvm_and_scalar_agree():
     c = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_mono", rfilter="box")
     a1 = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_rgb", rfilter="box")
     assert np.array_equal(c.batches, a1.batches)  # grey scene: mono is rgb's luminance, bit for bit
+
+
+def test_auto_prefers_a_usable_cuda_device(monkeypatch):
+    """``auto`` asks for cuda_ad_mono when Dr.Jit reports a CUDA device, and keeps today's choice otherwise."""
+    asked = []
+    monkeypatch.setattr(em, "cuda_usable", lambda: True)
+    import mitsuba as mi
+
+    monkeypatch.setattr(mi, "set_variant", lambda v: asked.append(v))
+    assert em.choose_variant("auto") == "cuda_ad_mono" and asked == ["cuda_ad_mono"]
+    monkeypatch.setattr(em, "cuda_usable", lambda: False)
+    expected = "llvm_ad_mono" if em.llvm_library() else "scalar_rgb"
+    assert em.choose_variant("auto", notice=lambda m: None) == expected
+    monkeypatch.undo()
+    import drjit as dr
+
+    assert em.cuda_usable() == bool(dr.has_backend(dr.JitBackend.CUDA))  # False on a machine without a GPU
