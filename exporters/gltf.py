@@ -26,6 +26,7 @@ import base64
 import json
 import math
 import struct
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +57,18 @@ from scene_ir.sandbox import inside_folder
 from scene_ir.scenefile import format_record
 from scene_ir.tol import tol
 
-__all__ = ["to_gltf", "to_gltf_document", "from_gltf", "write", "read", "encode_glb", "decode", "SPHERE_SEGMENTS"]
+__all__ = [
+    "to_gltf",
+    "to_gltf_document",
+    "to_gltf_baked",
+    "write_baked",
+    "from_gltf",
+    "write",
+    "read",
+    "encode_glb",
+    "decode",
+    "SPHERE_SEGMENTS",
+]
 
 #: UV-sphere tessellation (longitude segments, latitude rings) for spheres and lights.
 SPHERE_SEGMENTS = (64, 32)
@@ -215,6 +227,7 @@ class _Builder:
         self.roots: list[int] = []
         self.lights: list[dict[str, Any]] = []
         self._sphere: tuple[int, int, int] | None = None
+        self.custom_attributes: list[tuple[int, str, int]] = []  # (mesh, attribute name, accessor)
 
     def accessor(self, arr: np.ndarray, type_: str, target: int, minmax: bool = False) -> int:
         """Append ``arr`` to the buffer (4-byte aligned) with a buffer view and an accessor; returns its index."""
@@ -325,10 +338,35 @@ class _Builder:
         self.doc.cameras.append(self.G.Camera(name="camera", type="perspective", perspective=persp))
         self.node(name="camera", camera=0, matrix=_col_major(camera_matrix(cam)))
 
+    def baked_face(self, face: Any, name: str) -> None:
+        """One face of the light bake: world-space vertices, linear outgoing radiance as COLOR_0, unlit."""
+        G = self.G
+        attrs = {
+            "POSITION": self.accessor(face.positions.astype(np.float32), "VEC3", ARRAY_BUFFER, True),
+            "NORMAL": self.accessor(face.normals.astype(np.float32), "VEC3", ARRAY_BUFFER),
+            # glTF vertex colours lie in [0, 1]: what a display shows (white at 1); the exact value rides along
+            "COLOR_0": self.accessor(
+                np.repeat(np.clip(face.radiance, 0.0, 1.0)[:, None], 3, axis=1).astype(np.float32), "VEC3", ARRAY_BUFFER
+            ),
+        }
+        radiance = self.accessor(face.radiance.astype(np.float32), "SCALAR", ARRAY_BUFFER)
+        idx = self.accessor(face.triangles.reshape(-1).astype(np.uint32), "SCALAR", ELEMENT_ARRAY_BUFFER)
+        material = G.Material(
+            name=name,
+            pbrMetallicRoughness=G.PbrMetallicRoughness(
+                baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+            ),
+            extensions={"KHR_materials_unlit": {}},
+        )
+        mesh = self.mesh(name, attrs, idx, material)
+        self.custom_attributes.append((mesh, "_RADIANCE", radiance))
+        role = getattr(face.obj, "role", None)
+        self.node(name=name, mesh=mesh, extras={"scene_ir": {"object": face.obj.name, "role": role, "face": face.kind}})
+
     def finish(self, scene: Scene) -> Any:
         doc = self.doc
         doc.scenes = [self.G.Scene(name=scene.name, nodes=self.roots)]
-        used = {"KHR_materials_specular"}
+        used: set[str] = set()
         for m in doc.materials:
             used |= set(m.extensions or {})
         if self.lights:
@@ -374,6 +412,82 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
     """The glTF document as a JSON-ready dict (without the buffer's ``uri``) and its binary buffer."""
     g = to_gltf_document(scene, segments)
     return json.loads(g.to_json()), g.binary_blob() or b""
+
+
+def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+    """What a baked export shows, and how it differs from the path-traced reference."""
+    st = bake.settings
+    out = [
+        {
+            "item": "lighting (baked)",
+            "approximation": "linear outgoing radiance per vertex (COLOR_0) from the scene-ir light bake, drawn unlit "
+            f"(KHR_materials_unlit): direct light with soft shadows ({st.light_samples} points per light), the "
+            f"environment where it reaches and diffuse interreflection (radiosity, {st.gather_per_check}x"
+            f"{st.gather_per_check} patches per check); {st.subdiv}x{st.subdiv} sub-quads per check",
+            "error": "within about 0.5% on most walls of the default room, 1-2.5% low where light is mostly "
+            "interreflected, shadow edges blurred over one sub-quad (docs/bench)",
+        },
+        {
+            "item": "units",
+            "approximation": "vertex colours are scene radiance (the room's luminance scale), linear, clamped to "
+            "[0, 1] as glTF requires; the exact float32 radiance is the _RADIANCE vertex attribute",
+            "error": "surfaces brighter than 1 (the lamps, walls right next to them) show as white",
+        },
+        {
+            "item": "one-sided surfaces",
+            "approximation": "their black back faces are left out (back faces culled)",
+            "error": "seen from behind they vanish instead of showing black",
+        },
+        {
+            "item": "roles, render hints, image size",
+            "approximation": "kept in extras.scene_ir; this file cannot be imported back (import the plain export)",
+            "error": "not used by viewers",
+        },
+    ]
+    if any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+        out.append(
+            {
+                "item": "plastic spheres",
+                "approximation": "only the diffuse base is baked: the coat's mirror reflection depends on the view",
+                "error": "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
+            }
+        )
+    return out
+
+
+def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
+    """The light bake of ``scene`` as a glTF document (dict) and buffer: what any glTF viewer can show of it."""
+    b = _Builder(SPHERE_SEGMENTS)
+    for face in bake.faces:
+        if face.kind == "black":
+            continue
+        back = isinstance(face.obj, Rectangle) and face is bake.faces_of(face.index)[1]
+        b.baked_face(face, f"{face.obj.name}.back" if back else face.obj.name)
+    b.camera(scene)
+    g = b.finish(scene)
+    meta = g.extras["scene_ir"]
+    meta["baked"] = {
+        "settings": asdict(bake.settings),
+        "quantity": "outgoing radiance, linear, scene units: exact in the _RADIANCE attribute, "
+        "clamped to [0, 1] in COLOR_0",
+    }
+    meta["approximations"] = baked_approximations(scene, bake)
+    doc = json.loads(g.to_json())
+    for mesh, name, acc in b.custom_attributes:  # application-specific attributes (leading underscore)
+        doc["meshes"][mesh]["primitives"][0]["attributes"][name] = acc
+    return doc, g.binary_blob() or b""
+
+
+def write_baked(scene: Scene, path: str | Path, bake: Any) -> list[dict[str, str]]:
+    """Write the baked ``.glb`` / ``.gltf`` atomically; returns its approximations record."""
+    from scene_ir.outputs import atomic_outputs
+
+    path = Path(path)
+    doc, binary = to_gltf_baked(scene, bake)
+    data = encode_glb(doc, binary) if path.suffix.lower() == ".glb" else encode_gltf(doc, binary)
+    with atomic_outputs() as outs:
+        outs.write(path, lambda p: p.write_bytes(data))
+    return doc["extras"]["scene_ir"]["approximations"]
 
 
 def encode_glb(doc: dict[str, Any], binary: bytes) -> bytes:
@@ -605,6 +719,11 @@ def _read_shape(doc, binary, node, m, prim, mat, name, role) -> Rectangle | Sphe
 
 def _from_gltf(doc: dict[str, Any], binary: bytes) -> Scene:
     meta = doc.get("extras", {}).get("scene_ir", {})
+    if meta.get("baked"):
+        raise SceneError(
+            "extras.scene_ir.baked",
+            "a baked export (lighting in vertex colours) is not a scene: import the plain export",
+        )
     shapes: list[Rectangle | Sphere] = []
     lights: list[SphereLight] = []
     camera = None

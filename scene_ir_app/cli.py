@@ -324,6 +324,15 @@ def cmd_export(args: argparse.Namespace) -> int:
         with atomic_outputs() as outs:
             outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
         approx: list[dict[str, str]] = []
+    elif args.baked:
+        if out.suffix.lower() not in (".glb", ".gltf"):
+            raise SceneError(
+                "--baked", f"the light bake is exported as .glb or .gltf (got {out.suffix or 'no extension'})"
+            )
+        from exporters.gltf import write_baked
+        from scene_ir.bake import cached_bake
+
+        approx = write_baked(scene, out, cached_bake(scene, default_cache_dir())[0])
     else:
         import exporters
 
@@ -420,6 +429,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--variant", default="auto", help="Mitsuba variant used to write .xml")
+    s.add_argument(
+        "--baked",
+        action="store_true",
+        help="(.glb/.gltf) write the light bake instead: linear vertex radiance, unlit, for any glTF viewer",
+    )
     s.set_defaults(func=cmd_export)
 
     s = sub.add_parser("preview", help="rasterize a fast preview with pyrender (headless EGL)")

@@ -1,0 +1,64 @@
+"""The baked glTF: the core light bake as linear vertex radiance, unlit, for any glTF viewer."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from exporters import gltf
+from scene_ir.bake import bake
+from tests.conftest import run_cli
+from tests.helpers import issues_text, validate_gltf
+
+
+@pytest.fixture(scope="module")
+def baked(small_room, tmp_path_factory):
+    d = tmp_path_factory.mktemp("baked")
+    b = bake(small_room)
+    gltf.write_baked(small_room, d / "room.glb", b)
+    return d / "room.glb", b
+
+
+def test_baked_glb_is_valid(baked):
+    (report,) = validate_gltf([baked[0]])
+    assert (report["issues"]["numErrors"], report["issues"]["numWarnings"]) == (0, 0), issues_text(report)
+
+
+def test_vertex_colours_are_the_bakes_radiance(baked, small_room):
+    path, b = baked
+    doc, binary = gltf.decode(path.read_bytes())
+    assert "KHR_materials_unlit" in doc["extensionsUsed"]
+    nodes = {n["name"]: n for n in doc["nodes"] if "mesh" in n}
+    front, back = b.faces_of([o.name for o in small_room.objects].index("mid_right") + 1)
+    for face, name in ((front, "mid_right"), (back, "mid_right.back")):
+        prim = doc["meshes"][nodes[name]["mesh"]]["primitives"][0]
+        col = gltf._accessor(doc, binary, prim["attributes"]["COLOR_0"])
+        exact = gltf._accessor(doc, binary, prim["attributes"]["_RADIANCE"])
+        pos = gltf._accessor(doc, binary, prim["attributes"]["POSITION"])
+        np.testing.assert_array_equal(exact, face.radiance.astype(np.float32))
+        np.testing.assert_array_equal(col[:, 0], np.clip(face.radiance, 0, 1).astype(np.float32))
+        np.testing.assert_array_equal(pos, face.positions.astype(np.float32))
+        assert doc["materials"][prim["material"]]["extensions"] == {"KHR_materials_unlit": {}}
+    assert "floor.back" not in nodes  # one-sided: its black back is left out
+    assert max(f.radiance.max() for f in b.faces if f.kind == "diffuse") > 1  # the roof by the lamps: clamped
+    items = {a["item"] for a in doc["extras"]["scene_ir"]["approximations"]}
+    assert {"lighting (baked)", "plastic spheres", "units"} <= items
+    assert doc["extras"]["scene_ir"]["baked"]["settings"]["subdiv"] == b.settings.subdiv
+
+
+def test_cli_export_baked_and_refused_import(tmp_path, small_room):
+    from scene_ir import save
+
+    save(small_room, tmp_path / "s.json")
+    r = run_cli("export", tmp_path / "s.json", "-o", tmp_path / "baked.glb", "--baked")
+    assert r.returncode == 0, r.stderr
+    assert "lighting (baked)" in r.stdout
+    r = run_cli("import", tmp_path / "baked.glb", "-o", tmp_path / "back.json")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "plain export" in r.stderr
+    assert not (tmp_path / "back.json").exists()
+    r = run_cli("export", tmp_path / "s.json", "-o", tmp_path / "baked.usda", "--baked")
+    assert r.returncode == 2 and "--baked" in r.stderr
+    doc = json.loads(json.dumps(gltf.decode((tmp_path / "baked.glb").read_bytes())[0]))
+    assert doc["asset"]["version"] == "2.0"
