@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import SceneError, read_text
 
 __all__ = ["Display", "load_display", "parse_display", "study_scale", "to_cd", "drive_values", "cd_of_drive"]
 
@@ -85,14 +85,11 @@ def parse_display(data: Any, where: str = "display") -> Display:
 
 
 def load_display(path: str | Path) -> Display:
-    p = Path(path)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SceneError(str(p), "no such file") from None
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise SceneError(str(p), f"not valid JSON ({exc})") from None
-    return parse_display(data, str(p))
+        data = json.loads(read_text(path))
+    except ValueError as exc:
+        raise SceneError(str(path), f"not valid JSON ({exc})") from None
+    return parse_display(data, str(path))
 
 
 def study_scale(display: Display, luminances: list[np.ndarray], percentile: float = 99.5) -> float:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 
 class SceneError(Exception):
     """Invalid scene content.
@@ -19,3 +21,19 @@ class SceneError(Exception):
         self.where = where
         self.what = what
         super().__init__(f"{where}: {what}")
+
+
+def read_text(path: str | Path, max_bytes: int | None = None) -> str:
+    """A small UTF-8 text file's content, or :class:`SceneError` naming the file (missing, unreadable, too big)."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if max_bytes is not None and size > max_bytes:
+            raise SceneError(str(p), f"file is {size} bytes; files here are limited to {max_bytes}")
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise SceneError(str(p), exc.strerror or str(exc)) from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise SceneError(str(p), "not a UTF-8 text file") from None

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from .errors import SceneError
+from .errors import SceneError, read_text
 from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
 
 __all__ = ["dumps", "loads", "load", "save", "json_schema", "scene_hash", "format_record", "MAX_FILE_BYTES"]
@@ -67,19 +67,7 @@ def from_data(data: Any, source: str = "scene") -> Scene:
 
 def load(path: str | os.PathLike[str]) -> Scene:
     """Read a scene file."""
-    p = Path(path)
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SceneError(str(p), f"file is {size} bytes; scene files are limited to {MAX_FILE_BYTES}")
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise SceneError(str(p), exc.strerror or str(exc)) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SceneError(str(p), "not a UTF-8 text file (is it a scene-ir JSON file?)") from None
-    return loads(text, source=str(p))
+    return loads(read_text(path, MAX_FILE_BYTES), source=str(path))
 
 
 def save(scene: Scene, path: str | os.PathLike[str]) -> None:

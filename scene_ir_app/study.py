@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.errors import SceneError
+from scene_ir.errors import SceneError, read_text
 from scene_ir.outputs import atomic_outputs, atomic_write_text
 
 __all__ = [
@@ -163,14 +163,11 @@ def parse_design(data: dict[str, Any], where: str = "design") -> Design:
 
 
 def load_design(path: str | Path) -> Design:
-    p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SceneError(str(p), "no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SceneError(str(p), f"not valid TOML ({exc})") from None
-    return parse_design(data, str(p))
+        data = tomllib.loads(read_text(path))
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(str(path), f"not valid TOML ({exc})") from None
+    return parse_design(data, str(path))
 
 
 def condition_id(factors: dict[str, Any]) -> str:
