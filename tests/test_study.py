@@ -113,7 +113,7 @@ def test_killed_worker_loses_and_duplicates_nothing(tmp_path):
     """SIGKILL the worker rendering a condition: Dask re-runs it elsewhere; each condition is done once."""
     from dask.distributed import Client, LocalCluster
 
-    d = design_file(tmp_path, spp=256, preview="false", exports="")
+    d = design_file(tmp_path, spp=2048, preview="false", exports="")  # about 2 s each: the kill lands mid-render
     design = load_design(d)
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -156,7 +156,8 @@ def test_killed_worker_loses_and_duplicates_nothing(tmp_path):
 
 
 def test_interrupted_run_resumes_without_rendering_again(tmp_path):
-    d = design_file(tmp_path, depths="-3.5, -6.0, -8.5", spp=128, preview="false", exports="")
+    # 2048 spp per condition (about 2 s each here): slow enough that the signal lands mid-study
+    d = design_file(tmp_path, depths="-3.5, -6.0, -8.5", spp=2048, preview="false", exports="")
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen(
@@ -173,7 +174,7 @@ def test_interrupted_run_resumes_without_rendering_again(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
     finished = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("conditions/*/condition.json")}
-    assert 1 <= len(finished) < 6, err
+    assert 1 <= len(finished) < 6, (len(finished), err)
     r = run_cli("study", d, "-o", out, "--resume")
     assert r.returncode == 0, r.stderr
     rows = {row["id"]: row for row in manifest(out)}
