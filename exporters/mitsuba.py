@@ -59,6 +59,13 @@ RAY_OFFSET_PER_UNIT = 8.94e-5
 FLOAT32_CONE_PRECISION = 1.2e-7
 #: Warn about a light whose irradiance float32 cone sampling makes uncertain by more than this (relative).
 TINY_LIGHT_NOTICE = 1e-3
+#: Emitter-sampling weight of the uniform environment in the reference. 0: light samples go to the sphere
+#: lights only, and the environment is reached by BSDF-sampled rays, which Mitsuba then weights 1 (MIS),
+#: so the estimate stays unbiased. Measured on the default room at 128², 4 × 1024 spp per weight:
+#: standard patch −0.23% (z −0.62), comparison +0.76% (z 1.75) against weight 1, and 1.21-1.25x the
+#: efficiency (1 / (mean per-pixel variance × time)). For a uniform environment over diffuse surfaces
+#: cosine-weighted BSDF sampling is already its ideal sampler. Scenes without a lamp keep weight 1.
+ENV_SAMPLING_WEIGHT = 0.0
 #: Samples per batch slot in the first round of ``--target-se``.
 PILOT_SPP = 4
 #: Near clip of the perspective sensor (scene units).
@@ -206,6 +213,7 @@ def to_mitsuba_dict(
     rfilter: str = "gaussian",
     variant: str | None = None,
     textures: dict[str, str] | None = None,
+    env_sampling_weight: float = ENV_SAMPLING_WEIGHT,
 ) -> dict[str, Any]:
     """The Mitsuba scene dict for ``scene``.
 
@@ -223,6 +231,9 @@ def to_mitsuba_dict(
     textures
         Rectangle name -> file path for check grids (used by :func:`write_xml`);
         absent names get in-memory bitmaps.
+    env_sampling_weight
+        Emitter-sampling weight of the uniform environment (see
+        :data:`ENV_SAMPLING_WEIGHT`; 1 is Mitsuba's default and the published one).
     """
     mi = _ensure_variant(variant)
     cam = scene.camera
@@ -252,7 +263,12 @@ def to_mitsuba_dict(
         },
     }
     if scene.environment is not None:
-        d["environment"] = {"type": "constant", "radiance": {"type": "rgb", "value": float(scene.environment.radiance)}}
+        d["environment"] = {
+            "type": "constant",
+            "radiance": {"type": "rgb", "value": float(scene.environment.radiance)},
+            # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
+            "sampling_weight": float(env_sampling_weight) if any(lt.radiance > 0 for lt in scene.lights) else 1.0,
+        }
     textures = textures or {}
     for obj in scene.shapes:
         if isinstance(obj, Rectangle):
@@ -477,6 +493,7 @@ def render_reference(
         "max_depth": scene.render.max_depth,
         "sampler": sampler,
         "rfilter": rfilter,
+        "env_sampling_weight": ENV_SAMPLING_WEIGHT,
         "spp": per_batch * len(imgs),
         "spp_requested": spp,
         "batches": len(imgs),

@@ -83,6 +83,12 @@ CONFIGS = [
         env_weight=0.1,
         note="ldsampler, environment emitter sampling_weight 0.1 (mostly occluded inside the room)",
     ),
+    Config(
+        "llvm_mono_env0",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        note="the reference default: llvm_ad_mono, independent, environment sampling weight 0 (unbiased)",
+    ),
     Config("llvm_box", rfilter="box", note="box filter: another converged image (biased vs published)"),
     Config("llvm_depth5", max_depth=5, note="max_depth 5: biased (light paths cut)"),
     Config("preview", kind="preview", note="pyrender preview (deterministic)"),
@@ -117,11 +123,16 @@ def _mitsuba_dict(scene: Scene, cfg: Config, spp: int) -> Any:
     em.choose_variant(cfg.variant, notice=lambda m: None)
     import mitsuba as mi
 
-    d = em.to_mitsuba_dict(scene, spp=spp, sampler=cfg.sampler, rfilter=cfg.rfilter, max_depth=cfg.max_depth)
+    d = em.to_mitsuba_dict(
+        scene,
+        spp=spp,
+        sampler=cfg.sampler,
+        rfilter=cfg.rfilter,
+        max_depth=cfg.max_depth,
+        env_sampling_weight=cfg.env_weight,
+    )
     if cfg.textures == "published":
         d = published_dict(scene, d, mi)
-    if cfg.env_weight != 1.0 and "environment" in d:
-        d["environment"]["sampling_weight"] = float(cfg.env_weight)
     return mi, d
 
 

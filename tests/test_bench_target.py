@@ -100,16 +100,17 @@ def test_target_se_is_met_and_matches_repeats():
 def test_target_se_stops_near_the_samples_it_needs():
     """A target that needs several rounds: the samples used are (target / achieved)² of what it needed.
 
-    Measured over 6 seeds at 0.0008 with 8 slots: median 1.24, range 1.03-2.54 (the 8-slot SE is itself noisy).
+    Measured over 10 seeds at 0.0008 with the default 16 batches: median 1.44, range 1.11-2.59 (with 8
+    batches: median 1.23, range 1.05-4.19; the SE that drives the rounds is itself an estimate).
     """
     s = small_patch_scene()
     target = 0.0008
     over = []
-    for seed in range(6):
-        r = em.render_reference(s, spp=32, batches=8, seed=seed, target_se=target, notice=lambda m: None)
+    for seed in range(8):
+        r = em.render_reference(s, spp=32, batches=16, seed=seed, target_se=target, notice=lambda m: None)
         assert len(r.meta["target_rounds_spp_per_batch"]) >= 2  # the pilot alone is not enough here
         over.append((target / r.meta["achieved_patch_rel_se"]) ** 2)
-    assert float(np.median(over)) < 1.6, over
+    assert float(np.median(over)) < 2.0, over
 
 
 def test_target_se_bounds_stop_with_a_clear_error():
