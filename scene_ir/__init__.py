@@ -1,11 +1,19 @@
 """scene-ir: describe a vision-science stimulus scene once, render and export it anywhere.
 
-This package is the renderer-neutral core: the IR (:mod:`scene_ir.ir`), scene
-files (:mod:`scene_ir.scenefile`), scene builders (:mod:`scene_ir.snyder2005`),
-analytic ray casting for object-id maps (:mod:`scene_ir.raycast`) and
-statistics (:mod:`scene_ir.stats`), render results and their files (:mod:`scene_ir.result`, :mod:`scene_ir.bundle`). It imports no renderer,
-exporter, GUI, plotting or browser library: renderers and formats live in
-``exporters``, commands in ``scene_ir_app``.
+This package is the renderer-neutral core:
+
+* the IR (:mod:`scene_ir.ir`), scene files (:mod:`scene_ir.scenefile`) and
+  builders (:mod:`scene_ir.snyder2005`);
+* geometry and analytic ray casting (:mod:`scene_ir.geometry`,
+  :mod:`scene_ir.raycast`, :mod:`scene_ir.frame`);
+* the light bake and shading from it (:mod:`scene_ir.bake`, :mod:`scene_ir.shade`);
+* statistics, render results and their files (:mod:`scene_ir.stats`,
+  :mod:`scene_ir.result`, :mod:`scene_ir.bundle`, :mod:`scene_ir.compare`);
+* display mapping (:mod:`scene_ir.display`), importer path rules
+  (:mod:`scene_ir.sandbox`) and every tolerance (:mod:`scene_ir.tol`).
+
+It imports no renderer, exporter, GUI, plotting or browser library:
+renderers and formats live in ``exporters``, commands in ``scene_ir_app``.
 """
 
 from .errors import SceneError

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError, read_text
-from scene_ir.outputs import atomic_outputs, atomic_write_text
+from scene_ir.outputs import atomic_outputs
 
 __all__ = [
     "BUILDERS",
@@ -558,4 +558,4 @@ def print_progress(row: dict[str, Any], done: int, total: int) -> None:
     print(f"study: {done}/{total} {row['id']} {row['status']}{t}{extra}", file=sys.stderr, flush=True)
 
 
-__all__ += ["parse_design", "write_manifest", "write_summary", "print_progress", "atomic_write_text"]
+__all__ += ["parse_design", "write_manifest", "write_summary", "print_progress", "write_display"]
