@@ -166,6 +166,8 @@ def test_interrupted_run_resumes_without_rendering_again(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # a terminal's Ctrl-C: shells start background jobs with SIGINT ignored, and children inherit that
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.time() + 120
     while not list(out.glob("conditions/*/condition.json")) and time.time() < deadline:
