@@ -40,7 +40,17 @@ from .ir import Camera, Plastic, Rectangle, Scene, Sphere, SphereLight
 from .raycast import camera_rays, intersect, intersect_bundle
 from .tol import tol
 
-__all__ = ["BakeSettings", "BakedFace", "Bake", "bake", "radiance_image", "cached_bake", "fibonacci_sphere"]
+__all__ = [
+    "BakeSettings",
+    "BakedFace",
+    "Bake",
+    "bake",
+    "interpolate",
+    "ray_eps",
+    "radiance_image",
+    "cached_bake",
+    "fibonacci_sphere",
+]
 
 
 @dataclass(frozen=True)
@@ -200,7 +210,8 @@ def tessellate(scene: Scene, settings: BakeSettings) -> list[BakedFace]:
 # --------------------------------------------------------------------------- direct light
 
 
-def _ray_eps(scene: Scene) -> float:
+def ray_eps(scene: Scene) -> float:
+    """How far secondary rays start off a surface: ``tol.ray_offset`` × the scene's largest coordinate."""
     ext = max([np.abs(np.asarray(o.center)).max() + getattr(o, "radius", 0.0) for o in scene.objects] + [1.0])
     return tol.ray_offset * ext
 
@@ -213,7 +224,7 @@ def visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereLi
     """
     c = np.asarray(light.center, dtype=np.float64)
     light_id = scene.objects.index(light) + 1
-    origin = p + _ray_eps(scene) * n
+    origin = p + ray_eps(scene) * n
     w = c - origin
     dist = np.linalg.norm(w, axis=1)
     inside = dist <= light.radius
@@ -317,7 +328,7 @@ def _gather_targets(scene: Scene, faces: list[BakedFace], sm: _Samples, settings
     local = _cosine_hemisphere(n_dir)
     t1, t2 = _frame(sm.nrm)
     D = local[None, :, 0:1] * t1[:, None] + local[None, :, 1:2] * t2[:, None] + local[None, :, 2:3] * sm.nrm[:, None]
-    orig = sm.pos + _ray_eps(scene) * sm.nrm
+    orig = sm.pos + ray_eps(scene) * sm.nrm
     ids, t = intersect_bundle(scene, orig, D)
     ids, t, dflat = ids.reshape(-1), t.reshape(-1), D.reshape(-1, 3)
     hitp = np.repeat(orig, n_dir, axis=0) + np.where(np.isfinite(t), t, 0.0)[:, None] * dflat
@@ -475,22 +486,24 @@ def lookup(
         m = ids == k
         obj = scene.objects[k - 1]
         faces = b.faces_of(int(k))
+        vals = [interpolate(b, f, getattr(f, what), points[m]) for f in faces]
         if isinstance(obj, Rectangle):
-            c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-            q = points[m] - c
-            st = np.stack([q @ u / (u @ u), q @ v / (v @ v)], axis=-1)
-            front = dirs[m] @ np.asarray(obj.normal) < 0
-            vals = np.where(
-                front,
-                _rect_lookup(faces[0], getattr(faces[0], what), st, b.settings.subdiv),
-                _rect_lookup(faces[1], getattr(faces[1], what), st, b.settings.subdiv),
-            )
-        else:
-            d = points[m] - np.asarray(obj.center)
-            d /= np.linalg.norm(d, axis=1, keepdims=True)
-            vals = _sphere_lookup(faces[0], getattr(faces[0], what), d, b.settings.sphere_segments)
-        out[m] = vals
+            vals[0] = np.where(dirs[m] @ np.asarray(obj.normal) < 0, vals[0], vals[1])
+        out[m] = vals[0]
     return out
+
+
+def interpolate(b: Bake, face: BakedFace, values: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Per-vertex ``values`` of one face interpolated at surface ``points`` on it (N, 3)."""
+    obj = face.obj
+    if isinstance(obj, Rectangle):
+        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
+        q = points - c
+        st = np.stack([q @ u / (u @ u), q @ v / (v @ v)], axis=-1)
+        return _rect_lookup(face, values, st, b.settings.subdiv)
+    d = points - np.asarray(obj.center)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return _sphere_lookup(face, values, d, b.settings.sphere_segments)
 
 
 def radiance_image(b: Bake, scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from .bake import Bake, BakedFace, _rect_lookup, _sphere_lookup
+from .bake import Bake, BakedFace, interpolate, ray_eps
 from .ir import Plastic, Rectangle, Scene
 from .raycast import intersect
 from .tol import tol
@@ -64,23 +64,11 @@ def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.nda
     return n
 
 
-def _interp(b: Bake, face: BakedFace, values: np.ndarray, p: np.ndarray) -> np.ndarray:
-    obj = face.obj
-    if isinstance(obj, Rectangle):
-        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-        q = p - c
-        st = np.stack([q @ u / (u @ u), q @ v / (v @ v)], axis=-1)
-        return _rect_lookup(face, values, st, b.settings.subdiv)
-    d = p - np.asarray(obj.center)
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    return _sphere_lookup(face, values, d, b.settings.sphere_segments)
-
-
 def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
     """E_direct (at the point, visibility interpolated) + E_env + E_ind (interpolated) at points on one face."""
-    e = _interp(b, face, face.environment + face.indirect, p)
+    e = interpolate(b, face, face.environment + face.indirect, p)
     for light in scene.lights:
-        vis = _interp(b, face, face.visibility[light.name], p)
+        vis = interpolate(b, face, face.visibility[light.name], p)
         d = np.asarray(light.center) - p
         dist = np.linalg.norm(d, axis=1)
         cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
@@ -146,7 +134,7 @@ def _plastic(b: Bake, scene: Scene, mat: Plastic, p, d, n, e, bounces: int) -> n
     if bounces <= 0:
         return base
     r = d - 2.0 * np.einsum("ij,ij->i", d, n)[:, None] * n
-    origin = p + tol.ray_offset * max(1.0, float(np.abs(p).max())) * n
+    origin = p + ray_eps(scene) * n
     hid, t = intersect(scene, origin, r)
     hit = origin + np.where(np.isfinite(t), t, 0.0)[:, None] * r
     return f * shade(b, scene, hid, hit, r, bounces - 1) + base
