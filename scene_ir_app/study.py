@@ -189,22 +189,21 @@ def conditions(design: Design) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- one condition (runs on a worker)
 
 
-def _patches(result: Any) -> dict[str, Any]:
+def _patches(result: Any, scene: Any) -> dict[str, Any]:
     """Standard and comparison patch means ± SE, and their ratio ± SE (delta method with the batches' covariance)."""
-    from scene_ir.stats import PATCH_ROLES
+    from scene_ir.stats import PATCH_ROLES, mean_se
 
     out: dict[str, Any] = {}
-    means = {}
-    for role in PATCH_ROLES:
-        names = [n for n, r in result.regions.items() if r["role"] == role and r["kind"] == "object" and r["mean"]]
-        if names:
-            r = result.regions[names[0]]
-            key = role.split("_")[0]
-            out[key] = {"mean": r["mean"], "se": r["se"], "pixels": r["pixels"]}
-            mask = result.ids == (int(next(k for k, v in result.legend.items() if v["name"] == names[0])))
-            means[key] = result.batches[:, mask].astype(np.float64).mean(axis=1)
-    if "standard" in means and "comparison" in means:
-        s, c = means["standard"], means["comparison"]
+    per: dict[str, np.ndarray] = {}
+    for k, obj in enumerate(scene.objects, start=1):
+        key = (obj.role or "").split("_")[0]
+        mask = result.ids == k
+        if obj.role in PATCH_ROLES and key not in per and mask.any():
+            per[key] = result.batches[:, mask].astype(np.float64).mean(axis=1)
+            mean, se = mean_se(per[key])
+            out[key] = {"mean": mean, "se": se, "pixels": int(mask.sum())}
+    if "standard" in per and "comparison" in per:
+        s, c = per["standard"], per["comparison"]
         ms, mc = s.mean(), c.mean()
         cov = np.cov(np.stack([s, c])) / len(s)
         grad = np.array([1 / mc, -ms / mc**2])
@@ -278,7 +277,7 @@ def _render_outputs(job: dict[str, Any], scene: Any, folder: Path) -> dict[str, 
         result = render_reference(scene, notice=lambda m: None, max_time_s=ref.get("max_time_s"), **opts)
         write_bundle(paths, result, scene, str(folder / "scene.json"))
         names += [p.name for p in paths.values()]
-        patches = _patches(result)
+        patches = _patches(result, scene)
         ref_meta = {k: result.meta[k] for k in ("variant", "spp", "batches", "seeds", "wall_s")}
     if job["preview"]:
         from exporters.preview import render_preview
