@@ -55,6 +55,7 @@ from scene_ir.ir import (
 from scene_ir.raycast import clip_range
 from scene_ir.sandbox import inside_folder
 from scene_ir.scenefile import format_record
+from scene_ir.shade import plastic_base_factor
 from scene_ir.tol import tol
 
 __all__ = [
@@ -339,17 +340,22 @@ class _Builder:
         self.node(name="camera", camera=0, matrix=_col_major(camera_matrix(cam)))
 
     def baked_face(self, face: Any, name: str) -> None:
-        """One face of the light bake: world-space vertices, linear outgoing radiance as COLOR_0, unlit."""
+        """One face of the light bake: world-space vertices, linear outgoing radiance as COLOR_0, unlit.
+
+        A plastic face carries its base (:func:`_baked_radiance`) and, in its node's extras, what a
+        viewer needs to add the coat's mirror reflection: relative index, centre and radius.
+        """
         G = self.G
+        radiance_v = _baked_radiance(face)
         attrs = {
             "POSITION": self.accessor(face.positions.astype(np.float32), "VEC3", ARRAY_BUFFER, True),
             "NORMAL": self.accessor(face.normals.astype(np.float32), "VEC3", ARRAY_BUFFER),
             # glTF vertex colours lie in [0, 1]: what a display shows (white at 1); the exact value rides along
             "COLOR_0": self.accessor(
-                np.repeat(np.clip(face.radiance, 0.0, 1.0)[:, None], 3, axis=1).astype(np.float32), "VEC3", ARRAY_BUFFER
+                np.repeat(np.clip(radiance_v, 0.0, 1.0)[:, None], 3, axis=1).astype(np.float32), "VEC3", ARRAY_BUFFER
             ),
         }
-        radiance = self.accessor(face.radiance.astype(np.float32), "SCALAR", ARRAY_BUFFER)
+        radiance = self.accessor(radiance_v.astype(np.float32), "SCALAR", ARRAY_BUFFER)
         idx = self.accessor(face.triangles.reshape(-1).astype(np.uint32), "SCALAR", ELEMENT_ARRAY_BUFFER)
         material = G.Material(
             name=name,
@@ -360,8 +366,11 @@ class _Builder:
         )
         mesh = self.mesh(name, attrs, idx, material)
         self.custom_attributes.append((mesh, "_RADIANCE", radiance))
-        role = getattr(face.obj, "role", None)
-        self.node(name=name, mesh=mesh, extras={"scene_ir": {"object": face.obj.name, "role": role, "face": face.kind}})
+        extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind}
+        if face.kind == "plastic":
+            obj = face.obj
+            extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center), "radius": obj.radius}
+        self.node(name=name, mesh=mesh, extras={"scene_ir": extras})
 
     def finish(self, scene: Scene) -> Any:
         doc = self.doc
@@ -378,6 +387,14 @@ class _Builder:
             doc.buffers = [self.G.Buffer(byteLength=len(self.data))]
             doc.set_binary_blob(bytes(self.data))
         return doc
+
+
+def _baked_radiance(face: Any) -> np.ndarray:
+    """Per-vertex linear radiance of a baked face; for plastic, the base under the coat before its
+    view-dependent factor (1 − F(θ_o)): ρ/(1 − F_dr,int)(1 − F_dr,ext)/η² · E/π (as the preview shades it)."""
+    if face.kind != "plastic":
+        return face.radiance
+    return plastic_base_factor(face.obj.material) * (face.direct + face.environment + face.indirect) / math.pi
 
 
 def _object_extras(obj: Rectangle | Sphere) -> dict[str, Any]:

@@ -31,7 +31,7 @@ from .ir import Plastic, Rectangle, Scene
 from .raycast import intersect
 from .tol import tol
 
-__all__ = ["fresnel", "diffuse_fresnel", "shade", "surface_normals"]
+__all__ = ["fresnel", "diffuse_fresnel", "plastic_base_factor", "shade", "surface_normals"]
 
 
 def fresnel(cos_i: np.ndarray, eta: float) -> np.ndarray:
@@ -48,6 +48,15 @@ def diffuse_fresnel(eta: float, n: int = 4096) -> float:
     """Hemispherical (cosine-weighted) average of the Fresnel reflectance, 2∫F(μ)μ dμ (midpoint rule)."""
     mu = (np.arange(n) + 0.5) / n
     return float(2.0 * np.mean(fresnel(mu, eta) * mu))
+
+
+def plastic_base_factor(mat: Plastic) -> float:
+    """ρ/(1 − F_dr,int) · (1 − F_dr,ext) / η²: the plastic base's radiance is this · (1 − F(θ_o)) · E/π."""
+    rho = mat.diffuse_reflectance
+    if rho <= 0:
+        return 0.0
+    eta = mat.eta
+    return rho / (1.0 - diffuse_fresnel(1.0 / eta)) * (1.0 - diffuse_fresnel(eta)) / eta**2
 
 
 def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -125,12 +134,8 @@ def _plastic(b: Bake, scene: Scene, mat: Plastic, p, d, n, e, bounces: int) -> n
     eta = mat.eta
     cos_o = np.clip(-np.einsum("ij,ij->i", d, n), 0.0, 1.0)
     f = fresnel(cos_o, eta)
-    base = np.zeros(len(p))
-    if mat.diffuse_reflectance > 0:
-        rho = mat.diffuse_reflectance
-        fdr_int = diffuse_fresnel(1.0 / eta)
-        # (1 − F(θ_i)) averaged over the cosine-weighted incident hemisphere is (1 − F_dr,ext)
-        base = rho / (1.0 - fdr_int) * (1.0 - diffuse_fresnel(eta)) * (1.0 - f) / eta**2 * e / math.pi
+    # (1 − F(θ_i)) averaged over the cosine-weighted incident hemisphere is (1 − F_dr,ext)
+    base = plastic_base_factor(mat) * (1.0 - f) * e / math.pi
     if bounces <= 0:
         return base
     r = d - 2.0 * np.einsum("ij,ij->i", d, n)[:, None] * n

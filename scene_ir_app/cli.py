@@ -183,6 +183,94 @@ def cmd_preview(args: argparse.Namespace) -> int:
     return 0
 
 
+def _viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, dict[str, Any], dict[str, Any]]:
+    """Scene, light bake, the viewer's files and the bake's timing, for ``view`` and ``site``."""
+    scene = _resized(load(args.scene), args)
+    ref = read_bundle(f"{prefix_of(args.ref)}.exr") if args.ref else None
+    from scene_ir.bake import bake, cached_bake
+    from scene_ir_app import view
+
+    t0 = time.perf_counter()
+    if args.no_cache:
+        b, hit = bake(scene), None
+    else:
+        b, hit = cached_bake(scene, args.cache or default_cache_dir())
+    meta = {"bake_cache": None if hit is None else ("hit" if hit else "miss"), "bake_s": time.perf_counter() - t0}
+    return scene, b, view.site_files(scene, b, ref), meta
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from scene_ir_app import view
+
+    paths = bundle_paths(args.snapshot, error_bars=False) if args.snapshot else None
+    scene, b, files, meta = _viewer_files(args)
+    server = view.serve(files, args.port)
+    url = view.url_of(server)
+    if paths is not None:
+        return _snapshot(args, scene, b, server, url, paths, meta)
+    print(url, flush=True)
+    if not args.no_browser:
+        import webbrowser
+
+        webbrowser.open(url)
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.server_close()
+    _say("viewer stopped")
+    return 0
+
+
+def _snapshot(args, scene, b, server, url, paths, meta) -> int:
+    import threading
+
+    from scene_ir_app import view
+
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        rep = view.snapshot(url, frames=args.frames)
+    finally:
+        server.shutdown()
+        server.server_close()
+    if rep["error"]:
+        raise SceneError("viewer", rep["error"])
+    result = view.snapshot_result(scene, b, rep, meta)
+    write_bundle(paths, result, scene, args.scene)
+    m = result.meta
+    print(
+        f"viewed {scene.name} in three.js r{m['three_revision']} (headless Chromium): {m['width']}x{m['height']}, "
+        f"{m['frame_ms_median']:.1f} ms per frame (median of {m['frames_timed']}; first {m['first_frame_ms']:.0f} ms), "
+        f"page ready in {m['load_ms']:.0f} ms, read back in {m['read_back']}"
+    )
+    for c in m["console"]:
+        _say(f"notice: page console {c['type']}: {c['text']}")
+    print("wrote " + " ".join(str(p) for p in paths.values()))
+    print("\n".join(_region_table(result.regions, PATCH_ROLES)))
+    _print_approximations(result.approximations)
+    return 0
+
+
+def cmd_site(args: argparse.Namespace) -> int:
+    from scene_ir_app import view
+
+    scene, b, files, _ = _viewer_files(args)
+    view.write_site(files, args.output)
+    print(
+        f"wrote {args.output} ({len(files)} files); serve it with any static web server, "
+        f"e.g. python3 -m http.server -b 127.0.0.1 -d {args.output}"
+    )
+    _print_approximations(view.approximations(scene, b))
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     scene = load(args.scene)
     prefix = prefix_of(args.output)
@@ -363,6 +451,15 @@ def cmd_import(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- parser
 
 
+def _viewer_arguments(s: argparse.ArgumentParser) -> None:
+    s.add_argument("scene")
+    s.add_argument("--ref", metavar="PREFIX", help="reference render for the read-out and the flip (same size)")
+    s.add_argument("--width", type=_positive_int)
+    s.add_argument("--height", type=_positive_int)
+    s.add_argument("--cache", help="folder of light bakes (default $SCENE_IR_CACHE or ~/.cache/scene-ir)")
+    s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="scene-ir", description="Describe a stimulus scene once; render, preview and export it.")
     p.add_argument("--version", action="version", version=f"scene-ir {__version__}")
@@ -446,6 +543,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
     s.set_defaults(func=cmd_preview)
+
+    s = sub.add_parser("view", help="explore the scene in a web browser (three.js, served on 127.0.0.1)")
+    _viewer_arguments(s)
+    s.add_argument("--port", type=_nonneg_int, default=0, help="port on 127.0.0.1 (default 0: a free one)")
+    s.add_argument("--no-browser", action="store_true", help="only print the URL")
+    s.add_argument(
+        "--snapshot",
+        metavar="PREFIX",
+        help="read the frame at the scene's camera back from headless Chromium, "
+        "write it as a render bundle (PREFIX.exr, ...) and exit",
+    )
+    s.add_argument("--frames", type=_positive_int, default=20, help="frames to time for --snapshot")
+    s.set_defaults(func=cmd_view)
+
+    s = sub.add_parser("site", help="write the browser viewer as a static folder")
+    _viewer_arguments(s)
+    s.add_argument("-o", "--output", required=True, help="folder to write (index.html, scene.glb, three.js)")
+    s.set_defaults(func=cmd_site)
 
     s = sub.add_parser("compare", help="compare two luminance EXRs of one scene, per region")
     s.add_argument("reference", help="reference EXR (its .batches.exr/.se.exr/.json beside it are used)")

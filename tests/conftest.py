@@ -40,3 +40,11 @@ def run_cli(*args, cwd=None):
         text=True,
         timeout=600,
     )
+
+
+@pytest.fixture(scope="session")
+def small_room_ref(small_room):
+    """Path-traced reference of ``small_room``: 512 spp in 16 batches (shared by the bake and viewer tests)."""
+    import exporters.mitsuba as em
+
+    return em.render_reference(small_room, spp=512, batches=16, notice=lambda m: None)

@@ -100,10 +100,10 @@ def test_bake_parts_are_kept_apart(corner):
     assert f.environment[p] == pytest.approx(math.pi * 0.1, rel=0.2)
 
 
-def test_bake_of_the_room_per_region(small_room):
+def test_bake_of_the_room_per_region(small_room, small_room_ref):
     """The default room at 64²: every wall and both patches within 4% of the path tracer."""
     b = bake(small_room)
-    ref = em.render_reference(small_room, spp=512, batches=16, notice=lambda m: None)
+    ref = small_room_ref
     lum, ids = radiance_image(b, small_room)
     out = {}
     for name, reg in region_masks(small_room, ids, interior(ids, 2)).items():

@@ -4,6 +4,8 @@
 #  - libLLVM >= 16 for Mitsuba's fast llvm variants: installed with apt-get
 #    (Debian's libllvm19) when missing and we are root; otherwise rendering
 #    falls back to scalar_rgb with a notice.
+#  - Node tools (tools/node, pinned by its package-lock.json): the glTF validator, three.js,
+#    playwright-core; Debian's chromium for the viewer (apt-get when root).
 #  - Python packages: pip install -e '.[test]' into .venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,6 +37,18 @@ if ! command -v npm >/dev/null; then
   fi
 fi
 npm ci --prefix tools/node --no-audit --no-fund --loglevel=error >/dev/null
+
+# Headless Chromium for the three.js viewer's tests and `scene-ir view --snapshot` (Debian's package;
+# playwright-core drives it, no browser download). SCENE_IR_CHROMIUM points elsewhere if wanted.
+if [ -z "${SCENE_IR_CHROMIUM:-}" ] && ! command -v chromium >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "setup: installing chromium for the viewer tests" >&2
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null 2>&1) \
+      || echo "setup: notice: could not install chromium; the viewer tests will fail and say so" >&2
+  else
+    echo "setup: notice: no chromium and not root (apt-get install chromium); the viewer tests will fail" >&2
+  fi
+fi
 
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"

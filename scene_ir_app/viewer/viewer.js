@@ -1,0 +1,326 @@
+// scene-ir viewer: the scene's light bake (a glTF with per-vertex linear radiance) drawn in three.js,
+// plus the plastic spheres' Fresnel mirror reflections from cube maps rendered over the baked room.
+// Everything is linear until the last step: frames are drawn into a float render target (what the
+// read-out and the snapshot read) and then copied to the canvas with sRGB encoding, no tone mapping.
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+
+const api = (window.sceneIR = { ready: false, error: null });
+const $ = (id) => document.getElementById(id);
+
+function fail(message) {
+  api.error = message;
+  const box = $("message");
+  box.textContent = message;
+  box.style.display = "block";
+  $("hud").textContent = "";
+}
+window.addEventListener("error", (e) => fail(`viewer error: ${e.message}`));
+window.addEventListener("unhandledrejection", (e) => fail(`viewer error: ${e.reason?.message ?? e.reason}`));
+
+// Alpha carries 1/distance from the camera (0 where nothing is hit: the clear value), so that a
+// cube map rendered from a sphere's centre also knows where each texel's surface lies.
+const FLAT_VS = `
+attribute float _radiance;
+varying float vL;
+varying vec3 vWorld;
+void main() {
+  vL = _radiance;
+  vec4 w = modelMatrix * vec4(position, 1.0);
+  vWorld = w.xyz;
+  gl_Position = projectionMatrix * viewMatrix * w;
+}`;
+const FLAT_FS = `
+varying float vL;
+varying vec3 vWorld;
+void main() { gl_FragColor = vec4(vec3(vL), 1.0 / length(vWorld - cameraPosition)); }`;
+
+// Smooth plastic as the scene-ir preview shades it: F(θ)·L(reflected ray) + (1 − F(θ))·base, with the
+// eye ray intersected with the true sphere (the tessellation only bounds it) and F the unpolarized
+// dielectric Fresnel reflectance for the IR's relative index.
+const PLASTIC_VS = `
+attribute float _radiance;
+varying float vBase;
+varying vec3 vWorld;
+void main() {
+  vBase = _radiance;
+  vec4 w = modelMatrix * vec4(position, 1.0);
+  vWorld = w.xyz;
+  gl_Position = projectionMatrix * viewMatrix * w;
+}`;
+const PLASTIC_FS = `
+uniform samplerCube env;
+uniform float useEnv;
+uniform float eta;
+uniform vec3 center;
+uniform float radius;
+varying float vBase;
+varying vec3 vWorld;
+float fresnel(float c, float eta) {
+  float s2 = (1.0 - c * c) / (eta * eta);
+  if (s2 >= 1.0) return 1.0;
+  float ct = sqrt(max(0.0, 1.0 - s2));
+  float rs = (c - eta * ct) / (c + eta * ct);
+  float rp = (eta * c - ct) / (eta * c + ct);
+  return 0.5 * (rs * rs + rp * rp);
+}
+void main() {
+  vec3 d = normalize(vWorld - cameraPosition);
+  vec3 oc = cameraPosition - center;
+  float b = dot(oc, d);
+  float disc = max(b * b - dot(oc, oc) + radius * radius, 0.0);
+  vec3 p = cameraPosition + (-b - sqrt(disc)) * d;
+  vec3 n = normalize(p - center);
+  float f = fresnel(clamp(-dot(d, n), 0.0, 1.0), eta);
+  vec3 r = reflect(d, n);
+  // Where the reflected ray from p (not from the centre, where the cube map was taken) meets the
+  // room: fixed-point steps on the cube map's distances (a distance impostor).
+  vec3 o = p - center;
+  vec3 x = r;
+  for (int i = 0; i < 8; i++) {
+    float inv = textureCube(env, x).a;
+    if (inv <= 0.0) { x = r; break; }  // the ray escapes: the environment, seen along r
+    float dist = 1.0 / inv;
+    float b2 = dot(o, r);
+    float t = -b2 + sqrt(max(b2 * b2 - dot(o, o) + dist * dist, 0.0));
+    x = o + t * r;
+  }
+  float reflected = useEnv * textureCube(env, x).r;
+  gl_FragColor = vec4(vec3(f * reflected + (1.0 - f) * vBase), 1.0 / length(p - cameraPosition));
+}`;
+
+const BLIT_VS = `
+varying vec2 vUv;
+void main() { vUv = uv; gl_Position = vec4(position.xy, 0.0, 1.0); }`;
+const BLIT_FS = `
+uniform sampler2D image;
+varying vec2 vUv;
+void main() {
+  gl_FragColor = vec4(vec3(texture2D(image, vUv).r), 1.0);
+  #include <colorspace_fragment>
+}`;
+
+function decodeFloats(buffer) {
+  return new Float32Array(buffer);
+}
+
+async function fetchOk(url) {
+  const r = await fetch(url);
+  if (!r.ok) throw new Error(`${url}: HTTP ${r.status}`);
+  return r;
+}
+
+function referenceTexture(lum, w, h) {
+  const flipped = new Float32Array(w * h); // DataTexture rows run bottom-up
+  for (let y = 0; y < h; y++) flipped.set(lum.subarray((h - 1 - y) * w, (h - y) * w), y * w);
+  const t = new THREE.DataTexture(flipped, w, h, THREE.RedFormat, THREE.FloatType);
+  t.needsUpdate = true;
+  return t;
+}
+
+function materialsFor(root, cubeSize) {
+  const flat = new THREE.ShaderMaterial({ vertexShader: FLAT_VS, fragmentShader: FLAT_FS });
+  const spheres = [];
+  root.traverse((obj) => {
+    if (!obj.isMesh) return;
+    const info = obj.userData?.scene_ir ?? {};
+    if (!obj.geometry.getAttribute("_radiance")) throw new Error(`${obj.name}: no _RADIANCE attribute (not a scene-ir bake)`);
+    if (info.face !== "plastic") {
+      obj.material = flat;
+      return;
+    }
+    const pl = info.plastic;
+    const material = new THREE.ShaderMaterial({
+      vertexShader: PLASTIC_VS,
+      fragmentShader: PLASTIC_FS,
+      uniforms: {
+        env: { value: null },
+        useEnv: { value: 0 },
+        eta: { value: pl.eta },
+        center: { value: new THREE.Vector3(...pl.center) },
+        radius: { value: pl.radius },
+      },
+    });
+    obj.material = material;
+    const targets = [0, 1].map(
+      () => new THREE.WebGLCubeRenderTarget(cubeSize, { type: THREE.HalfFloatType, generateMipmaps: false })
+    );
+    spheres.push({ mesh: obj, material, center: material.uniforms.center.value, radius: pl.radius, targets });
+  });
+  return spheres;
+}
+
+// Reflections `bounces` deep: pass k renders every sphere's surroundings with the spheres showing
+// what pass k-1 gave them (pass 1: their base only), ping-ponging between two cube targets.
+function renderReflections(renderer, scene, spheres, bounces, far) {
+  for (let k = 0; k < bounces; k++) {
+    for (const s of spheres) {
+      const cam = new THREE.CubeCamera(s.radius, far, s.targets[k % 2]);
+      cam.position.copy(s.center);
+      s.mesh.visible = false;
+      cam.update(renderer, scene);
+      s.mesh.visible = true;
+    }
+    for (const s of spheres) {
+      s.material.uniforms.env.value = s.targets[k % 2].texture;
+      s.material.uniforms.useEnv.value = 1;
+    }
+  }
+}
+
+async function main() {
+  const t0 = performance.now();
+  const config = await (await fetchOk("viewer.json")).json();
+  const W = config.width;
+  const H = config.height;
+  const canvas = document.createElement("canvas");
+  canvas.width = W;
+  canvas.height = H;
+  const gl = canvas.getContext("webgl2", { antialias: false, premultipliedAlpha: false });
+  if (!gl) {
+    fail("WebGL2 is not available in this browser, so the viewer cannot draw the scene. Use a browser with WebGL2 enabled (hardware acceleration on).");
+    return;
+  }
+  $("stage").prepend(canvas);
+  const renderer = new THREE.WebGLRenderer({ canvas, context: gl, antialias: false, premultipliedAlpha: false });
+  renderer.setPixelRatio(1);
+  renderer.setSize(W, H);
+  renderer.outputColorSpace = THREE.SRGBColorSpace;
+  renderer.toneMapping = THREE.NoToneMapping;
+  const exact = renderer.extensions.has("EXT_color_buffer_float");
+  const type = exact ? THREE.FloatType : THREE.HalfFloatType;
+  const target = new THREE.WebGLRenderTarget(W, H, {
+    type, minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter, generateMipmaps: false,
+  });
+
+  // Rays that hit nothing see the uniform environment (alpha 0: no surface, see FLAT_FS).
+  renderer.setClearColor(new THREE.Color(config.environment, config.environment, config.environment), 0);
+  const gltf = await new GLTFLoader().loadAsync(config.glb);
+  const scene = gltf.scene;
+  const record = gltf.parser.json.extras?.scene_ir ?? {};
+  showApproximations(record.approximations ?? []);
+  const spheres = materialsFor(scene, config.cube_size);
+
+  const glCam = gltf.cameras[0];
+  glCam.updateMatrixWorld(true);
+  const irPose = glCam.matrixWorld.clone();
+  const camera = new THREE.PerspectiveCamera(glCam.fov, W / H, glCam.near, glCam.far);
+  const irTarget = new THREE.Vector3(...config.camera_target);
+  renderReflections(renderer, scene, spheres, config.bounces, glCam.far);
+
+  const blitMat = new THREE.ShaderMaterial({ vertexShader: BLIT_VS, fragmentShader: BLIT_FS, uniforms: { image: { value: target.texture } } });
+  const blit = new THREE.Scene();
+  blit.add(new THREE.Mesh(new THREE.PlaneGeometry(2, 2), blitMat));
+  const blitCam = new THREE.OrthographicCamera(-1, 1, 1, -1, 0, 1);
+
+  let ref = null;
+  if (config.reference) {
+    const lum = decodeFloats(await (await fetchOk(config.reference.luminance)).arrayBuffer());
+    const se = decodeFloats(await (await fetchOk(config.reference.stderr)).arrayBuffer());
+    ref = { lum, se, texture: referenceTexture(lum, W, H) };
+  }
+
+  const controls = new OrbitControls(camera, canvas);
+  let atPose = true;
+  let showRef = false;
+  let cursor = null;
+  const px = exact ? new Float32Array(4) : new Uint16Array(4);
+
+  function resetPose() {
+    irPose.decompose(camera.position, camera.quaternion, camera.scale);
+    controls.target.copy(irTarget);
+    atPose = true;
+  }
+  function draw() {
+    renderer.setRenderTarget(target);
+    renderer.render(scene, camera);
+    renderer.setRenderTarget(null);
+    blitMat.uniforms.image.value = showRef && ref ? ref.texture : target.texture;
+    renderer.render(blit, blitCam);
+    readout();
+  }
+  function liveAt(x, y) {
+    renderer.readRenderTargetPixels(target, x, H - 1 - y, 1, 1, px);
+    return exact ? px[0] : THREE.DataUtils.fromHalfFloat(px[0]);
+  }
+  function readout() {
+    $("mode").textContent = showRef && ref ? "reference" : "live";
+    if (!cursor) {
+      $("hud").textContent = `${W}×${H} · ${atPose ? "at the scene's camera" : "camera moved (R resets)"} · hover for luminance`;
+      return;
+    }
+    const [x, y] = cursor;
+    const lines = [`pixel (${x}, ${y})  viewer: ${liveAt(x, y).toPrecision(5)} (linear luminance)`];
+    if (!ref) lines.push("reference: none loaded (view --ref PREFIX)");
+    else if (!atPose) lines.push("reference: shown only at the scene's camera (press R)");
+    else {
+      const i = y * W + x;
+      lines.push(`reference: ${ref.lum[i].toPrecision(5)} ± ${ref.se[i].toPrecision(2)} (1 SE)`);
+    }
+    $("hud").textContent = lines.join("\n");
+  }
+
+  controls.addEventListener("change", () => { atPose = false; draw(); });
+  canvas.addEventListener("mousemove", (e) => {
+    cursor = [Math.min(W - 1, Math.max(0, Math.floor(e.offsetX))), Math.min(H - 1, Math.max(0, Math.floor(e.offsetY)))];
+    readout();
+  });
+  canvas.addEventListener("mouseleave", () => { cursor = null; readout(); });
+  window.addEventListener("keydown", (e) => {
+    if (e.key === "r" || e.key === "R") { resetPose(); draw(); }
+    if ((e.key === "f" || e.key === "F") && ref) { showRef = !showRef; draw(); }
+  });
+
+  resetPose();
+  draw();
+
+  // For tests and `scene-ir view --snapshot`: the frame at the scene's camera, read back in float.
+  api.snapshot = () => {
+    const wasRef = showRef;
+    showRef = false;
+    resetPose();
+    draw();
+    showRef = wasRef;
+    const raw = exact ? new Float32Array(W * H * 4) : new Uint16Array(W * H * 4);
+    renderer.readRenderTargetPixels(target, 0, 0, W, H, raw);
+    const lum = new Float32Array(W * H);
+    for (let y = 0; y < H; y++)
+      for (let x = 0; x < W; x++) {
+        const v = raw[((H - 1 - y) * W + x) * 4];
+        lum[y * W + x] = exact ? v : THREE.DataUtils.fromHalfFloat(v);
+      }
+    let s = "";
+    const bytes = new Uint8Array(lum.buffer);
+    for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+    return { width: W, height: H, float: exact ? "float32" : "float16", luminance_base64: btoa(s) };
+  };
+  // Milliseconds per frame (scene into the float target, then the sRGB copy to the canvas), each
+  // frame waited for with a one-pixel read.
+  api.frameTimes = (n) => {
+    const times = [];
+    for (let i = 0; i < n; i++) {
+      const t = performance.now();
+      draw();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+      times.push(performance.now() - t);
+    }
+    return times;
+  };
+  api.info = {
+    three: THREE.REVISION, width: W, height: H, float_target: exact, spheres: spheres.length,
+    cube_size: config.cube_size, bounces: config.bounces, load_ms: performance.now() - t0,
+  };
+  api.flip = () => { if (ref) { showRef = !showRef; draw(); } return showRef; };
+  api.ready = true;
+}
+
+function showApproximations(items) {
+  const table = document.querySelector("#approx table");
+  for (const a of items) {
+    const tr = table.insertRow();
+    for (const k of ["item", "approximation", "error"]) tr.insertCell().textContent = a[k] ?? "";
+  }
+}
+
+main().catch((e) => fail(`viewer error: ${e.message ?? e}`));

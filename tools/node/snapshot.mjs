@@ -1,0 +1,42 @@
+// Load the scene-ir viewer in headless Chromium and read its frame back in float.
+// Usage: node snapshot.mjs URL OUT.json CHROMIUM [FRAMES] [EXTRA_ARGS_JSON]
+// Writes {snapshot, frame_ms, console, info, error, webgl}; exits 0 when the page was reached.
+import { writeFile } from "node:fs/promises";
+import { chromium } from "playwright-core";
+
+const [url, out, executablePath, framesArg = "20", extraArg = "[]"] = process.argv.slice(2);
+const frames = Number(framesArg);
+// WebGL2 through ANGLE on SwiftShader (software), the set-up measured in shared/RENDERER_NOTES.md.
+const args = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+  ...JSON.parse(extraArg)];
+const browser = await chromium.launch({ executablePath, headless: true, args });
+const report = { console: [], frame_ms: [], info: null, error: null, snapshot: null };
+try {
+  const page = await browser.newPage();
+  page.on("console", (m) => report.console.push({ type: m.type(), text: m.text() }));
+  page.on("pageerror", (e) => report.console.push({ type: "pageerror", text: String(e) }));
+  page.on("requestfailed", (r) => report.console.push({ type: "requestfailed", text: r.url() }));
+  await page.goto(url, { waitUntil: "load" });
+  await page.waitForFunction(() => window.sceneIR && (window.sceneIR.ready || window.sceneIR.error), null,
+    { timeout: 90000 });
+  report.error = await page.evaluate(() => window.sceneIR.error);
+  report.message = await page.evaluate(() => document.getElementById("message").textContent);
+  if (!report.error) {
+    report.info = await page.evaluate(() => window.sceneIR.info);
+    report.frame_ms = await page.evaluate((n) => window.sceneIR.frameTimes(n), frames);
+    report.snapshot = await page.evaluate(() => window.sceneIR.snapshot());
+    // The read-out and the flip key as a user meets them: hover the centre pixel, press F, press F.
+    const box = await page.locator("canvas").boundingBox();
+    const [x, y] = [Math.floor(box.width / 2), Math.floor(box.height / 2)];
+    await page.mouse.move(box.x + x + 0.5, box.y + y + 0.5);
+    const probe = { pixel: [x, y], hud: await page.textContent("#hud") };
+    await page.keyboard.press("f");
+    probe.mode_after_f = await page.textContent("#mode");
+    await page.keyboard.press("f");
+    probe.mode_after_ff = await page.textContent("#mode");
+    report.probe = probe;
+  }
+} finally {
+  await browser.close();
+}
+await writeFile(out, JSON.stringify(report));
