@@ -126,6 +126,17 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
                 "enabled, so lights hidden behind walls may light through them",
             }
         )
+        out.append(
+            {
+                "item": "light units",
+                "approximation": "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
+                "point-light intensity in candela (pi*r^2*L); no 683 lm/W conversion is implied",
+                "error": "a reader that converts candela to watts (Blender's glTF importer in its default "
+                "'Standard' lighting mode) makes the point lights about 683x dimmer than the emissive spheres; "
+                "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
+                "lights and path-trace the emissive spheres",
+            }
+        )
     if scene.environment is not None:
         out.append(
             {
@@ -148,7 +159,9 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
             {
                 "item": "one-sided surfaces",
                 "approximation": "doubleSided false: back faces are culled",
-                "error": "seen from behind they vanish instead of showing black",
+                "error": "seen from behind they vanish in rasterizers instead of showing black; path tracers that "
+                "ignore doubleSided (Blender Cycles) shade the back like the front, e.g. the back of the standard "
+                "patch white instead of black",
             }
         )
     out.append(

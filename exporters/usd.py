@@ -8,10 +8,18 @@ Exactness:
   geometry is kept exactly. Per-check reflectances are uniform (per-face)
   ``primvars:displayColor`` (float32), read by the UsdPreviewSurface through
   a ``UsdPrimvarReader_float3``.
-* Spheres are ``UsdGeom.Sphere`` (double radius, double translate): exact.
+* Spheres are triangle meshes of the unit UV sphere (``SPHERE_SEGMENTS``)
+  placed by a double ``xformOp:translate`` (the centre) and a uniform double
+  ``xformOp:scale`` (the radius), tagged ``scene_ir:shape = "sphere"``: the
+  IR's centre and radius are exact, and consumers that drop the material
+  binding of a ``UsdGeom.Sphere`` (Blender) keep it on a mesh. The importer
+  also reads ``UsdGeom.Sphere`` prims (files written before).
 * Sphere lights are ``UsdLux.SphereLight`` (radius, intensity = radiance,
   exposure 0, normalize off: emitted radiance = intensity); the uniform
-  environment is a ``DomeLight`` without a texture.
+  environment is a ``DomeLight`` without a texture, colour (1, 1, 1) authored.
+* Matte surfaces have no specular lobe by UsdPreviewSurface's own
+  definition: metallic workflow, metallic 0, ``ior`` 1 (normal-incidence
+  reflectance ((ior − 1)/(ior + 1))² = 0), ``specularColor`` 0, roughness 1.
 * The camera's field of view is set through focal length and apertures
   (float32 attributes).
 
@@ -31,7 +39,14 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.geometry import camera_matrix, grid_from_cells, grid_quads, rect_matrix
+from scene_ir.geometry import (
+    camera_matrix,
+    grid_from_cells,
+    grid_quads,
+    rect_matrix,
+    sphere_tessellation_error,
+    unit_sphere,
+)
 from scene_ir.ir import (
     Camera,
     Diffuse,
@@ -62,6 +77,10 @@ def _pxr():
     return Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 
 
+#: Longitude x latitude segments of the sphere mesh (as the glTF export's).
+SPHERE_SEGMENTS = (64, 32)
+
+
 def approximations(scene: Scene) -> list[dict[str, str]]:
     """What the USD stage cannot hold exactly, and what was done instead."""
     out = [
@@ -81,6 +100,17 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             "error": "not used by USD renderers",
         },
     ]
+    if any(isinstance(s, Sphere) for s in scene.shapes):
+        out.append(
+            {
+                "item": "spheres",
+                "approximation": f"UV sphere mesh, {SPHERE_SEGMENTS[0]}x{SPHERE_SEGMENTS[1]} segments, instead of "
+                "UsdGeom.Sphere (whose material binding Blender drops); centre and radius exact in the double "
+                "translate and scale ops",
+                "error": f"surface up to {sphere_tessellation_error(*SPHERE_SEGMENTS):.3%} of the radius inside the "
+                "true sphere",
+            }
+        )
     if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
         out.append(
             {
@@ -100,8 +130,10 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
     out.append(
         {
             "item": "diffuse surfaces",
-            "approximation": "useSpecularWorkflow 1 with specularColor 0, roughness 1",
-            "error": "none in renderers that honour the specular workflow",
+            "approximation": "UsdPreviewSurface metallic workflow, metallic 0, ior 1 (no specular reflection at "
+            "any angle), specularColor 0, roughness 1",
+            "error": "none in renderers that follow UsdPreviewSurface; not checked here in Blender (its importer "
+            "takes ior 1 as Principled IOR 1, which has no specular)",
         }
     )
     return out
@@ -136,11 +168,12 @@ def _surface(
         diff.Set(Gf.Vec3f(diffuse, diffuse, diffuse))
     sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
     sh.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+    sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(0)
+    # Matte: ior 1 gives F0 = ((ior - 1) / (ior + 1))^2 = 0, the spec's way of saying "no specular";
+    # specularColor 0 says the same to readers that use the specular workflow anyway.
+    sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(1.0 if ior is None else ior)
     if ior is None:
-        sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
         sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
-    else:
-        sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(ior)
     mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
     return mat
 
@@ -202,14 +235,23 @@ def _add_rectangle(stage: Any, obj: Rectangle, pn: str) -> tuple[Any, Any]:
 
 
 def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
-    """A UsdGeom.Sphere (double radius and translate) with a matte or plastic surface."""
+    """The unit UV-sphere mesh under an exact double translate (centre) and scale (radius), matte or plastic."""
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
     mat = obj.material
-    sph = UsdGeom.Sphere.Define(stage, f"/World/{pn}")
+    pos, tri = unit_sphere(*SPHERE_SEGMENTS)
+    sph = UsdGeom.Mesh.Define(stage, f"/World/{pn}")
+    sph.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pos, dtype=np.float32)))
+    sph.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(tri)))
+    sph.CreateFaceVertexIndicesAttr(Vt.IntArray([int(i) for i in tri.reshape(-1)]))
+    sph.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    nrm = pos / np.linalg.norm(pos, axis=1, keepdims=True)
+    sph.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(nrm, dtype=np.float32)))
+    sph.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, -1), Gf.Vec3f(1, 1, 1)]))
     r = float(obj.radius)
-    sph.CreateRadiusAttr(r)
-    sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)]))
     sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
+    sph.AddScaleOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(r, r, r))
+    sph.GetPrim().SetCustomDataByKey("scene_ir:shape", "sphere")
     if isinstance(mat, Plastic):
         rho = mat.diffuse_reflectance
         look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
@@ -240,6 +282,7 @@ def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
         dome.CreateIntensityAttr(float(scene.environment.radiance))
         dome.CreateExposureAttr(0.0)
         dome.CreateNormalizeAttr(False)
+        dome.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))  # authored: some readers keep their own world colour otherwise
         dome.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(scene.environment.radiance))
 
 
@@ -364,9 +407,9 @@ def _read_mesh(prim: Any, name: str, role: Any) -> Rectangle:
 
 
 def _read_sphere(stage: Any, prim: Any, name: str, role: Any) -> Sphere:
-    """A sphere: matte by displayColor, or plastic with the ior of its bound surface."""
+    """A sphere (a tagged unit-sphere mesh, or a UsdGeom.Sphere): matte by displayColor, or plastic."""
     _, _, _, UsdGeom, _, UsdShade, _ = _pxr()
-    sph = UsdGeom.Sphere(prim)
+    sph = UsdGeom.Sphere(prim) if prim.IsA(UsdGeom.Sphere) else UsdGeom.Mesh(prim)
     m = _local(sph)
     colour = float(sph.GetDisplayColorAttr().Get()[0][0])
     if prim.GetCustomDataByKey("scene_ir:material") == "plastic":
@@ -377,7 +420,8 @@ def _read_sphere(stage: Any, prim: Any, name: str, role: Any) -> Sphere:
         mat: Diffuse | Plastic = Plastic(diffuse_reflectance=colour, int_ior=ior * ext, ext_ior=ext)
     else:
         mat = Diffuse(reflectance=colour)
-    radius = float(sph.GetRadiusAttr().Get())
+    scale = float(np.linalg.norm(m[:3, 0]))
+    radius = float(sph.GetRadiusAttr().Get()) * scale if prim.IsA(UsdGeom.Sphere) else scale
     return Sphere(name=name, role=role, center=_v(m[:3, 3]), radius=radius, material=mat)
 
 
@@ -427,9 +471,9 @@ def _from_usd(stage: Any) -> Scene:
     for prim in Usd.PrimRange(stage.GetDefaultPrim() or stage.GetPseudoRoot()):
         name = prim.GetCustomDataByKey("scene_ir:name") or prim.GetName()
         role = prim.GetCustomDataByKey("scene_ir:role")
-        if prim.IsA(UsdGeom.Mesh):
+        if prim.IsA(UsdGeom.Mesh) and prim.GetCustomDataByKey("scene_ir:shape") != "sphere":
             shapes.append(_read_mesh(prim, name, role))
-        elif prim.IsA(UsdGeom.Sphere):
+        elif prim.IsA(UsdGeom.Sphere) or prim.IsA(UsdGeom.Mesh):
             shapes.append(_read_sphere(stage, prim, name, role))
         elif prim.IsA(UsdLux.SphereLight):
             lt = UsdLux.SphereLight(prim)

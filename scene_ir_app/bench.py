@@ -1,4 +1,4 @@
-"""Speed against error: Mitsuba configurations and the preview, measured side by side.
+"""Speed against error: Mitsuba configurations, the preview and the browser viewer, measured side by side.
 
 Every configuration renders the same scene at a ladder of sample counts, each
 rung as ``BATCHES`` independent renders (their spread gives the standard
@@ -60,7 +60,7 @@ class Config:
     @property
     def biased(self) -> bool:
         """True when the converged image differs from the published one."""
-        return self.kind == "preview" or self.rfilter != "gaussian" or self.max_depth != -1
+        return self.kind in ("preview", "viewer") or self.rfilter != "gaussian" or self.max_depth != -1
 
 
 CONFIGS = [
@@ -92,6 +92,7 @@ CONFIGS = [
     Config("llvm_box", rfilter="box", note="box filter: another converged image (biased vs published)"),
     Config("llvm_depth5", max_depth=5, note="max_depth 5: biased (light paths cut)"),
     Config("preview", kind="preview", note="pyrender preview (deterministic)"),
+    Config("viewer", kind="viewer", note="three.js viewer, headless Chromium on SwiftShader; time = one frame"),
 ]
 
 
@@ -144,6 +145,8 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     if cfg.kind == "preview":
         _preview_rungs(scene, Path(job["dir"]), out)
+    elif cfg.kind == "viewer":
+        _viewer_rungs(scene, Path(job["dir"]), out)
     else:
         import drjit as dr
 
@@ -201,6 +204,37 @@ def _preview_rungs(scene: Scene, wd: Path, out: dict[str, Any]) -> None:
                 "batches": "rung0.npy",
             }
         )
+
+
+def _viewer_rungs(scene: Scene, wd: Path, out: dict[str, Any]) -> None:
+    """The browser viewer: its frame read back in float; time is the median frame (the bake is a one-off)."""
+    from scene_ir.bake import cached_bake
+    from scene_ir_app import view
+
+    t0 = time.perf_counter()
+    b, _ = cached_bake(scene, wd / "cache")
+    bake_s = time.perf_counter() - t0
+    server, _ = view.serve_in_thread(view.site_files(scene, b))
+    try:
+        rep = view.snapshot(view.url_of(server), frames=30)
+    finally:
+        server.shutdown()
+        server.server_close()
+    if rep["error"]:
+        raise SceneError("bench viewer", rep["error"])
+    frames = rep["frame_ms"][1:]  # frame 0 compiles the shaders
+    out["jit_s"] = rep["frame_ms"][0] / 1000.0
+    np.save(wd / "rung0.npy", rep["luminance"][None].astype(np.float32))
+    out["rungs"].append(
+        {
+            "spp": 0,
+            "time_s": float(np.median(frames)) / 1000.0,
+            "process_s": None,
+            "bake_s": bake_s,
+            "note": f"median of {len(frames)} frames; page ready in {rep['info']['load_ms'] / 1000:.2f} s",
+            "batches": "rung0.npy",
+        }
+    )
 
 
 def _run_child(job: dict[str, Any], tmp: Path) -> dict[str, Any]:
@@ -493,6 +527,8 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
             ax.plot(t, e, "o-", color="k", lw=3, label=name + " (highlighted)", zorder=5)
         elif name == "preview":
             ax.plot(t, e, "*", ms=14, color="#c03030", label=name)
+        elif name == "viewer":
+            ax.plot(t, e, "P", ms=12, color="#2060c0", label=name + " (one frame)")
         else:
             ax.plot(
                 t,

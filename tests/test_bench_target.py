@@ -37,6 +37,7 @@ def test_bench_outputs_and_structure(bench):
         "llvm_box",
         "llvm_depth5",
         "preview",
+        "viewer",
     } <= names
     assert res["machine"]["cores"] >= 1 and res["reference"]["spp"] == 4096
     for row in res["rows"]:

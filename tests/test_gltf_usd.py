@@ -131,7 +131,7 @@ def test_usd_import_uses_content(room, tmp_path):
     p = tmp_path / "r.usda"
     usd.write(room, p)
     stage = Usd.Stage.Open(str(p))
-    UsdGeom.Sphere(stage.GetPrimAtPath("/World/sphere2")).GetRadiusAttr().Set(0.5)
+    UsdGeom.Xformable(stage.GetPrimAtPath("/World/sphere2")).GetOrderedXformOps()[1].Set(Gf.Vec3d(0.5, 0.5, 0.5))
     UsdGeom.Mesh(stage.GetPrimAtPath("/World/back")).GetDisplayColorPrimvar().Set([Gf.Vec3f(0.3, 0.3, 0.3)] * 100)
     back = usd.from_usd(stage)
     assert back.get("sphere2").radius == 0.5
@@ -353,3 +353,37 @@ def test_an_independent_reader_sees_the_same_room(written, room):
             exact = 4 / 3 * math.pi * obj.radius**3
             err = gltf.sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
             assert exact * (1 - err) ** 3 <= m.volume <= exact, (obj.name, m.volume / exact)
+
+
+def test_usd_for_third_party_readers(room):
+    """What Blender needs (#10): an authored dome colour, spheres as meshes with their material bound,
+    and matte surfaces whose UsdPreviewSurface has no specular (metallic workflow, ior 1)."""
+    from pxr import UsdGeom, UsdLux, UsdShade
+
+    stage = usd.to_usd(room)
+    dome = UsdLux.DomeLight(stage.GetPrimAtPath("/World/environment"))
+    assert dome.GetColorAttr().HasAuthoredValue() and tuple(dome.GetColorAttr().Get()) == (1.0, 1.0, 1.0)
+    sphere = stage.GetPrimAtPath("/World/sphere2")
+    assert sphere.IsA(UsdGeom.Mesh) and not any(p.IsA(UsdGeom.Sphere) for p in stage.Traverse())
+    mesh = UsdGeom.Mesh(sphere)
+    pts = np.array(mesh.GetPointsAttr().Get())
+    assert np.allclose(np.linalg.norm(pts, axis=1), 1.0, atol=1e-6)  # the unit sphere, placed by the ops
+    assert set(mesh.GetFaceVertexCountsAttr().Get()) == {3}
+    bound = UsdShade.MaterialBindingAPI(sphere).ComputeBoundMaterial()[0]
+    assert bound and bound.GetPath().name == "sphere2"
+    wall = UsdShade.MaterialBindingAPI(stage.GetPrimAtPath("/World/back")).ComputeBoundMaterial()[0]
+    sh = UsdShade.Shader(stage.GetPrimAtPath(wall.GetPath().AppendChild("surface")))
+    ior, workflow = sh.GetInput("ior").Get(), sh.GetInput("useSpecularWorkflow").Get()
+    assert (workflow, ior, sh.GetInput("metallic").Get()) == (0, 1.0, 0.0)
+    assert ((ior - 1) / (ior + 1)) ** 2 == 0.0  # UsdPreviewSurface's normal-incidence specular
+    shp = UsdShade.Shader(stage.GetPrimAtPath(bound.GetPath().AppendChild("surface")))
+    assert shp.GetInput("ior").Get() == pytest.approx(room.get("sphere2").material.eta, rel=1e-7)
+    assert usd.validate(stage) == []
+    items = {a["item"]: a for a in usd.approximations(room)}
+    assert "Blender" in items["spheres"]["approximation"]
+
+
+def test_gltf_record_names_light_units_and_one_sidedness(room):
+    items = {a["item"]: a for a in gltf.approximations(room)}
+    assert "683" in items["light units"]["error"] and "candela" in items["light units"]["approximation"]
+    assert "Cycles" in items["one-sided surfaces"]["error"]
