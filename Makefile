@@ -13,12 +13,17 @@ $(VENV)/.ready: pyproject.toml tools/setup.sh tools/node/package-lock.json
 setup: $(VENV)/.ready
 
 # Build the default Snyder (2005) room, path-trace the reference at 512x512,
-# rasterize the preview and compare the two per region.
+# rasterize the preview and compare the two per region; write the browser
+# viewer as a static site, read its frame back from headless Chromium and
+# compare that too.
 demo: $(VENV)/.ready
 	$(BIN)/scene-ir snyder2005 -o $(OUT)/snyder2005.json
 	$(BIN)/scene-ir render $(OUT)/snyder2005.json -o $(OUT)/ref --spp $(DEMO_SPP)
 	$(BIN)/scene-ir preview $(OUT)/snyder2005.json -o $(OUT)/prev
 	$(BIN)/scene-ir compare $(OUT)/ref.exr $(OUT)/prev.exr --scene $(OUT)/snyder2005.json -o $(OUT)/cmp
+	$(BIN)/scene-ir site $(OUT)/snyder2005.json --ref $(OUT)/ref -o $(OUT)/site
+	$(BIN)/scene-ir view $(OUT)/snyder2005.json --ref $(OUT)/ref --snapshot $(OUT)/view
+	$(BIN)/scene-ir compare $(OUT)/ref.exr $(OUT)/view.exr --scene $(OUT)/snyder2005.json -o $(OUT)/cmp_view
 
 test: $(VENV)/.ready
 	$(BIN)/python -m pytest

@@ -1,6 +1,6 @@
 // Load the scene-ir viewer in headless Chromium and read its frame back in float.
 // Usage: node snapshot.mjs URL OUT.json CHROMIUM [FRAMES] [EXTRA_ARGS_JSON]
-// Writes {snapshot, frame_ms, console, info, error, webgl}; exits 0 when the page was reached.
+// Writes {snapshot, frame_ms, console, info, error, message, probe}; exits 0 when the page was reached.
 import { writeFile } from "node:fs/promises";
 import { chromium } from "playwright-core";
 
@@ -11,11 +11,12 @@ const args = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swif
   ...JSON.parse(extraArg)];
 const browser = await chromium.launch({ executablePath, headless: true, args });
 const report = { console: [], frame_ms: [], info: null, error: null, snapshot: null };
+const events = []; // console messages, page errors and failed requests
 try {
   const page = await browser.newPage();
-  page.on("console", (m) => report.console.push({ type: m.type(), text: m.text() }));
-  page.on("pageerror", (e) => report.console.push({ type: "pageerror", text: String(e) }));
-  page.on("requestfailed", (r) => report.console.push({ type: "requestfailed", text: r.url() }));
+  page.on("console", (m) => events.push({ type: m.type(), text: m.text() }));
+  page.on("pageerror", (e) => events.push({ type: "pageerror", text: String(e) }));
+  page.on("requestfailed", (r) => events.push({ type: "requestfailed", text: `${r.url()} ${r.failure()?.errorText ?? ""}` }));
   await page.goto(url, { waitUntil: "load" });
   await page.waitForFunction(() => window.sceneIR && (window.sceneIR.ready || window.sceneIR.error), null,
     { timeout: 90000 });
@@ -37,6 +38,7 @@ try {
     report.probe = probe;
   }
 } finally {
+  report.console = events.slice(); // what happened while the page was in use, not while closing it
   await browser.close();
 }
 await writeFile(out, JSON.stringify(report));
