@@ -47,6 +47,9 @@ __all__ = [
     "write",
     "load",
     "render_reference",
+    "render_denoised",
+    "render_guides",
+    "denoise_luminance",
     "ray_offset",
 ]
 
@@ -547,3 +550,76 @@ def _render_loop(
     finally:
         if bar:
             bar.close()
+
+
+# --------------------------------------------------------------------------- denoised tier (biased, opt-in)
+
+#: Samples per pixel of the albedo / normal guide images (primary rays only: cheap).
+GUIDE_SPP = 64
+#: Mitsuba's Gaussian reconstruction filter has σ = 0.5 px; a box-filtered image blurred by a Gaussian of
+#: σ² = 0.5² − 1/12 (the box's own variance) has the same second moment, so the denoised image is brought
+#: back to the reference's filter (measured: halves the whole-image relative MSE, docs/bench).
+FILTER_MATCH_SIGMA_PX = math.sqrt(0.25 - 1.0 / 12.0)
+
+
+def render_guides(scene: Scene, spp: int = GUIDE_SPP) -> tuple[np.ndarray, np.ndarray]:
+    """(albedo (H, W, 3), shading normal (H, W, 3)) from Mitsuba's ``aov`` integrator, box filter, float32."""
+    mi, _ = _import_mitsuba()
+    frame = render_frame(scene)
+    d = to_mitsuba_dict(transform(scene, *frame) if frame else scene, spp=spp, rfilter="box")
+    d["integrator"] = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"}
+    img = np.asarray(mi.render(load(d), spp=spp), dtype=np.float32)
+    return np.ascontiguousarray(img[..., 0:3]), np.ascontiguousarray(img[..., 3:6])
+
+
+def denoise_luminance(lum: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Intel Open Image Denoise (RT filter, HDR, high quality) on a luminance image fed as three equal channels."""
+    try:
+        import pyoidn
+    except ImportError:
+        raise SceneError("--denoise", "needs Intel Open Image Denoise: pip install pyoidn") from None
+    col = np.ascontiguousarray(np.repeat(np.maximum(lum, 0.0)[..., None], 3, axis=2), dtype=np.float32)
+    return pyoidn.denoise(col, albedo=albedo, normal=normal, hdr=True, quality="high").mean(axis=2)
+
+
+def render_denoised(scene: Scene, *, spp: int | None = None, **options: Any) -> RenderResult:
+    """A denoised render (biased): box-filtered path tracing, OIDN with albedo and normal guides, filter match.
+
+    The box filter keeps pixel noise independent, which the denoiser needs: on Mitsuba's Gaussian
+    filter's correlated noise OIDN changes almost nothing (measured: mean |change| 0.6% against 17%
+    noise at 16 spp). The raw render's regions (with standard errors) stay in ``meta['raw_regions']``;
+    the denoised image has no standard error.
+    """
+    from scipy.ndimage import gaussian_filter
+
+    raw = render_reference(scene, spp=spp, rfilter="box", **options)
+    t0 = time.perf_counter()
+    albedo, normal = render_guides(scene)
+    t1 = time.perf_counter()
+    den = denoise_luminance(raw.luminance, albedo, normal)
+    t2 = time.perf_counter()
+    lum = gaussian_filter(den, FILTER_MATCH_SIGMA_PX, mode="nearest", truncate=4.0).astype(np.float32)
+    meta = {
+        **raw.meta,
+        "denoised": True,
+        "denoiser": "Intel Open Image Denoise (pyoidn), RT filter, hdr, quality high, albedo + normal guides",
+        "guide_spp": GUIDE_SPP,
+        "filter_match_sigma_px": FILTER_MATCH_SIGMA_PX,
+        "standard_errors": "not applicable: the denoised image is biased and its pixels are not independent; "
+        "raw_regions gives the undenoised render's means ± SE",
+        "raw_regions": raw.regions,
+        "guides_s": t1 - t0,
+        "denoise_s": t2 - t1,
+        "wall_s": raw.meta["wall_s"] + (time.perf_counter() - t0),
+    }
+    approx = [
+        {
+            "item": "denoising",
+            "approximation": "box-filtered path tracing, then Intel Open Image Denoise with albedo and normal "
+            f"guides ({GUIDE_SPP} spp), then a Gaussian blur of sigma {FILTER_MATCH_SIGMA_PX:.3f} px to match the "
+            "reference's reconstruction filter",
+            "error": "biased: see docs/bench for per-region bias and edge-pixel error; no standard errors",
+        }
+    ]
+    regions = region_stats(scene, raw.ids, lum)
+    return RenderResult(lum, raw.ids, regions, raw.legend, meta, approximations=approx)

@@ -133,27 +133,36 @@ def _region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> l
 
 def cmd_render(args: argparse.Namespace) -> int:
     scene = _apply_overrides(load(args.scene), args)
-    paths = bundle_paths(args.output, error_bars=True)
-    from exporters.mitsuba import render_reference
+    if args.denoise and (args.target_se is not None or args.rfilter != "gaussian"):
+        raise SceneError("--denoise", "renders a fixed --spp with its own (box) filter: drop --target-se/--rfilter")
+    paths = bundle_paths(args.output, error_bars=not args.denoise)
+    from exporters.mitsuba import render_denoised, render_reference
 
     progress = sys.stderr.isatty() and not args.quiet
-    result = render_reference(
-        scene,
+    options = dict(
         batches=args.batches,
         variant=args.variant,
         threads=args.threads,
-        rfilter=args.rfilter,
         progress=progress,
         notice=None if not args.quiet else (lambda m: None),
-        target_se=args.target_se,
-        max_spp=args.max_spp,
-        max_time_s=args.max_time,
     )
+    if args.denoise:
+        result = render_denoised(scene, **options)
+    else:
+        result = render_reference(
+            scene,
+            rfilter=args.rfilter,
+            target_se=args.target_se,
+            max_spp=args.max_spp,
+            max_time_s=args.max_time,
+            **options,
+        )
     write_bundle(paths, result, scene, args.scene)
     m = result.meta
     print(
         f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
         f"in {m['batches']} batches, {m['wall_s']:.1f} s"
+        + (f" (denoised with OIDN in {m['denoise_s']:.2f} s: biased, no standard errors)" if m.get("denoised") else "")
     )
     print("wrote " + " ".join(str(p) for p in paths.values()))
     print("\n".join(_region_table(result.regions, PATCH_ROLES)))
@@ -506,6 +515,12 @@ def build_parser() -> argparse.ArgumentParser:
         "region's relative standard error is at or below this (e.g. 0.002)",
     )
     s.add_argument("--max-spp", type=_positive_int, help="bound for --target-se (default 2^20)")
+    s.add_argument(
+        "--denoise",
+        action="store_true",
+        help="biased, fast: box-filtered render denoised with Intel Open Image Denoise (albedo + normal guides); "
+        "no .se.exr",
+    )
     s.add_argument("--max-time", type=_float, help="bound for --target-se, seconds")
     s.set_defaults(func=cmd_render)
 
