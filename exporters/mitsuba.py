@@ -69,6 +69,10 @@ TINY_LIGHT_NOTICE = 1e-3
 #: efficiency (1 / (mean per-pixel variance × time)). For a uniform environment over diffuse surfaces
 #: cosine-weighted BSDF sampling is already its ideal sampler. Scenes without a lamp keep weight 1.
 ENV_SAMPLING_WEIGHT = 0.0
+#: Russian-roulette start depth of the path tracer (Mitsuba's default; docs/bench measures others).
+RR_DEPTH = 5
+#: Lamp emitter-sampling weights: 'uniform' (Mitsuba's default) or 'power' (docs/bench).
+LIGHT_WEIGHTS = "uniform"
 #: Samples per batch slot in the first round of ``--target-se``.
 PILOT_SPP = 4
 #: Near clip of the perspective sensor (scene units).
@@ -217,6 +221,9 @@ def to_mitsuba_dict(
     variant: str | None = None,
     textures: dict[str, str] | None = None,
     env_sampling_weight: float = ENV_SAMPLING_WEIGHT,
+    rr_depth: int = RR_DEPTH,
+    light_weights: str = LIGHT_WEIGHTS,
+    integrator: str = "path",
 ) -> dict[str, Any]:
     """The Mitsuba scene dict for ``scene``.
 
@@ -237,13 +244,25 @@ def to_mitsuba_dict(
     env_sampling_weight
         Emitter-sampling weight of the uniform environment (see
         :data:`ENV_SAMPLING_WEIGHT`; 1 is Mitsuba's default and the published one).
+    rr_depth
+        Path depth at which Russian roulette starts (Mitsuba's default 5; unbiased at any value).
+    light_weights
+        'uniform' (Mitsuba's default: every lamp equally likely) or 'power': each lamp's emitter-sampling
+        weight is its power 4π²r²L (unbiased either way; equal lamps make the two identical).
+    integrator
+        'path' (Mitsuba's C++ path tracer) or 'prb' (the same estimator written in Python on Dr.Jit,
+        ``mi.ad.integrators.prb``, rendering the primal image).
     """
     mi = _ensure_variant(variant)
     cam = scene.camera
     hints = scene.render
     d: dict[str, Any] = {
         "type": "scene",
-        "integrator": {"type": "path", "max_depth": int(hints.max_depth if max_depth is None else max_depth)},
+        "integrator": {
+            "type": integrator,
+            "max_depth": int(hints.max_depth if max_depth is None else max_depth),
+            "rr_depth": int(rr_depth),
+        },
         "sensor": {
             "type": "perspective",
             "fov": float(cam.fov_deg),
@@ -284,12 +303,16 @@ def to_mitsuba_dict(
             entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
         entry["bsdf"] = _bsdf(obj.material, mi, textures.get(obj.name))
         d[obj.name] = entry
+    top = max((lt.radius**2 * lt.radiance for lt in scene.lights), default=0.0)
     for light in scene.lights:
+        emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
+        if light_weights == "power" and top > 0:
+            emitter["sampling_weight"] = float(light.radius**2 * light.radiance / top)  # ∝ power 4π²r²L
         d[light.name] = {
             "type": "sphere",
             "center": [float(x) for x in light.center],
             "radius": float(light.radius),
-            "emitter": {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}},
+            "emitter": emitter,
             "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
         }
     return d
@@ -497,6 +520,8 @@ def render_reference(
         "sampler": sampler,
         "rfilter": rfilter,
         "env_sampling_weight": ENV_SAMPLING_WEIGHT,
+        "rr_depth": RR_DEPTH,
+        "light_weights": LIGHT_WEIGHTS,
         "spp": per_batch * len(imgs),
         "spp_requested": spp,
         "batches": len(imgs),

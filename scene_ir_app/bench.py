@@ -55,12 +55,17 @@ class Config:
     max_depth: int = -1
     textures: str = "grid"
     env_weight: float = 1.0
+    rr_depth: int = 5
+    light_weights: str = "uniform"
+    integrator: str = "path"
+    repeats: int = 1  # denoised: independent full renders per rung (for its bias ± SE)
+    split: int = 1  # splitpath: continuations per first hit
     note: str = ""
 
     @property
     def biased(self) -> bool:
         """True when the converged image differs from the published one."""
-        return self.kind in ("preview", "viewer") or self.rfilter != "gaussian" or self.max_depth != -1
+        return self.kind in ("preview", "viewer", "denoised") or self.rfilter != "gaussian" or self.max_depth != -1
 
 
 CONFIGS = [
@@ -88,6 +93,59 @@ CONFIGS = [
         variant="llvm_ad_mono",
         env_weight=0.0,
         note="the reference default: llvm_ad_mono, independent, environment sampling weight 0 (unbiased)",
+    ),
+    Config(
+        "llvm_mono_envw01",
+        variant="llvm_ad_mono",
+        env_weight=0.1,
+        note="independent sampler, environment sampling weight 0.1 (the old -5.9% row used the ldsampler)",
+    ),
+    Config(
+        "env0_power",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        light_weights="power",
+        note="default + lamps weighted by power (equal lamps: same as uniform)",
+    ),
+    Config(
+        "env0_rr1", variant="llvm_ad_mono", env_weight=0.0, rr_depth=1, note="default, Russian roulette from depth 1"
+    ),
+    Config(
+        "env0_rr3", variant="llvm_ad_mono", env_weight=0.0, rr_depth=3, note="default, Russian roulette from depth 3"
+    ),
+    Config(
+        "env0_rr10", variant="llvm_ad_mono", env_weight=0.0, rr_depth=10, note="default, Russian roulette from depth 10"
+    ),
+    Config(
+        "env0_prb",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        integrator="prb",
+        note="default estimator written in Python on Dr.Jit (mi.ad prb integrator, primal): JIT speed check",
+    ),
+    Config(
+        "env0_splitpath",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        integrator="splitpath",
+        note="default estimator in our own Python/Dr.Jit integrator (scene_ir_app.integrators), split 1",
+    ),
+    Config(
+        "env0_split4",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        integrator="splitpath",
+        split=4,
+        note="our integrator, 4 path continuations per first hit (spp counts camera rays x 4)",
+    ),
+    Config(
+        "denoised",
+        kind="denoised",
+        variant="llvm_ad_mono",
+        env_weight=0.0,
+        rfilter="box",
+        repeats=4,
+        note="render --denoise: box filter, OIDN with albedo/normal guides, filter match (biased)",
     ),
     Config("llvm_box", rfilter="box", note="box filter: another converged image (biased vs published)"),
     Config("llvm_depth5", max_depth=5, note="max_depth 5: biased (light paths cut)"),
@@ -131,7 +189,15 @@ def _mitsuba_dict(scene: Scene, cfg: Config, spp: int) -> Any:
         rfilter=cfg.rfilter,
         max_depth=cfg.max_depth,
         env_sampling_weight=cfg.env_weight,
+        rr_depth=cfg.rr_depth,
+        light_weights=cfg.light_weights,
+        integrator=cfg.integrator,
     )
+    if cfg.integrator == "splitpath":
+        from scene_ir_app.integrators import register
+
+        register()
+        d["integrator"]["split"] = cfg.split
     if cfg.textures == "published":
         d = published_dict(scene, d, mi)
     return mi, d
@@ -147,6 +213,8 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
         _preview_rungs(scene, Path(job["dir"]), out)
     elif cfg.kind == "viewer":
         _viewer_rungs(scene, Path(job["dir"]), out)
+    elif cfg.kind == "denoised":
+        _denoised_rungs(scene, cfg, job, out)
     else:
         import drjit as dr
 
@@ -162,9 +230,10 @@ def _worker(job: dict[str, Any]) -> dict[str, Any]:
             return np.asarray(mi.render(sc, seed=seed, spp=n), dtype=np.float32)[..., 0]
 
         for rung, spp in enumerate(job["ladder"]):
-            per = max(1, spp // BATCHES)
+            per = max(1, spp // BATCHES // cfg.split)  # splitting: the same number of path continuations
             b = render_batches(one, job["seed"] * 1000 + rung, per, BATCHES)
             actual = int(sc.sensors()[0].sampler().sample_count()) if cfg.sampler != "independent" else per
+            actual *= cfg.split
             name = f"rung{rung}.npy"
             np.save(Path(job["dir"]) / name, b.stack())  # binary: keeps the harness out of the peak RSS
             out["rungs"].append({"spp": actual * BATCHES, "spp_asked": spp, "time_s": sum(b.times_s), "batches": name})
@@ -202,6 +271,43 @@ def _preview_rungs(scene: Scene, wd: Path, out: dict[str, Any]) -> None:
                 "bake_s": p.meta["bake_s"],
                 "note": note,
                 "batches": "rung0.npy",
+            }
+        )
+
+
+def _denoised_rungs(scene: Scene, cfg: Config, job: dict[str, Any], out: dict[str, Any]) -> None:
+    """Each rung: ``cfg.repeats`` independent denoised renders at the rung's spp (their spread: bias ± SE);
+    time is one render's (path tracing + guides + denoising + filter match)."""
+    import drjit as dr
+    from scipy.ndimage import gaussian_filter
+
+    import exporters.mitsuba as em
+
+    mi, d = _mitsuba_dict(scene, cfg, 1)
+    dr.set_thread_count(job["threads"])
+    sc = em_load(d)
+    tj = time.perf_counter()
+    np.asarray(mi.render(sc, seed=10**6, spp=1))
+    em.denoise_luminance(np.zeros((8, 8), np.float32), np.zeros((8, 8, 3), np.float32), np.zeros((8, 8, 3), np.float32))
+    out["jit_s"] = time.perf_counter() - tj
+    for rung, spp in enumerate(job["ladder"]):
+        imgs, times = [], []
+        for r in range(cfg.repeats):
+            t = time.perf_counter()
+            raw = np.asarray(mi.render(sc, seed=(job["seed"] * 1000 + rung) * 100 + r, spp=spp), dtype=np.float32)
+            albedo, normal = em.render_guides(scene)
+            den = em.denoise_luminance(raw[..., 0], albedo, normal)
+            imgs.append(gaussian_filter(den, em.FILTER_MATCH_SIGMA_PX, mode="nearest", truncate=4.0))
+            times.append(time.perf_counter() - t)
+        name = f"rung{rung}.npy"
+        np.save(Path(job["dir"]) / name, np.stack(imgs).astype(np.float32))
+        out["rungs"].append(
+            {
+                "spp": spp,
+                "time_s": float(np.mean(times)),
+                "batches": name,
+                "each": True,
+                "note": f"{cfg.repeats} repeats",
             }
         )
 
@@ -291,6 +397,21 @@ def _reference(scene: Scene, spp: int, cache: Path, threads: int, progress: Any)
     return ref
 
 
+def _edge_mask(scene: Scene) -> np.ndarray:
+    """Pixels within one pixel of a check edge or an object's outline (their 3×3 neighbours see another cell)."""
+    from scene_ir.raycast import cell_map
+
+    ids, cells = cell_map(scene)
+    key = ids.astype(np.int64) * 1_000_000 + np.maximum(cells, 0)
+    p = np.pad(key, 1, mode="edge")
+    h, w = key.shape
+    edge = np.zeros(key.shape, dtype=bool)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            edge |= p[dy : dy + h, dx : dx + w] != key
+    return edge & (ids > 0)
+
+
 def _patch_masks(scene: Scene) -> dict[str, np.ndarray]:
     ids, _ = id_map(scene)
     regions = region_masks(scene, ids, interior(ids, 2))
@@ -319,6 +440,7 @@ def run_bench(
     r_mean, r_var = ref["mean"], ref["var_mean"]
     denom = float(np.mean(r_mean**2))
     masks = _patch_masks(scene)
+    edges = _edge_mask(scene)
     rows: list[dict[str, Any]] = []
     per_config: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as td:
@@ -343,8 +465,10 @@ def run_bench(
             }
             for rung in res["rungs"]:
                 b = np.load(wd / rung["batches"]).astype(np.float64)
-                img = b.mean(axis=0)
-                mse = float(np.mean((img - r_mean) ** 2) - np.mean(r_var))
+                # "each": the rung's images are independent whole renders (denoised): the error of one
+                each = b if rung.get("each") else b.mean(axis=0)[None]
+                sq = ((each - r_mean) ** 2).mean(axis=0)
+                mse = float(np.mean(sq) - np.mean(r_var))
                 row: dict[str, Any] = {
                     "config": cfg.name,
                     "spp": rung["spp"],
@@ -361,6 +485,8 @@ def run_bench(
                     mean, se = mean_se(b[:, m].mean(axis=1))
                     row[f"{name}_bias_pct"] = 100 * (mean - rv) / rv
                     row[f"{name}_se_pct"] = 100 * (se or 0.0) / rv
+                for part, m in (("edge", edges), ("flat", ~edges & (r_mean > 0))):
+                    row[f"{part}_rel_mse"] = float(np.mean(sq[m] - r_var[m]) / np.mean(r_mean[m] ** 2))
                 row["efficiency"] = 1.0 / (max(row["rel_mse"], tol.tiny) * row["time_s"])
                 rows.append(row)
     summary = _summary(rows, ladder)
@@ -529,6 +655,8 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
             ax.plot(t, e, "*", ms=14, color="#c03030", label=name)
         elif name == "viewer":
             ax.plot(t, e, "P", ms=12, color="#2060c0", label=name + " (one frame)")
+        elif name == "denoised":
+            ax.plot(t, e, "D-", ms=7, lw=2, color="#20a060", label=name + " (biased)")
         else:
             ax.plot(
                 t,

@@ -331,8 +331,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
     prefix = prefix_of(args.output)
     for ext in (".csv", ".json", ".png", ".md"):
         check_writable(Path(f"{prefix}{ext}"))
-    from scene_ir_app.bench import run_bench
+    from scene_ir_app.bench import CONFIGS, run_bench
 
+    configs = None
+    if args.configs:
+        by_name = {c.name: c for c in CONFIGS}
+        names = [n.strip() for n in args.configs.split(",") if n.strip()]
+        unknown = [n for n in names if n not in by_name]
+        if unknown or not names:
+            raise SceneError(
+                "--configs",
+                f"unknown configuration {unknown[0] if unknown else '(none)'!r}; choose from {', '.join(by_name)}",
+            )
+        configs = [by_name[n] for n in names]
     t0 = time.perf_counter()
     res = run_bench(
         scene,
@@ -340,6 +351,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         quick=args.quick,
         ref_spp=args.ref_spp,
         ladder=ladder,
+        configs=configs,
         progress=lambda m: _say(f"bench: {m} ({time.perf_counter() - t0:.0f} s)"),
     )
     from scene_ir_app.bench import markdown
@@ -531,6 +543,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--size", type=_positive_int, help="image width = height (default 256; 64 with --quick)")
     s.add_argument("--ref-spp", type=_positive_int, help="spp of the cached converged reference")
     s.add_argument("--ladder", help="comma-separated spp ladder, e.g. 16,64,256,1024")
+    s.add_argument("--configs", help="comma-separated configuration names (default: all; see docs/bench)")
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser(

@@ -1,0 +1,108 @@
+"""A research integrator for the bench (#13): unidirectional path tracing, written in Python on Dr.Jit.
+
+``splitpath`` is Mitsuba's ``path`` estimator (next-event estimation plus BSDF
+sampling, combined by the power heuristic; Russian roulette from ``rr_depth``)
+with one addition: at the first surface a camera ray hits, the rest of the
+path is traced ``split`` times independently and averaged. Each continuation is
+an unbiased estimate of the light leaving that point, so the average is too;
+the camera ray, the first intersection and its emission are paid for once.
+
+It is registered with :func:`register` (``mi.register_integrator``) and used
+only by the bench (``Config(integrator="splitpath")``). With ``split`` = 1 it
+is the plain estimator, which shows what writing an integrator in Python
+costs once Dr.Jit has compiled it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["register"]
+
+# Bound by register(): @dr.syntax recompiles methods against this module's globals, not closures.
+mi: Any = None
+dr: Any = None
+
+
+def mis(a: Any, b: Any) -> Any:
+    """Power-heuristic weight of a sample of density ``a`` against a strategy of density ``b``."""
+    a2, b2 = dr.square(a), dr.square(b)
+    w = a2 / (a2 + b2)
+    return dr.select(dr.isfinite(w), w, 0)
+
+
+def register() -> None:
+    """Register ``splitpath`` with the active Mitsuba variant."""
+    global mi, dr
+    import drjit
+    import mitsuba
+
+    mi, dr = mitsuba, drjit
+
+    class SplitPath(mi.SamplingIntegrator):
+        def __init__(self, props: Any) -> None:
+            super().__init__(props)
+            depth = props.get("max_depth", -1)
+            self.max_depth = 0xFFFFFFFF if depth < 0 else int(depth)
+            self.rr_depth = int(props.get("rr_depth", 5))
+            self.split = int(props.get("split", 1))
+
+        def _nee(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
+            """One emitter sample at ``si``, MIS-weighted against BSDF sampling."""
+            ctx = mi.BSDFContext()
+            active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+            active_em &= ds.pdf != 0.0
+            value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
+            w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
+            return dr.select(active_em, w * value * em_weight, 0.0)
+
+        @dr.syntax
+        def _continue(self, scene: Any, sampler: Any, si0: Any, active: Any) -> Any:
+            """Light leaving ``si0`` towards the camera, emission excluded: one path continuation."""
+            ctx = mi.BSDFContext()
+            bsdf0 = si0.bsdf()
+            L = self._nee(scene, sampler, si0, bsdf0, active)
+            bs, weight = bsdf0.sample(ctx, si0, sampler.next_1d(), sampler.next_2d(), active)
+            beta = mi.Spectrum(weight)
+            eta = mi.Float(bs.eta)
+            ray = si0.spawn_ray(si0.to_world(bs.wo))
+            si_prev = si0
+            pdf_prev = mi.Float(bs.pdf)
+            delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            depth = mi.UInt32(1)
+            active = mi.Bool(active) & (dr.max(mi.unpolarized_spectrum(beta)) != 0) & (depth < self.max_depth)
+            while active:
+                si = scene.ray_intersect(ray, active)
+                ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
+                w = mis(pdf_prev, scene.pdf_emitter_direction(si_prev, ds, ~delta_prev))
+                L += dr.select(active, beta * w * ds.emitter.eval(si, active), 0.0)
+                active &= si.is_valid() & (depth + 1 < self.max_depth)
+                bsdf = si.bsdf(ray)
+                L += beta * self._nee(scene, sampler, si, bsdf, active)
+                bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
+                beta *= weight
+                eta *= bs.eta
+                ray = si.spawn_ray(si.to_world(bs.wo))
+                si_prev = si
+                pdf_prev = bs.pdf
+                delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+                depth += 1
+                b_max = dr.max(mi.unpolarized_spectrum(beta))
+                active &= b_max != 0
+                rr_prob = dr.minimum(b_max * eta**2, 0.95)
+                rr = depth >= self.rr_depth
+                beta[rr] *= dr.rcp(rr_prob)
+                active &= ~rr | (sampler.next_1d() < rr_prob)
+            return L
+
+        def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> Any:
+            active = mi.Bool(active)
+            si = scene.ray_intersect(ray, active)
+            L = dr.select(active, si.emitter(scene).eval(si, active), 0.0)  # what the camera sees directly
+            go = active & si.is_valid() & (self.max_depth > 1)
+            for _ in range(self.split):
+                L += self._continue(scene, sampler, si, go) / self.split
+            return L, si.is_valid(), []
+
+    mi.register_integrator("splitpath", lambda props: SplitPath(props))

@@ -1,0 +1,35 @@
+"""Our own Dr.Jit integrator (#13 spike): the same converged image as Mitsuba's path tracer."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import exporters.mitsuba as em
+from scene_ir.raycast import id_map
+from scene_ir.stats import interior, mean_se, region_masks
+
+
+def test_splitpath_agrees_with_mitsuba_path(small_room, small_room_ref):
+    """64² room, 4 continuations per first hit, 8 batches of 32: every wall, patch and the sphere group
+    within 4 standard errors of Mitsuba's own path tracer (512 spp, 16 batches)."""
+    em.choose_variant("auto", notice=lambda m: None)
+    import mitsuba as mi
+
+    from scene_ir_app.integrators import register
+
+    register()
+    d = em.to_mitsuba_dict(small_room, spp=8, integrator="splitpath")
+    d["integrator"]["split"] = 4
+    sc = em.load(d)
+    b = np.stack([np.asarray(mi.render(sc, spp=8, seed=5000 + s))[..., 0] for s in range(8)])
+    ids, _ = id_map(small_room)
+    checked = []
+    for name, reg in region_masks(small_room, ids, interior(ids, 2)).items():
+        if reg.mask.sum() < 4 or not (reg.role in ("wall", "standard_patch", "comparison_patch") or name == "spheres"):
+            continue
+        m, se = mean_se(b[:, reg.mask].mean(axis=1))
+        rm, rse = mean_se(small_room_ref.batches[:, reg.mask].mean(axis=1))
+        z = (m - rm) / np.hypot(se, rse)
+        checked.append(name)
+        assert abs(z) < 4, (name, m, se, rm, rse)
+    assert {"standard", "comparison", "back", "spheres"} <= set(checked)
