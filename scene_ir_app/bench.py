@@ -651,6 +651,8 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
         e = [max(r["rel_mse"], 1e-12) for r in rs]
         if name == "published":
             ax.plot(t, e, "o-", color="k", lw=3, label=name + " (highlighted)", zorder=5)
+        elif name == "llvm_mono_env0":
+            ax.plot(t, e, "o-", color="#e07000", lw=3, label=name + " (the default)", zorder=4)
         elif name == "preview":
             ax.plot(t, e, "*", ms=14, color="#c03030", label=name)
         elif name == "viewer":
