@@ -453,7 +453,8 @@ def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
             "approximation": "linear outgoing radiance per vertex (COLOR_0) from the scene-ir light bake, drawn unlit "
             f"(KHR_materials_unlit): direct light with soft shadows ({st.light_samples} points per light), the "
             f"environment where it reaches and diffuse interreflection (radiosity, {st.gather_per_check}x"
-            f"{st.gather_per_check} patches per check); {st.subdiv}x{st.subdiv} sub-quads per check",
+            f"{st.gather_per_check} patches per check, final gather at the vertices of cells whose patches "
+            f"differ by more than {st.refine:.0%}); {st.subdiv}x{st.subdiv} sub-quads per check",
             "error": "within about 0.5% on most walls of the default room, 1-2.5% low where light is mostly "
             "interreflected, shadow edges blurred over one sub-quad (docs/bench)",
         },

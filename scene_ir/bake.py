@@ -14,6 +14,11 @@ spheres) and computes, per vertex, with the analytic ray caster:
   diffuse radiosity solve (all bounces) on gather patches
   (``gather_per_check``² per check, ``sphere_points`` per sphere).
 
+Where the gather patches of one check cell disagree by more than ``refine``
+(30%: an occluder's shadow edge crosses the cell, e.g. a patch standing in
+front of a wall), the vertices of that cell get a final gather instead: the
+solved radiosity seen along ``hemi_samples`` rays from the vertex itself.
+
 Everything is linear, in the scene's radiance units (irradiance = radiance ×
 sr). Environment and indirect light are solved on the gather patches and
 interpolated to the vertices within each check cell (never across a check
@@ -63,6 +68,9 @@ class BakeSettings:
     gather_per_check: int = 2  # gather patches per check edge
     sphere_segments: tuple[int, int] = (48, 24)  # UV-sphere tessellation (longitude, latitude)
     sphere_points: int = 32  # gather points per sphere
+    # Final gather at the vertices of check cells whose gather patches disagree by more than this
+    # fraction of their largest value (0: never): where an occluder's shadow edge crosses a cell.
+    refine: float = 0.3
 
 
 @dataclass
@@ -433,7 +441,35 @@ def bake(scene: Scene, settings: BakeSettings | None = None) -> Bake:
             if fi in sm.slices and f.kind != "black":
                 f.environment = math.pi * env * _to_vertices(f, v_env[sm.slices[fi]], sm, settings)
                 f.indirect = math.pi * _to_vertices(f, reflected[sm.slices[fi]], sm, settings)
+        if settings.refine > 0:
+            _refine(scene, faces, sm, settings, env * v_env + reflected, out, env)
     return Bake(faces, settings, time.perf_counter() - t0)
+
+
+def _uneven_cells(f: BakedFace, incident: np.ndarray, settings: BakeSettings) -> np.ndarray:
+    """Check cells (row-major) of a rectangle face whose gather patches' incident light differs by > refine."""
+    rows, cols = f.obj.material.grid.shape
+    g = settings.gather_per_check
+    blocks = incident.reshape(rows, g, cols, g).transpose(0, 2, 1, 3).reshape(rows * cols, g * g)
+    hi = blocks.max(axis=1)
+    return np.nonzero(hi - blocks.min(axis=1) > settings.refine * np.maximum(hi, tol.tiny))[0]
+
+
+def _refine(scene, faces, sm: _Samples, settings: BakeSettings, incident, out, env: float) -> None:
+    """Final gather (the radiosity solution seen from the vertex itself) in uneven cells of rectangles."""
+    k = settings.subdiv
+    per_cell = (k + 1) ** 2
+    for fi, f in enumerate(faces):
+        if fi not in sm.slices or f.kind != "diffuse" or not isinstance(f.obj, Rectangle):
+            continue
+        cells = _uneven_cells(f, incident[sm.slices[fi]], settings)
+        if not len(cells):
+            continue
+        idx = (cells[:, None] * per_cell + np.arange(per_cell)[None]).reshape(-1)
+        pts = _Samples(f.probes[idx], f.normals[idx], np.zeros(len(idx)), sm.slices, sm.sphere_dirs)
+        target = _gather_targets(scene, faces, pts, settings)
+        f.environment[idx] = math.pi * env * (target == -1).mean(axis=1)
+        f.indirect[idx] = math.pi * np.where(target >= 0, out[np.maximum(target, 0)], 0.0).mean(axis=1)
 
 
 # --------------------------------------------------------------------------- look-up
@@ -523,7 +559,7 @@ def radiance_image(b: Bake, scene: Scene, camera: Camera | None = None) -> tuple
 # --------------------------------------------------------------------------- cache
 
 
-BAKE_FORMAT = 1  # bump when the bake's arrays or method change: old cache files then miss
+BAKE_FORMAT = 2  # bump when the bake's arrays or method change: old cache files then miss
 _ARRAYS = ("positions", "normals", "triangles", "albedo", "local", "probes", "direct", "environment", "indirect")
 
 

@@ -300,6 +300,7 @@ def snapshot_result(scene: Scene, bake: Any, rep: dict[str, Any], meta: dict[str
         "frame_ms_min": float(ft.min()) if len(ft) else None,
         "frames_timed": len(ft),
         "console": rep["console"],
+        "network_notes": rep.get("network_notes", []),
         **meta,
     }
     return RenderResult(

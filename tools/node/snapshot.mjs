@@ -12,11 +12,21 @@ const args = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swif
 const browser = await chromium.launch({ executablePath, headless: true, args });
 const report = { console: [], frame_ms: [], info: null, error: null, snapshot: null };
 const events = []; // console messages, page errors and failed requests
+const notes = []; // network oddities that did not affect the page
 try {
   const page = await browser.newPage();
   page.on("console", (m) => events.push({ type: m.type(), text: m.text() }));
   page.on("pageerror", (e) => events.push({ type: "pageerror", text: String(e) }));
-  page.on("requestfailed", (r) => events.push({ type: "requestfailed", text: `${r.url()} ${r.failure()?.errorText ?? ""}` }));
+  // Under heavy CPU load Chromium now and then reports net::ERR_ABORTED for the glb after the server sent
+  // it whole (200, full Content-Length) and the page used it; such a request is noted, not counted as an
+  // error. A request without a complete 200 response is an error.
+  page.on("requestfailed", async (r) => {
+    const text = `${r.url()} ${r.failure()?.errorText ?? ""}`;
+    const resp = await r.response().catch(() => null);
+    const sizes = resp ? await r.sizes().catch(() => null) : null;
+    const whole = resp && resp.status() === 200 && sizes && String(sizes.responseBodySize) === resp.headers()["content-length"];
+    (whole ? notes : events).push({ type: "requestfailed", text: whole ? `${text} after a complete 200 response` : text });
+  });
   await page.goto(url, { waitUntil: "load" });
   await page.waitForFunction(() => window.sceneIR && (window.sceneIR.ready || window.sceneIR.error), null,
     { timeout: 90000 });
@@ -39,6 +49,7 @@ try {
   }
 } finally {
   report.console = events.slice(); // what happened while the page was in use, not while closing it
+  report.network_notes = notes.slice();
   await browser.close();
 }
 await writeFile(out, JSON.stringify(report));
