@@ -19,6 +19,7 @@ function fail(message) {
 window.addEventListener("error", (e) => fail(`viewer error: ${e.message}`));
 window.addEventListener("unhandledrejection", (e) => fail(`viewer error: ${e.reason?.message ?? e.reason}`));
 
+// One vertex shader for every mesh: the baked radiance and the world position, per vertex.
 // Alpha carries 1/distance from the camera (0 where nothing is hit: the clear value), so that a
 // cube map rendered from a sphere's centre also knows where each texel's surface lies.
 const FLAT_VS = `
@@ -39,23 +40,13 @@ void main() { gl_FragColor = vec4(vec3(vL), 1.0 / length(vWorld - cameraPosition
 // Smooth plastic as the scene-ir preview shades it: F(θ)·L(reflected ray) + (1 − F(θ))·base, with the
 // eye ray intersected with the true sphere (the tessellation only bounds it) and F the unpolarized
 // dielectric Fresnel reflectance for the IR's relative index.
-const PLASTIC_VS = `
-attribute float _radiance;
-varying float vBase;
-varying vec3 vWorld;
-void main() {
-  vBase = _radiance;
-  vec4 w = modelMatrix * vec4(position, 1.0);
-  vWorld = w.xyz;
-  gl_Position = projectionMatrix * viewMatrix * w;
-}`;
 const PLASTIC_FS = `
 uniform samplerCube env;
 uniform float useEnv;
 uniform float eta;
 uniform vec3 center;
 uniform float radius;
-varying float vBase;
+varying float vL;  // the base under the coat (FLAT_VS)
 varying vec3 vWorld;
 float fresnel(float c, float eta) {
   float s2 = (1.0 - c * c) / (eta * eta);
@@ -87,7 +78,7 @@ void main() {
     x = o + t * r;
   }
   float reflected = useEnv * textureCube(env, x).r;
-  gl_FragColor = vec4(vec3(f * reflected + (1.0 - f) * vBase), 1.0 / length(p - cameraPosition));
+  gl_FragColor = vec4(vec3(f * reflected + (1.0 - f) * vL), 1.0 / length(p - cameraPosition));
 }`;
 
 const BLIT_VS = `
@@ -132,7 +123,7 @@ function materialsFor(root, cubeSize) {
     }
     const pl = info.plastic;
     const material = new THREE.ShaderMaterial({
-      vertexShader: PLASTIC_VS,
+      vertexShader: FLAT_VS,
       fragmentShader: PLASTIC_FS,
       uniforms: {
         env: { value: null },
