@@ -69,9 +69,11 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             "item": "interreflection and environment",
             "approximation": "diffuse radiosity solved to convergence on patches "
             f"({BAKE.gather_per_check}×{BAKE.gather_per_check} per check, {BAKE.sphere_points} per sphere; "
-            f"{BAKE.hemi_samples} fixed cosine-weighted gather directions), interpolated within each check cell; "
+            f"{BAKE.hemi_samples} fixed cosine-weighted gather directions), interpolated within each check cell, "
+            f"with a final gather at the vertices of cells whose patches differ by more than {BAKE.refine:.0%}; "
             "spheres reflect diffusely in the solve",
-            "error": "up to a few percent where light changes fast, e.g. in cells at a wall's corner (docs)",
+            "error": "up to a few percent where light changes fast, e.g. in cells at a wall's corner; up to 30% in "
+            "a few cells partly hidden behind a patch (docs/viewer.md)",
         },
     ]
     if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
