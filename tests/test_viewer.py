@@ -103,6 +103,13 @@ def test_hover_readout_and_flip(viewer, small_room_ref):
     assert (p["mode_after_f"], p["mode_after_ff"]) == ("reference", "live")
 
 
+def test_orbit_moves_the_view_and_r_restores_the_ir_camera_exactly(viewer):
+    _, _, rep = viewer
+    p = rep["probe"]
+    assert p["after_drag"]["at_pose"] is False and p["after_drag"]["max_abs_diff"] > 0.01, p
+    assert p["after_reset"] == {"max_abs_diff": 0, "at_pose": True}, p
+
+
 def test_page_without_webgl2_says_so(small_room):
     _need_browser()
     b, _ = cached_bake(small_room, os.environ["SCENE_IR_CACHE"])

@@ -220,6 +220,8 @@ async function main() {
 
   function resetPose() {
     irPose.decompose(camera.position, camera.quaternion, camera.scale);
+    camera.far = glCam.far;
+    camera.updateProjectionMatrix();
     controls.target.copy(irTarget);
     atPose = true;
   }
@@ -252,7 +254,14 @@ async function main() {
     $("hud").textContent = lines.join("\n");
   }
 
-  controls.addEventListener("change", () => { atPose = false; draw(); });
+  // Moving away keeps the whole room inside the far plane (the IR pose keeps the scene's own planes).
+  const bounds = new THREE.Box3().setFromObject(scene).getBoundingSphere(new THREE.Sphere());
+  controls.addEventListener("change", () => {
+    atPose = false;
+    camera.far = Math.max(glCam.far, 1.01 * (camera.position.distanceTo(bounds.center) + bounds.radius));
+    camera.updateProjectionMatrix();
+    draw();
+  });
   canvas.addEventListener("mousemove", (e) => {
     cursor = [Math.min(W - 1, Math.max(0, Math.floor(e.offsetX))), Math.min(H - 1, Math.max(0, Math.floor(e.offsetY)))];
     readout();
@@ -267,12 +276,7 @@ async function main() {
   draw();
 
   // For tests and `scene-ir view --snapshot`: the frame at the scene's camera, read back in float.
-  api.snapshot = () => {
-    const wasRef = showRef;
-    showRef = false;
-    resetPose();
-    draw();
-    showRef = wasRef;
+  function readFrame() {
     const raw = exact ? new Float32Array(W * H * 4) : new Uint16Array(W * H * 4);
     renderer.readRenderTargetPixels(target, 0, 0, W, H, raw);
     const lum = new Float32Array(W * H);
@@ -281,6 +285,16 @@ async function main() {
         const v = raw[((H - 1 - y) * W + x) * 4];
         lum[y * W + x] = exact ? v : THREE.DataUtils.fromHalfFloat(v);
       }
+    return lum;
+  }
+  let lastSnapshot = null;
+  api.snapshot = () => {
+    const wasRef = showRef;
+    showRef = false;
+    resetPose();
+    draw();
+    showRef = wasRef;
+    const lum = (lastSnapshot = readFrame());
     let s = "";
     const bytes = new Uint8Array(lum.buffer);
     for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
@@ -301,6 +315,13 @@ async function main() {
   api.info = {
     three: THREE.REVISION, width: W, height: H, float_target: exact, spheres: spheres.length,
     cube_size: config.cube_size, bounces: config.bounces, load_ms: performance.now() - t0,
+  };
+  // The live frame as it stands (no reset) against the last snapshot: largest |difference|, and the pose.
+  api.sinceSnapshot = () => {
+    const cur = readFrame();
+    let most = 0;
+    for (let i = 0; i < cur.length; i++) most = Math.max(most, Math.abs(cur[i] - lastSnapshot[i]));
+    return { max_abs_diff: most, at_pose: atPose };
   };
   api.flip = () => { if (ref) { showRef = !showRef; draw(); } return showRef; };
   api.ready = true;

@@ -45,6 +45,13 @@ try {
     probe.mode_after_f = await page.textContent("#mode");
     await page.keyboard.press("f");
     probe.mode_after_ff = await page.textContent("#mode");
+    // Orbit by dragging, then R: the frame must leave the snapshot and come back to it exactly.
+    await page.mouse.down();
+    await page.mouse.move(box.x + x + 40.5, box.y + y + 10.5, { steps: 5 });
+    await page.mouse.up();
+    probe.after_drag = await page.evaluate(() => window.sceneIR.sinceSnapshot());
+    await page.keyboard.press("r");
+    probe.after_reset = await page.evaluate(() => window.sceneIR.sinceSnapshot());
     report.probe = probe;
   }
 } finally {
