@@ -7,6 +7,10 @@ path is traced ``split`` times independently and averaged. Each continuation is
 an unbiased estimate of the light leaving that point, so the average is too;
 the camera ray, the first intersection and its emission are paid for once.
 
+With ``all_lights``, next-event estimation samples every lamp at every vertex,
+each with its own shadow ray, instead of choosing one; environments are then
+reached by BSDF sampling only, with MIS weight 1.
+
 It is registered with :func:`register` (``mi.register_integrator``) and used
 only by the bench (``Config(integrator="splitpath")``). With ``split`` = 1 it
 is the plain estimator, which shows what writing an integrator in Python
@@ -46,9 +50,12 @@ def register() -> None:
             self.max_depth = 0xFFFFFFFF if depth < 0 else int(depth)
             self.rr_depth = int(props.get("rr_depth", 5))
             self.split = int(props.get("split", 1))
+            self.all_lights = bool(props.get("all_lights", False))
 
         def _nee(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
-            """One emitter sample at ``si``, MIS-weighted against BSDF sampling."""
+            """One emitter sample at ``si`` (or one per lamp), MIS-weighted against BSDF sampling."""
+            if self.all_lights:
+                return self._nee_all(scene, sampler, si, bsdf, active)
             ctx = mi.BSDFContext()
             active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
             ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
@@ -56,6 +63,30 @@ def register() -> None:
             value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
             w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
             return dr.select(active_em, w * value * em_weight, 0.0)
+
+        def _lamps(self, scene: Any) -> list:
+            return [e for e in scene.emitters() if not mi.has_flag(e.flags(), mi.EmitterFlags.Infinite)]
+
+        def _nee_all(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
+            """One sample of every lamp (no selection), each with its own shadow ray; environments are left
+            to BSDF sampling (their emitter pdf is then 0 in :meth:`_emitter_pdf`)."""
+            ctx = mi.BSDFContext()
+            active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            out = mi.Spectrum(0.0)
+            for e in self._lamps(scene):
+                ds, w = e.sample_direction(si, sampler.next_2d(), active_em)
+                ok = active_em & (ds.pdf != 0.0)
+                ok &= ~scene.ray_test(si.spawn_ray_to(ds.p), ok)
+                value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), ok)
+                out += dr.select(ok, mis(ds.pdf, pdf) * value * w, 0.0)
+            return out
+
+        def _emitter_pdf(self, scene: Any, si_prev: Any, ds: Any, active: Any) -> Any:
+            """Density with which next-event estimation would have chosen the direction ``ds``."""
+            if not self.all_lights:
+                return scene.pdf_emitter_direction(si_prev, ds, active)
+            infinite = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Infinite)
+            return dr.select(infinite, 0.0, ds.emitter.pdf_direction(si_prev, ds, active & ~infinite))
 
         @dr.syntax
         def _continue(self, scene: Any, sampler: Any, si0: Any, active: Any) -> Any:
@@ -75,7 +106,7 @@ def register() -> None:
             while active:
                 si = scene.ray_intersect(ray, active)
                 ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
-                w = mis(pdf_prev, scene.pdf_emitter_direction(si_prev, ds, ~delta_prev))
+                w = mis(pdf_prev, self._emitter_pdf(scene, si_prev, ds, ~delta_prev))
                 L += dr.select(active, beta * w * ds.emitter.eval(si, active), 0.0)
                 active &= si.is_valid() & (depth + 1 < self.max_depth)
                 bsdf = si.bsdf(ray)

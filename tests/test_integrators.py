@@ -3,25 +3,29 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import exporters.mitsuba as em
 from scene_ir.raycast import id_map
 from scene_ir.stats import interior, mean_se, region_masks
 
 
-def test_splitpath_agrees_with_mitsuba_path(small_room, small_room_ref):
-    """64² room, 4 continuations per first hit, 8 batches of 32: every wall, patch and the sphere group
-    within 4 standard errors of Mitsuba's own path tracer (512 spp, 16 batches)."""
+@pytest.mark.parametrize("props", [{"split": 4}, {"split": 1, "all_lights": True}])
+def test_splitpath_agrees_with_mitsuba_path(small_room, small_room_ref, props):
+    """64² room, 8 batches of 32 paths per pixel (4 continuations per first hit, or every lamp sampled at
+    every vertex): every wall, patch and the sphere group within 4 standard errors of Mitsuba's own path
+    tracer (512 spp, 16 batches)."""
     em.choose_variant("auto", notice=lambda m: None)
     import mitsuba as mi
 
     from scene_ir_app.integrators import register
 
     register()
-    d = em.to_mitsuba_dict(small_room, spp=8, integrator="splitpath")
-    d["integrator"]["split"] = 4
+    spp = 32 // props["split"]
+    d = em.to_mitsuba_dict(small_room, spp=spp, integrator="splitpath")
+    d["integrator"].update(props)
     sc = em.load(d)
-    b = np.stack([np.asarray(mi.render(sc, spp=8, seed=5000 + s))[..., 0] for s in range(8)])
+    b = np.stack([np.asarray(mi.render(sc, spp=spp, seed=5000 + s))[..., 0] for s in range(8)])
     ids, _ = id_map(small_room)
     checked = []
     for name, reg in region_masks(small_room, ids, interior(ids, 2)).items():
