@@ -256,7 +256,8 @@ def _snapshot(args, scene, b, server, url, paths, meta) -> int:
     m = result.meta
     print(
         f"viewed {scene.name} in three.js r{m['three_revision']} (headless Chromium): {m['width']}x{m['height']}, "
-        f"{m['frame_ms_median']:.1f} ms per frame (median of {m['frames_timed']}; first {m['first_frame_ms']:.0f} ms), "
+        f"{m['frame_ms_median']:.1f} ms per frame at rest (median of {m['frames_timed']}; first "
+        f"{m['first_frame_ms']:.0f} ms; {m['frame_ms_moving_median']:.1f} ms while the camera moves), "
         f"page ready in {m['load_ms']:.0f} ms, read back in {m['read_back']}"
     )
     for c in m["console"]:

@@ -299,6 +299,10 @@ def snapshot_result(scene: Scene, bake: Any, rep: dict[str, Any], meta: dict[str
         "frame_ms_median": float(np.median(ft)) if len(ft) else None,
         "frame_ms_min": float(ft.min()) if len(ft) else None,
         "frames_timed": len(ft),
+        "frame_ms_moving_median": float(np.median(rep["moving_frame_ms"][1:] or rep["moving_frame_ms"]))
+        if rep.get("moving_frame_ms")
+        else None,
+        "sphere_rays_per_pixel_at_rest": (info.get("still_sub") or 1) ** 2,
         "console": rep["console"],
         "network_notes": rep.get("network_notes", []),
         **meta,

@@ -70,6 +70,7 @@ def test_page_loads_clean_and_reads_back_float(viewer, small_room):
     cam = small_room.camera
     assert rep["luminance"].shape == (cam.height, cam.width)
     assert len(rep["frame_ms"]) == 5 and all(t > 0 for t in rep["frame_ms"])
+    assert len(rep["moving_frame_ms"]) == 5 and rep["info"]["still_sub"] == 3
 
 
 def test_viewer_matches_the_path_tracer_per_region(viewer, small_room, small_room_ref):
@@ -158,6 +159,7 @@ def test_snapshot_bundle_through_the_cli_and_compare(tmp_path, small_room, small
     assert "ms per frame" in r.stdout and "notice: page console" not in r.stderr
     meta = json.loads((tmp_path / "view.json").read_text())
     assert meta["renderer"].startswith("three.js") and meta["frame_ms_median"] > 0 and meta["console"] == []
+    assert meta["frame_ms_moving_median"] > 0 and meta["sphere_rays_per_pixel_at_rest"] == 9
     assert any(a["item"].startswith("plastic spheres") for a in meta["approximations"])
     r = run_cli("compare", tmp_path / "ref.exr", tmp_path / "view.exr", "--scene", scene_file, "-o", tmp_path / "cmp")
     assert r.returncode == 0, r.stderr

@@ -35,6 +35,7 @@ try {
   if (!report.error) {
     report.info = await page.evaluate(() => window.sceneIR.info);
     report.frame_ms = await page.evaluate((n) => window.sceneIR.frameTimes(n), frames);
+    report.moving_frame_ms = await page.evaluate((n) => window.sceneIR.frameTimes(n, 1), frames);
     report.snapshot = await page.evaluate(() => window.sceneIR.snapshot());
     // The read-out and the flip key as a user meets them: hover the centre pixel, press F, press F.
     const box = await page.locator("canvas").boundingBox();
