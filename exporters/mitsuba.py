@@ -48,6 +48,7 @@ __all__ = [
     "load",
     "render_reference",
     "render_denoised",
+    "denoised_image",
     "render_guides",
     "denoise_luminance",
     "ray_offset",
@@ -607,6 +608,19 @@ def denoise_luminance(lum: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -
     return pyoidn.denoise(col, albedo=albedo, normal=normal, hdr=True, quality="high").mean(axis=2)
 
 
+def denoised_image(scene: Scene, lum: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+    """A box-filtered render of ``scene`` denoised: guides, OIDN, filter match; and the steps' times (s)."""
+    from scipy.ndimage import gaussian_filter
+
+    t0 = time.perf_counter()
+    albedo, normal = render_guides(scene)
+    t1 = time.perf_counter()
+    den = denoise_luminance(lum, albedo, normal)
+    t2 = time.perf_counter()
+    out = gaussian_filter(den, FILTER_MATCH_SIGMA_PX, mode="nearest", truncate=4.0).astype(np.float32)
+    return out, {"guides_s": t1 - t0, "denoise_s": t2 - t1}
+
+
 def render_denoised(scene: Scene, *, spp: int | None = None, **options: Any) -> RenderResult:
     """A denoised render (biased): box-filtered path tracing, OIDN with albedo and normal guides, filter match.
 
@@ -615,15 +629,9 @@ def render_denoised(scene: Scene, *, spp: int | None = None, **options: Any) -> 
     noise at 16 spp). The raw render's regions (with standard errors) stay in ``meta['raw_regions']``;
     the denoised image has no standard error.
     """
-    from scipy.ndimage import gaussian_filter
-
     raw = render_reference(scene, spp=spp, rfilter="box", **options)
     t0 = time.perf_counter()
-    albedo, normal = render_guides(scene)
-    t1 = time.perf_counter()
-    den = denoise_luminance(raw.luminance, albedo, normal)
-    t2 = time.perf_counter()
-    lum = gaussian_filter(den, FILTER_MATCH_SIGMA_PX, mode="nearest", truncate=4.0).astype(np.float32)
+    lum, times = denoised_image(scene, raw.luminance)
     meta = {
         **raw.meta,
         "denoised": True,
@@ -633,8 +641,7 @@ def render_denoised(scene: Scene, *, spp: int | None = None, **options: Any) -> 
         "standard_errors": "not applicable: the denoised image is biased and its pixels are not independent; "
         "raw_regions gives the undenoised render's means ± SE",
         "raw_regions": raw.regions,
-        "guides_s": t1 - t0,
-        "denoise_s": t2 - t1,
+        **times,
         "wall_s": raw.meta["wall_s"] + (time.perf_counter() - t0),
     }
     approx = [

@@ -279,7 +279,6 @@ def _denoised_rungs(scene: Scene, cfg: Config, job: dict[str, Any], out: dict[st
     """Each rung: ``cfg.repeats`` independent denoised renders at the rung's spp (their spread: bias ± SE);
     time is one render's (path tracing + guides + denoising + filter match)."""
     import drjit as dr
-    from scipy.ndimage import gaussian_filter
 
     import exporters.mitsuba as em
 
@@ -295,9 +294,7 @@ def _denoised_rungs(scene: Scene, cfg: Config, job: dict[str, Any], out: dict[st
         for r in range(cfg.repeats):
             t = time.perf_counter()
             raw = np.asarray(mi.render(sc, seed=(job["seed"] * 1000 + rung) * 100 + r, spp=spp), dtype=np.float32)
-            albedo, normal = em.render_guides(scene)
-            den = em.denoise_luminance(raw[..., 0], albedo, normal)
-            imgs.append(gaussian_filter(den, em.FILTER_MATCH_SIGMA_PX, mode="nearest", truncate=4.0))
+            imgs.append(em.denoised_image(scene, raw[..., 0])[0])
             times.append(time.perf_counter() - t)
         name = f"rung{rung}.npy"
         np.save(Path(job["dir"]) / name, np.stack(imgs).astype(np.float32))
@@ -320,12 +317,7 @@ def _viewer_rungs(scene: Scene, wd: Path, out: dict[str, Any]) -> None:
     t0 = time.perf_counter()
     b, _ = cached_bake(scene, wd / "cache")
     bake_s = time.perf_counter() - t0
-    server, _ = view.serve_in_thread(view.site_files(scene, b))
-    try:
-        rep = view.snapshot(view.url_of(server), frames=30)
-    finally:
-        server.shutdown()
-        server.server_close()
+    rep = view.snapshot_served(view.serve(view.site_files(scene, b)), frames=30)
     if rep["error"]:
         raise SceneError("bench viewer", rep["error"])
     frames = rep["frame_ms"][1:]  # frame 0 compiles the shaders
@@ -402,14 +394,7 @@ def _edge_mask(scene: Scene) -> np.ndarray:
     from scene_ir.raycast import cell_map
 
     ids, cells = cell_map(scene)
-    key = ids.astype(np.int64) * 1_000_000 + np.maximum(cells, 0)
-    p = np.pad(key, 1, mode="edge")
-    h, w = key.shape
-    edge = np.zeros(key.shape, dtype=bool)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            edge |= p[dy : dy + h, dx : dx + w] != key
-    return edge & (ids > 0)
+    return ~interior(ids.astype(np.int64) * 1_000_000 + np.maximum(cells, 0), 1) & (ids > 0)
 
 
 def _patch_masks(scene: Scene) -> dict[str, np.ndarray]:

@@ -239,16 +239,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def _snapshot(args, scene, b, server, url, paths, meta) -> int:
-    import threading
-
     from scene_ir_app import view
 
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    try:
-        rep = view.snapshot(url, frames=args.frames)
-    finally:
-        server.shutdown()
-        server.server_close()
+    rep = view.snapshot_served(server, frames=args.frames)
     if rep["error"]:
         raise SceneError("viewer", rep["error"])
     result = view.snapshot_result(scene, b, rep, meta)

@@ -41,6 +41,7 @@ __all__ = [
     "write_site",
     "serve",
     "snapshot",
+    "snapshot_served",
     "chromium_path",
 ]
 
@@ -242,6 +243,16 @@ def snapshot(url: str, frames: int = 20, timeout_s: float = 120.0, extra_args: l
         rep["luminance"] = np.frombuffer(raw, dtype="<f4").reshape(shot["height"], shot["width"]).copy()
         rep["float"] = shot["float"]
     return rep
+
+
+def snapshot_served(server: ThreadingHTTPServer, **options: Any) -> dict:
+    """:func:`snapshot` of what ``server`` (from :func:`serve`) serves, on a daemon thread; then stop it."""
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        return snapshot(url_of(server), **options)
+    finally:
+        server.shutdown()
+        server.server_close()
 
 
 def serve_in_thread(files: dict[str, bytes | Path], port: int = 0) -> tuple[ThreadingHTTPServer, threading.Thread]:

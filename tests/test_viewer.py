@@ -42,13 +42,7 @@ def viewer(small_room, small_room_ref):
     _need_browser()
     b, _ = cached_bake(small_room, os.environ["SCENE_IR_CACHE"])
     files = view.site_files(small_room, b, small_room_ref)
-    server, _ = view.serve_in_thread(files)
-    try:
-        rep = view.snapshot(view.url_of(server), frames=5)
-    finally:
-        server.shutdown()
-        server.server_close()
-    return b, files, rep
+    return b, files, view.snapshot_served(view.serve(files), frames=5)
 
 
 def _get(port: int, path: str) -> tuple[int, bytes]:
@@ -114,12 +108,9 @@ def test_orbit_moves_the_view_and_r_restores_the_ir_camera_exactly(viewer):
 def test_page_without_webgl2_says_so(small_room):
     _need_browser()
     b, _ = cached_bake(small_room, os.environ["SCENE_IR_CACHE"])
-    server, _ = view.serve_in_thread(view.site_files(small_room, b))
-    try:
-        rep = view.snapshot(view.url_of(server), frames=1, extra_args=["--disable-webgl", "--disable-3d-apis"])
-    finally:
-        server.shutdown()
-        server.server_close()
+    rep = view.snapshot_served(
+        view.serve(view.site_files(small_room, b)), frames=1, extra_args=["--disable-webgl", "--disable-3d-apis"]
+    )
     assert rep["error"] and "WebGL2 is not available" in rep["error"], rep
     assert "WebGL2 is not available" in rep["message"]
 
