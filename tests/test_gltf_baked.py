@@ -34,9 +34,9 @@ def test_vertex_colours_are_the_bakes_radiance(baked, small_room):
     front, back = b.faces_of([o.name for o in small_room.objects].index("mid_right") + 1)
     for face, name in ((front, "mid_right"), (back, "mid_right.back")):
         prim = doc["meshes"][nodes[name]["mesh"]]["primitives"][0]
-        col = gltf._accessor(doc, binary, prim["attributes"]["COLOR_0"])
-        exact = gltf._accessor(doc, binary, prim["attributes"]["_RADIANCE"])
-        pos = gltf._accessor(doc, binary, prim["attributes"]["POSITION"])
+        col = gltf.accessor(doc, binary, prim["attributes"]["COLOR_0"])
+        exact = gltf.accessor(doc, binary, prim["attributes"]["_RADIANCE"])
+        pos = gltf.accessor(doc, binary, prim["attributes"]["POSITION"])
         np.testing.assert_array_equal(exact, face.radiance.astype(np.float32))
         np.testing.assert_array_equal(col[:, 0], np.clip(face.radiance, 0, 1).astype(np.float32))
         np.testing.assert_array_equal(pos, face.positions.astype(np.float32))

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 import exporters
 from exporters import gltf, usd
 from scene_ir import SceneError, snyder2005
+from scene_ir.geometry import sphere_tessellation_error, unit_sphere
 from scene_ir.raycast import project
 from tests.helpers import F32, assert_scene_close, issues_text, validate_gltf
 from tests.test_scenefile import scenes
@@ -266,8 +267,8 @@ def test_check_cells_land_on_the_same_3d_region(room, tmp_path):
         # glTF: quads in the node frame
         ((ni, node, m, owner),) = [w for w in gltf._walk(doc) if w[3]["name"] == rect.name]
         prim = doc["meshes"][node["mesh"]]["primitives"][0]
-        pos = gltf._accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
-        col = gltf._accessor(doc, binary, prim["attributes"]["COLOR_0"])
+        pos = gltf.accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
+        col = gltf.accessor(doc, binary, prim["attributes"]["COLOR_0"])
         quad_centres = pos.reshape(-1, 4, 3).mean(axis=1)
         world = (m @ np.c_[quad_centres, np.ones(len(quad_centres))].T).T[:, :3]
         np.testing.assert_allclose(world, expect, atol=1e-6)
@@ -295,9 +296,9 @@ def test_approximations_recorded(room, written):
 
 
 def test_tessellation_error_is_stated_and_true():
-    err = gltf.sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
+    err = sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
     assert 0 < err < 0.005
-    pos, tri = gltf.unit_sphere(*gltf.SPHERE_SEGMENTS)
+    pos, tri = unit_sphere(*gltf.SPHERE_SEGMENTS)
     assert np.allclose(np.linalg.norm(pos, axis=1), 1.0, atol=1e-6)
     # outward winding: each triangle's normal points away from the centre
     a, b, c = (pos[tri[:, k]].astype(np.float64) for k in range(3))
@@ -351,7 +352,7 @@ def test_an_independent_reader_sees_the_same_room(written, room):
             assert m.is_watertight, obj.name
             np.testing.assert_allclose(m.bounds.mean(axis=0), c, atol=1e-5 * max(1.0, np.abs(c).max()))
             exact = 4 / 3 * math.pi * obj.radius**3
-            err = gltf.sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
+            err = sphere_tessellation_error(*gltf.SPHERE_SEGMENTS)
             assert exact * (1 - err) ** 3 <= m.volume <= exact, (obj.name, m.volume / exact)
 
 

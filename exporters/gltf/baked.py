@@ -1,0 +1,139 @@
+"""The baked glTF: the core light bake as unlit vertex-coloured meshes any glTF viewer can show."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scene_ir.ir import Plastic, Rectangle, Scene
+from scene_ir.shade import plastic_base_factor
+
+from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SPHERE_SEGMENTS
+from .container import encode_glb, encode_gltf
+from .write import _Builder
+
+__all__ = ["baked_approximations", "to_gltf_baked", "write_baked"]
+
+
+def _baked_face(b: _Builder, face: Any, name: str) -> None:
+    """One face of the light bake: world-space vertices, linear outgoing radiance as COLOR_0, unlit.
+
+    A plastic face carries its base (:func:`_baked_radiance`) and, in its node's extras, what a
+    viewer needs to add the coat's mirror reflection: relative index, centre and radius.
+    """
+    G = b.G
+    radiance_v = _baked_radiance(face)
+    attrs = {
+        "POSITION": b.accessor(face.positions.astype(np.float32), "VEC3", ARRAY_BUFFER, True),
+        "NORMAL": b.accessor(face.normals.astype(np.float32), "VEC3", ARRAY_BUFFER),
+        # glTF vertex colours lie in [0, 1]: what a display shows (white at 1); the exact value rides along
+        "COLOR_0": b.accessor(
+            np.repeat(np.clip(radiance_v, 0.0, 1.0)[:, None], 3, axis=1).astype(np.float32), "VEC3", ARRAY_BUFFER
+        ),
+    }
+    radiance = b.accessor(radiance_v.astype(np.float32), "SCALAR", ARRAY_BUFFER)
+    idx = b.accessor(face.triangles.reshape(-1).astype(np.uint32), "SCALAR", ELEMENT_ARRAY_BUFFER)
+    material = G.Material(
+        name=name,
+        pbrMetallicRoughness=G.PbrMetallicRoughness(
+            baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+        ),
+        extensions={"KHR_materials_unlit": {}},
+    )
+    mesh = b.mesh(name, attrs, idx, material)
+    b.custom_attributes.append((mesh, "_RADIANCE", radiance))
+    extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind}
+    if face.kind == "plastic":
+        obj = face.obj
+        extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center), "radius": obj.radius}
+    b.node(name=name, mesh=mesh, extras={"scene_ir": extras})
+
+
+def _baked_radiance(face: Any) -> np.ndarray:
+    """Per-vertex linear radiance of a baked face; for plastic, the base under the coat before its
+    view-dependent factor (1 − F(θ_o)): ρ/(1 − F_dr,int)(1 − F_dr,ext)/η² · E/π (as the preview shades it)."""
+    if face.kind != "plastic":
+        return face.radiance
+    return plastic_base_factor(face.obj.material) * (face.direct + face.environment + face.indirect) / math.pi
+
+
+def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+    """What a baked export shows, and how it differs from the path-traced reference."""
+    st = bake.settings
+    out = [
+        {
+            "item": "lighting (baked)",
+            "approximation": "linear outgoing radiance per vertex (COLOR_0) from the scene-ir light bake, drawn unlit "
+            f"(KHR_materials_unlit): direct light with soft shadows ({st.light_samples} points per light), the "
+            f"environment where it reaches and diffuse interreflection (radiosity, {st.gather_per_check}x"
+            f"{st.gather_per_check} patches per check, final gather at the vertices of cells whose patches "
+            f"differ by more than {st.refine:.0%}); {st.subdiv}x{st.subdiv} sub-quads per check",
+            "error": "within about 0.5% on most walls of the default room, 1-2.5% low where light is mostly "
+            "interreflected, shadow edges blurred over one sub-quad (docs/bench)",
+        },
+        {
+            "item": "units",
+            "approximation": "vertex colours are scene radiance (the room's luminance scale), linear, clamped to "
+            "[0, 1] as glTF requires; the exact float32 radiance is the _RADIANCE vertex attribute",
+            "error": "surfaces brighter than 1 (the lamps, walls right next to them) show as white",
+        },
+        {
+            "item": "one-sided surfaces",
+            "approximation": "their black back faces are left out (back faces culled)",
+            "error": "seen from behind they vanish instead of showing black",
+        },
+        {
+            "item": "roles, render hints, image size",
+            "approximation": "kept in extras.scene_ir; this file cannot be imported back (import the plain export)",
+            "error": "not used by viewers",
+        },
+    ]
+    if any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+        out.append(
+            {
+                "item": "plastic spheres",
+                "approximation": "only the diffuse base is baked: the coat's mirror reflection depends on the view",
+                "error": "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
+            }
+        )
+    return out
+
+
+def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
+    """The light bake of ``scene`` as a glTF document (dict) and buffer: what any glTF viewer can show of it."""
+    b = _Builder(SPHERE_SEGMENTS)
+    for face in bake.faces:
+        if face.kind == "black":
+            continue
+        back = isinstance(face.obj, Rectangle) and face is bake.faces_of(face.index)[1]
+        _baked_face(b, face, f"{face.obj.name}.back" if back else face.obj.name)
+    b.camera(scene)
+    g = b.finish(scene)
+    meta = g.extras["scene_ir"]
+    meta["baked"] = {
+        "settings": asdict(bake.settings),
+        "quantity": "outgoing radiance, linear, scene units: exact in the _RADIANCE attribute, "
+        "clamped to [0, 1] in COLOR_0",
+    }
+    meta["approximations"] = baked_approximations(scene, bake)
+    doc = json.loads(g.to_json())
+    for mesh, name, acc in b.custom_attributes:  # application-specific attributes (leading underscore)
+        doc["meshes"][mesh]["primitives"][0]["attributes"][name] = acc
+    return doc, g.binary_blob() or b""
+
+
+def write_baked(scene: Scene, path: str | Path, bake: Any) -> list[dict[str, str]]:
+    """Write the baked ``.glb`` / ``.gltf`` atomically; returns its approximations record."""
+    from scene_ir.outputs import atomic_outputs
+
+    path = Path(path)
+    doc, binary = to_gltf_baked(scene, bake)
+    data = encode_glb(doc, binary) if path.suffix.lower() == ".glb" else encode_gltf(doc, binary)
+    with atomic_outputs() as outs:
+        outs.write(path, lambda p: p.write_bytes(data))
+    return doc["extras"]["scene_ir"]["approximations"]
