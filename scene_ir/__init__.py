@@ -20,7 +20,9 @@ from .errors import SceneError
 from .ir import (
     Camera,
     Diffuse,
+    DirectionalLight,
     Plastic,
+    PointLight,
     Rectangle,
     RenderHints,
     Scene,
@@ -37,7 +39,9 @@ __version__ = "0.1.0"
 __all__ = [
     "Camera",
     "Diffuse",
+    "DirectionalLight",
     "Plastic",
+    "PointLight",
     "Rectangle",
     "RenderHints",
     "Scene",

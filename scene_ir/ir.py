@@ -35,7 +35,10 @@ __all__ = [
     "ROLES",
     "Camera",
     "Diffuse",
+    "DirectionalLight",
+    "Light",
     "Plastic",
+    "PointLight",
     "Rectangle",
     "RenderHints",
     "Scene",
@@ -90,7 +93,16 @@ def format_validation_error(exc: ValidationError, data: Any) -> str:
     return ": ".join(parts + [msg])
 
 
-_TYPE_TAGS = ("diffuse", "plastic", "rectangle", "sphere", "sphere_light", "uniform")
+_TYPE_TAGS = (
+    "diffuse",
+    "plastic",
+    "rectangle",
+    "sphere",
+    "sphere_light",
+    "point_light",
+    "directional_light",
+    "uniform",
+)
 
 
 class IRModel(BaseModel):
@@ -368,6 +380,63 @@ class SphereLight(_Named):
         return math.pi * self.radius**2 * self.radiance
 
 
+class PointLight(_Named):
+    """Punctual isotropic light at ``position`` (scene units) of radiant ``intensity``.
+
+    ``intensity`` is in the scene's radiance units × area (per steradian, like glTF's candela): a surface at
+    distance d whose normal makes the angle θ with the direction to the light receives the irradiance
+    intensity·cosθ/d². It has no surface: nothing sees it, in a mirror or otherwise.
+    """
+
+    _kind: ClassVar[str] = "point light"
+    type: Literal["point_light"] = "point_light"
+    role: Role | None = "light"
+    position: Vec3
+    intensity: float
+
+    @model_validator(mode="after")
+    def _check(self) -> PointLight:
+        self._finite("position", self.position)
+        self._finite("intensity", self.intensity)
+        if self.intensity < 0.0:
+            raise self._fail(f"intensity must be >= 0 (got {self.intensity})")
+        return self
+
+
+class DirectionalLight(_Named):
+    """Collimated light from infinitely far away, travelling along ``direction`` (any non-zero length).
+
+    ``irradiance`` is in the scene's radiance units × steradian (like glTF's lux): a surface whose normal
+    makes the angle θ with ``-direction`` receives irradiance·cosθ where nothing shadows it. It has no
+    surface: nothing sees it, in a mirror or otherwise.
+    """
+
+    _kind: ClassVar[str] = "directional light"
+    type: Literal["directional_light"] = "directional_light"
+    role: Role | None = "light"
+    direction: Vec3
+    irradiance: float
+
+    @model_validator(mode="after")
+    def _check(self) -> DirectionalLight:
+        self._finite("direction", self.direction)
+        self._finite("irradiance", self.irradiance)
+        if _norm(self.direction) == 0.0:
+            raise self._fail("direction is the zero vector")
+        if self.irradiance < 0.0:
+            raise self._fail(f"irradiance must be >= 0 (got {self.irradiance})")
+        return self
+
+    @property
+    def unit_direction(self) -> Vec3:
+        """``direction`` normalised: where the light travels to."""
+        n = _norm(self.direction)
+        return (self.direction[0] / n, self.direction[1] / n, self.direction[2] / n)
+
+
+Light = Annotated[SphereLight | PointLight | DirectionalLight, Field(discriminator="type")]
+
+
 class UniformEnvironment(IRModel):
     """Light arriving from infinitely far away with the same linear
     ``radiance`` from every direction (a constant environment)."""
@@ -484,7 +553,7 @@ class Scene(IRModel):
     version: Literal[1] = FORMAT_VERSION
     name: Name = "scene"
     shapes: tuple[Shape, ...] = ()
-    lights: tuple[SphereLight, ...] = ()
+    lights: tuple[Light, ...] = ()
     environment: UniformEnvironment | None = None
     camera: Camera
     render: RenderHints = RenderHints()
@@ -504,7 +573,7 @@ class Scene(IRModel):
         return f"scene '{self.name}'"
 
     @property
-    def objects(self) -> tuple[Rectangle | Sphere | SphereLight, ...]:
+    def objects(self) -> tuple[Rectangle | Sphere | SphereLight | PointLight | DirectionalLight, ...]:
         """Shapes then lights, in file order: the order of ids in id maps (id = index + 1)."""
         return tuple(self.shapes) + tuple(self.lights)
 
