@@ -44,7 +44,11 @@ def export(scene: Any, path: str | Path) -> list[dict[str, str]]:
     return _module(p, tuple(FORMATS)).write(scene, p)
 
 
-def import_scene(path: str | Path) -> Any:
-    """Read a glTF or USD file back into a :class:`scene_ir.Scene`."""
+def import_scene(path: str | Path, options: Any = None, report: bool = False) -> Any:
+    """Read a glTF or USD file into a :class:`scene_ir.Scene` (with its import report when ``report``).
+
+    ``options`` is a :class:`scene_ir.recognize.ImportOptions`. Refusals raise
+    :class:`scene_ir.recognize.ImportRefused` (a :class:`SceneError`) with one line.
+    """
     p = Path(path)
-    return _module(p, IMPORTABLE).read(p)
+    return _module(p, IMPORTABLE).read(p, options, report=report)

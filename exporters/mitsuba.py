@@ -9,6 +9,12 @@
 * :func:`render_reference` renders linear luminance in independent batches and
   returns the image, a per-pixel standard error and per-region statistics.
 
+Lights: a sphere light is an emitting ``sphere`` (``area`` emitter, black
+diffuse BSDF); a point light is Mitsuba's ``point`` emitter (``position``,
+``intensity``: radiant intensity, W/sr up to the scene's scale); a directional
+light is Mitsuba's ``directional`` emitter (``direction``, ``irradiance``).
+Neither of the last two has a surface, as in the IR.
+
 Check grids reach Mitsuba exactly: the (rows, cols) array itself, as a
 ``bitmap`` texture with nearest filtering and ``raw`` (no gamma), mapped with
 the rectangle's uv — never an upsampled image. Mitsuba stores it as float32,
@@ -32,7 +38,7 @@ import numpy as np
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
 from scene_ir.frame import render_frame, smallest_gap, transform
-from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
+from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import id_map
 from scene_ir.result import RenderResult
 from scene_ir.stats import PATCH_ROLES, Batches, legend, patch_rel_se, pixel_stats, region_stats, render_batches
@@ -52,6 +58,7 @@ __all__ = [
     "render_guides",
     "denoise_luminance",
     "ray_offset",
+    "lamp_power",
 ]
 
 #: Variants this exporter supports (monochrome scenes: rgb and mono give the same luminance).
@@ -249,7 +256,7 @@ def to_mitsuba_dict(
         Path depth at which Russian roulette starts (Mitsuba's default 5; unbiased at any value).
     light_weights
         'uniform' (Mitsuba's default: every lamp equally likely) or 'power': each lamp's emitter-sampling
-        weight is its power 4π²r²L (unbiased either way; equal lamps make the two identical).
+        weight is its power (:func:`lamp_power`; unbiased either way; equal lamps make the two identical).
     integrator
         'path' (Mitsuba's C++ path tracer) or 'prb' (the same estimator written in Python on Dr.Jit,
         ``mi.ad.integrators.prb``, rendering the primal image).
@@ -290,33 +297,79 @@ def to_mitsuba_dict(
             "type": "constant",
             "radiance": {"type": "rgb", "value": float(scene.environment.radiance)},
             # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
-            "sampling_weight": float(env_sampling_weight) if any(lt.radiance > 0 for lt in scene.lights) else 1.0,
+            "sampling_weight": float(env_sampling_weight)
+            if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
+            else 1.0,
         }
     textures = textures or {}
     for obj in scene.shapes:
-        if isinstance(obj, Rectangle):
-            entry: dict[str, Any] = {
-                "type": "rectangle",
-                "to_world": mi.ScalarTransform4f(_rect_to_world(obj)),
-            }
-        else:
-            assert isinstance(obj, Sphere)
-            entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
-        entry["bsdf"] = _bsdf(obj.material, mi, textures.get(obj.name))
-        d[obj.name] = entry
-    top = max((lt.radius**2 * lt.radiance for lt in scene.lights), default=0.0)
-    for light in scene.lights:
+        d[obj.name] = _shape_entry(obj, mi, textures.get(obj.name))
+    powers = [lamp_power(scene, lt) for lt in scene.lights]
+    top = max(powers, default=0.0)
+    for light, power in zip(scene.lights, powers, strict=True):
+        d[light.name] = _light_entry(light, power / top if light_weights == "power" and top > 0 else None)
+    return d
+
+
+def _shape_entry(obj: Rectangle | Sphere, mi: Any, texture: str | None) -> dict[str, Any]:
+    """The Mitsuba shape of a rectangle or sphere, with its BSDF."""
+    if isinstance(obj, Rectangle):
+        entry: dict[str, Any] = {"type": "rectangle", "to_world": mi.ScalarTransform4f(_rect_to_world(obj))}
+    elif isinstance(obj, Sphere):
+        entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
+    else:
+        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+    entry["bsdf"] = _bsdf(obj.material, mi, texture)
+    return entry
+
+
+def _light_entry(light: SphereLight | PointLight | DirectionalLight, weight: float | None) -> dict[str, Any]:
+    """The Mitsuba object of one light: an emitting black sphere, a ``point`` or a ``directional`` emitter.
+
+    ``weight``: emitter-sampling weight (None: Mitsuba's default 1).
+    """
+    if isinstance(light, SphereLight):
         emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
-        if light_weights == "power" and top > 0:
-            emitter["sampling_weight"] = float(light.radius**2 * light.radiance / top)  # ∝ power 4π²r²L
-        d[light.name] = {
+        out = {
             "type": "sphere",
             "center": [float(x) for x in light.center],
             "radius": float(light.radius),
             "emitter": emitter,
             "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
         }
-    return d
+    elif isinstance(light, PointLight):
+        emitter = out = {
+            "type": "point",
+            "position": [float(x) for x in light.position],
+            "intensity": {"type": "rgb", "value": float(light.intensity)},
+        }
+    elif isinstance(light, DirectionalLight):
+        emitter = out = {
+            "type": "directional",
+            "direction": [float(x) for x in light.unit_direction],
+            "irradiance": {"type": "rgb", "value": float(light.irradiance)},
+        }
+    else:
+        raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    if weight is not None:
+        emitter["sampling_weight"] = float(weight)
+    return out
+
+
+def lamp_power(scene: Scene, light: SphereLight | PointLight | DirectionalLight) -> float:
+    """Radiant power of a light in the scene's units (radiance × area × sr).
+
+    Sphere light 4π·πr²L; point light 4π·I; directional light E·πR², R the radius of the sphere around
+    the scene's surfaces and camera (what Mitsuba's ``directional`` emitter spreads its power over).
+    """
+    if isinstance(light, SphereLight):
+        return 4.0 * math.pi * light.intensity
+    if isinstance(light, PointLight):
+        return 4.0 * math.pi * light.intensity
+    if isinstance(light, DirectionalLight):
+        _, diag, _ = scene_extent(scene)
+        return light.irradiance * math.pi * (diag / 2.0) ** 2
+    raise SceneError(light.label, f"{type(light).__name__} is not supported here")
 
 
 def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None = None, **options: Any) -> list[Path]:
@@ -379,6 +432,10 @@ def _warn_limits(scene: Scene, rscene: Scene, batches: int, notice: Callable[[st
         )
     _, diag, _ = scene_extent(scene)
     for light in scene.lights:
+        if isinstance(light, (PointLight, DirectionalLight)):
+            continue  # delta lights: no cone to sample
+        if not isinstance(light, SphereLight):
+            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
         # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
         # ~ulp(1)/(that) relative precision in the solid angle (measured in tests/hard/test_lights.py).
         # d: the light's distance to what the camera looks at.
@@ -391,7 +448,8 @@ def _warn_limits(scene: Scene, rscene: Scene, batches: int, notice: Callable[[st
                 f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
                 "with the same pi r^2 L gives the same light to far surfaces"
             )
-    if batches < 16 and scene.lights and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+    spheres_lit = any(isinstance(lt, SphereLight) for lt in scene.lights)  # point/directional: no mirror image
+    if batches < 16 and spheres_lit and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
         notice(
             f"notice: {batches} batches: smooth plastic shapes reflect the small lights, and the rare bright "
             "caustic paths make standard errors from few batches optimistic (docs/hard_cases.md); use 16 or more"

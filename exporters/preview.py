@@ -9,8 +9,11 @@ behind still blocks the view). Everything else is computed per pixel on the IR:
   intersection of the pixel's ray (the rasterizer decides only visibility).
 * **Light.** :func:`scene_ir.shade.shade` shades the point from the core light
   bake (:mod:`scene_ir.bake`): direct light of the sphere lights evaluated at
-  the point with the bake's visibility (soft shadows), the environment where
-  it reaches and all diffuse interreflection from the bake's radiosity solve.
+  the point with the bake's visibility (soft shadows), direct light of point
+  and directional lights evaluated at the point with one shadow ray (exact hard
+  shadows), the environment where it reaches and all diffuse interreflection
+  from the bake's radiosity solve. Point and directional lights have no
+  surface: nothing is rasterized for them and no pixel shows them.
 * **Spheres.** Plastic coats show their mirror reflection of the room, the
   lamps and the environment, weighted by the Fresnel reflectance for the IR's
   index, traced per pixel on the IR (two bounces), plus the diffuse base.
@@ -38,8 +41,8 @@ from scene_ir.bake import bake as bake_light
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix, unit_sphere
-from scene_ir.ir import Plastic, Rectangle, Scene
-from scene_ir.raycast import camera_rays, clip_range
+from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.raycast import camera_rays, clip_range, has_surface
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
 from scene_ir.stats import legend, region_stats
@@ -65,6 +68,7 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             f"points on each light's cone) baked at {BAKE.subdiv}×{BAKE.subdiv} sub-quads per check and interpolated",
             "error": "penumbrae and shadow edges blurred over one sub-quad",
         },
+        *_punctual_approximations(scene),
         {
             "item": "interreflection and environment",
             "approximation": "diffuse radiosity solved to convergence on patches "
@@ -86,7 +90,7 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
                 "a sphere shows only its base",
             }
         )
-    if any(isinstance(o, (Rectangle,)) is False for o in scene.objects):
+    if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
         out.append(
             {
                 "item": "sphere silhouettes",
@@ -96,6 +100,33 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             }
         )
     return out
+
+
+def _punctual_approximations(scene: Scene) -> list[dict[str, str]]:
+    """Record entries for point and directional lights (none when the scene has neither)."""
+    kinds = [
+        k
+        for k, t in (("point", PointLight), ("directional", DirectionalLight))
+        if any(isinstance(lt, t) for lt in scene.lights)
+    ]
+    if not kinds:
+        return []
+    return [
+        {
+            "item": f"{' and '.join(kinds)} lights (direct)",
+            "approximation": "irradiance I·cosθ/d² (point) and E·cosθ (directional) evaluated at each pixel's point "
+            "with one shadow ray (towards the light's position; along −direction to infinity): hard shadows",
+            "error": "none beyond float64 rounding and the 1e-6 relative ray offset",
+        },
+        {
+            "item": f"{' and '.join(kinds)} lights (interreflection)",
+            "approximation": "their first bounce enters the radiosity solve at the gather patches' centres, one shadow "
+            "ray per patch centre (hard shadow edges quantised to one gather patch in the indirect light); spheres "
+            "reflect them diffusely in the solve, and plastic coats show no reflection of them (they have no surface, "
+            "as in the reference)",
+            "error": "as for interreflection and environment below",
+        },
+    ]
 
 
 # --------------------------------------------------------------------------- raster
@@ -118,9 +149,11 @@ def _object_mesh(pr: Any, obj: Any) -> Any:
         c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
         pos = np.array([c - u - v, c + u - v, c + u + v, c - u + v])
         tri = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
-    else:
+    elif isinstance(obj, (Sphere, SphereLight)):
         unit, tri = unit_sphere(*SPHERE_SEGMENTS)
         pos = np.asarray(obj.center) + obj.radius * unit.astype(np.float64)
+    else:
+        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
     tri = np.concatenate([tri, tri[:, ::-1]])
     prim = pr.Primitive(positions=pos.astype(np.float32), indices=tri.astype(np.uint32), mode=4)
     return pr.Mesh(primitives=[prim])
@@ -151,7 +184,8 @@ def to_pyrender(scene: Scene) -> PyrenderScene:
     sc.add(camera, pose=camera_matrix(cam))
     seg_map: dict[Any, list[int]] = {}
     for k, obj in enumerate(scene.objects, start=1):
-        seg_map[sc.add(_object_mesh(pr, obj))] = [k & 255, (k >> 8) & 255, 0]
+        if has_surface(obj):  # point and directional lights: nothing to draw
+            seg_map[sc.add(_object_mesh(pr, obj))] = [k & 255, (k >> 8) & 255, 0]
     return PyrenderScene(sc, seg_map, scene, frame)
 
 
@@ -189,6 +223,8 @@ def _hit_points(scene: Scene, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             n = np.asarray(obj.normal)
             with np.errstate(divide="ignore", invalid="ignore"):
                 t[m] = ((c - o) @ n) / (dirs[m] @ n)
+        elif not isinstance(obj, (Sphere, SphereLight)):
+            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
         else:
             oc = o - c
             b = dirs[m] @ oc

@@ -4,10 +4,13 @@
 sub-quads per check cell, each face of a rectangle separately; spheres into UV
 spheres) and computes, per vertex, with the analytic ray caster:
 
-* ``visibility[light]``: the fraction of the light sphere's cone the vertex
-  sees unoccluded and above its horizon (``light_samples`` fixed directions);
-* ``direct``: irradiance from the sphere lights, Σ visibility · π r² L cos θ / d²
-  (exact where the whole light is visible);
+* ``visibility[light]``: for a sphere light, the fraction of the light
+  sphere's cone the vertex sees unoccluded and above its horizon
+  (``light_samples`` fixed directions); for a point or directional light, 0 or 1
+  from one shadow ray (towards the point; along −direction to infinity);
+* ``direct``: irradiance from the lights, Σ visibility · π r² L cos θ / d² for
+  sphere lights (exact where the whole light is visible), visibility · I cos θ / d²
+  for point lights and visibility · E cos θ for directional lights (exact);
 * ``environment``: irradiance from the uniform environment, π L_env · V, with V
   the cosine-weighted fraction of the hemisphere that escapes the scene;
 * ``indirect``: irradiance from light reflected by other surfaces, from a
@@ -40,9 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from .errors import SceneError
 from .geometry import unit_sphere
-from .ir import Camera, Plastic, Rectangle, Scene, Sphere, SphereLight
-from .raycast import camera_rays, intersect, intersect_bundle
+from .ir import Camera, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from .raycast import camera_rays, has_surface, intersect, intersect_bundle, occluded
 from .tol import tol
 
 __all__ = [
@@ -55,6 +59,9 @@ __all__ = [
     "radiance_image",
     "cached_bake",
     "fibonacci_sphere",
+    "light_visibility",
+    "punctual_irradiance",
+    "punctual_visibility",
 ]
 
 
@@ -91,7 +98,7 @@ class BakedFace:
     local: np.ndarray | None = None  # (N, 2) rectangle (s, t) of each vertex
     probes: np.ndarray | None = None  # (N, 3) where each vertex's lighting is evaluated
     visibility: dict[str, np.ndarray] = field(default_factory=dict)
-    direct: np.ndarray | None = None  # (N,) irradiance from the sphere lights
+    direct: np.ndarray | None = None  # (N,) irradiance from the lights
     environment: np.ndarray | None = None  # (N,) irradiance from the environment
     indirect: np.ndarray | None = None  # (N,) irradiance from other surfaces
 
@@ -192,6 +199,9 @@ def _rect_faces(r: Rectangle, index: int, k: int) -> list[BakedFace]:
 
 
 def _sphere_face(obj: Sphere | SphereLight, index: int, segments: tuple[int, int]) -> BakedFace:
+    """The UV-sphere face of a sphere (diffuse or plastic) or of a sphere light (emitter)."""
+    if not isinstance(obj, (Sphere, SphereLight)):
+        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
     unit, tri = unit_sphere(*segments)
     unit = unit.astype(np.float64)
     unit /= np.linalg.norm(unit, axis=1, keepdims=True)
@@ -205,9 +215,11 @@ def _sphere_face(obj: Sphere | SphereLight, index: int, segments: tuple[int, int
 
 
 def tessellate(scene: Scene, settings: BakeSettings) -> list[BakedFace]:
-    """Every object's faces, in scene order (light not yet computed)."""
+    """Every surface's faces, in scene order (light not yet computed); point and directional lights have none."""
     faces: list[BakedFace] = []
     for k, obj in enumerate(scene.objects, start=1):
+        if not has_surface(obj):
+            continue
         if isinstance(obj, Rectangle):
             faces.extend(_rect_faces(obj, k, settings.subdiv))
         else:
@@ -219,8 +231,9 @@ def tessellate(scene: Scene, settings: BakeSettings) -> list[BakedFace]:
 
 
 def ray_eps(scene: Scene) -> float:
-    """How far secondary rays start off a surface: ``tol.ray_offset`` × the scene's largest coordinate."""
-    ext = max([np.abs(np.asarray(o.center)).max() + getattr(o, "radius", 0.0) for o in scene.objects] + [1.0])
+    """How far secondary rays start off a surface: ``tol.ray_offset`` × the largest coordinate of a surface."""
+    surfaces = [o for o in scene.objects if has_surface(o)]
+    ext = max([np.abs(np.asarray(o.center)).max() + getattr(o, "radius", 0.0) for o in surfaces] + [1.0])
     return tol.ray_offset * ext
 
 
@@ -253,14 +266,90 @@ def visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereLi
     return np.where(inside, 0.0, clear.mean(axis=1))
 
 
-def _direct_irradiance(scene: Scene, p: np.ndarray, n: np.ndarray, vis: dict[str, np.ndarray]) -> np.ndarray:
-    """Σ over lights of visibility · π r² L · cos θ / d² (Lambert, the light as seen whole from outside)."""
-    e = np.zeros(len(p))
-    for light in scene.lights:
+def _towards(light: PointLight | DirectionalLight, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit direction from each point p (N, 3) to the light, and the distance (inf for a directional light)."""
+    if isinstance(light, DirectionalLight):
+        w = -np.asarray(light.unit_direction, dtype=np.float64)
+        return np.tile(w, (len(p), 1)), np.full(len(p), np.inf)
+    w = np.asarray(light.position, dtype=np.float64) - p
+    dist = np.linalg.norm(w, axis=1)
+    return w / np.maximum(dist, tol.tiny)[:, None], dist
+
+
+def punctual_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: PointLight | DirectionalLight) -> np.ndarray:
+    """1 where points p (N, 3) with normals n see the light along one unoccluded shadow ray, else 0.
+
+    The ray leaves p + ε·n (:func:`ray_eps`) towards a point light's position
+    (blocked by anything closer than it) or along −direction to infinity for a
+    directional light. Points whose horizon hides the light get 0.
+    """
+    origin = p + ray_eps(scene) * n
+    w, dist = _towards(light, origin)
+    above = np.einsum("ij,ij->i", w, n) > 0
+    return (above & ~occluded(scene, origin, w, dist)).astype(np.float64)
+
+
+def light_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: Any, samples: int) -> np.ndarray:
+    """Visibility of ``light`` from points p (N, 3) with normals n: a fraction (sphere light) or 0/1 (punctual).
+
+    Raises
+    ------
+    SceneError
+        For a light type the bake does not know.
+    """
+    if isinstance(light, SphereLight):
+        return visible_fraction(scene, p, n, light, samples)
+    if isinstance(light, (PointLight, DirectionalLight)):
+        return punctual_visibility(scene, p, n, light)
+    raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+
+
+def _unshadowed(light: Any, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Irradiance (scene radiance × sr) the light gives points p (N, 3) with normals n, ignoring occlusion.
+
+    Sphere light: π r² L cos θ / max(d, r)²; point light: I cos θ / d²; directional light: E cos θ,
+    cos θ clamped at 0.
+    """
+    if isinstance(light, SphereLight):
         d = np.asarray(light.center) - p
         dist = np.linalg.norm(d, axis=1)
         cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-        e += vis[light.name] * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+        return light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+    if isinstance(light, PointLight):
+        w, dist = _towards(light, p)
+        cos = np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
+        return np.divide(light.intensity * cos, dist**2, out=np.zeros(len(p)), where=dist > 0)
+    if isinstance(light, DirectionalLight):
+        w, _ = _towards(light, p)
+        return light.irradiance * np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
+    raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+
+
+def punctual_irradiance(scene: Scene, light: PointLight | DirectionalLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Exact direct irradiance of a point (I cos θ / d²) or directional (E cos θ) light with one shadow ray each.
+
+    Parameters
+    ----------
+    scene
+        The scene (occluders).
+    light
+        The light.
+    p, n
+        (N, 3) surface points (scene units) and the unit normals of the side that is lit.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) irradiance in the scene's radiance units × sr.
+    """
+    return punctual_visibility(scene, p, n, light) * _unshadowed(light, p, n)
+
+
+def _direct_irradiance(scene: Scene, p: np.ndarray, n: np.ndarray, vis: dict[str, np.ndarray]) -> np.ndarray:
+    """Σ over lights of visibility · unshadowed irradiance (sphere lights as seen whole from outside)."""
+    e = np.zeros(len(p))
+    for light in scene.lights:
+        e += vis[light.name] * _unshadowed(light, p, n)
     return e
 
 
@@ -270,7 +359,7 @@ def _light_vertices(scene: Scene, faces: list[BakedFace], settings: BakeSettings
         if f.kind in ("diffuse", "plastic"):
             probe = f.probes if f.probes is not None else f.positions
             f.visibility = {
-                lt.name: visible_fraction(scene, probe, f.normals, lt, settings.light_samples) for lt in scene.lights
+                lt.name: light_visibility(scene, probe, f.normals, lt, settings.light_samples) for lt in scene.lights
             }
             f.direct = _direct_irradiance(scene, f.positions, f.normals, f.visibility)
         else:
@@ -431,7 +520,7 @@ def bake(scene: Scene, settings: BakeSettings | None = None) -> Bake:
         f.environment = np.zeros(len(f.positions))
         f.indirect = np.zeros(len(f.positions))
     if len(sm.pos):
-        vis = {lt.name: visible_fraction(scene, sm.pos, sm.nrm, lt, settings.light_samples) for lt in scene.lights}
+        vis = {lt.name: light_visibility(scene, sm.pos, sm.nrm, lt, settings.light_samples) for lt in scene.lights}
         e_direct = _direct_irradiance(scene, sm.pos, sm.nrm, vis)
         target = _gather_targets(scene, faces, sm, settings)
         v_env = (target == -1).mean(axis=1)

@@ -2,7 +2,9 @@
 
 A pinhole image is unchanged when the whole scene, camera included, is moved
 or uniformly scaled with radiances kept: radiance does not depend on
-distance. Renderers that work in float32 and offset secondary rays by an
+distance. A point light's intensity is scaled by s² with the scene (its
+irradiance I·cosθ/d² is then unchanged); a directional light's irradiance
+and direction are kept. Renderers that work in float32 and offset secondary rays by an
 amount that grows with coordinate magnitude (Mitsuba 3.9.1:
 (1 + max|p|)·8.94e-5) lose small gaps when a scene sits far from the origin
 or is very small. :func:`render_frame` picks a translation and scale that put
@@ -13,10 +15,12 @@ record it, so the user sees what was done.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .ir import Rectangle, Scene, Sphere, replace
+from .errors import SceneError
+from .ir import DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, Vec3, replace
 from .tol import tol
 
 __all__ = ["transform", "extent", "render_frame", "smallest_gap", "SAFE_MAX_COORD", "SAFE_EXTENT"]
@@ -30,19 +34,31 @@ TARGET_EXTENT = 20.0
 
 
 def _points(scene: Scene) -> np.ndarray:
+    """Camera origin and the bounding-box corners of every surface, (K, 3).
+
+    Point and directional lights have no surface and are left out: the frame
+    is about where rays start (a far point light must not shrink the room).
+    """
     pts = [np.asarray(scene.camera.origin, dtype=np.float64)]
     for o in scene.objects:
+        if isinstance(o, (PointLight, DirectionalLight)):
+            continue
         c = np.asarray(o.center, dtype=np.float64)
         if isinstance(o, Rectangle):
             u, v = np.asarray(o.u), np.asarray(o.v)
             pts += [c + a * u + b * v for a in (-1, 1) for b in (-1, 1)]
-        else:
+        elif isinstance(o, (Sphere, SphereLight)):
             pts += [c - o.radius, c + o.radius]
+        else:
+            raise SceneError(o.label, f"{type(o).__name__} is not supported here")
     return np.array(pts)
 
 
 def extent(scene: Scene) -> tuple[np.ndarray, float, float]:
-    """(bounding-box centre, diagonal, largest |coordinate|) of the objects and the camera origin."""
+    """(bounding-box centre, diagonal, largest |coordinate|) of the surfaces and the camera origin.
+
+    Point and directional lights do not count (they have no surface).
+    """
     p = _points(scene)
     lo, hi = p.min(axis=0), p.max(axis=0)
     return (lo + hi) / 2, float(np.linalg.norm(hi - lo)), float(np.abs(p).max())
@@ -51,13 +67,15 @@ def extent(scene: Scene) -> tuple[np.ndarray, float, float]:
 def transform(scene: Scene, offset: tuple[float, float, float], scale: float) -> Scene:
     """The scene with every point p mapped to (p − offset)·scale and every length ×scale.
 
-    Radiances, reflectances, directions (``up``) and the field of view are kept,
-    so a pinhole render of the result is the same image.
+    Radiances, reflectances, directions (``up``, a directional light's
+    ``direction``), directional irradiance and the field of view are kept;
+    point-light intensities are multiplied by scale², so a pinhole render of
+    the result is the same image.
     """
     off = np.asarray(offset, dtype=np.float64)
 
-    def pt(p):
-        return tuple(float(x) for x in (np.asarray(p, dtype=np.float64) - off) * scale)
+    def pt(p: Sequence[float]) -> Vec3:
+        return tuple(float(x) for x in (np.asarray(p, dtype=np.float64) - off) * scale)  # type: ignore[return-value]
 
     def vec(p):
         return tuple(float(x) * scale for x in p)
@@ -66,12 +84,26 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
     for o in scene.shapes:
         if isinstance(o, Rectangle):
             shapes.append(replace(o, center=pt(o.center), u=vec(o.u), v=vec(o.v)))
-        else:
-            assert isinstance(o, Sphere)
+        elif isinstance(o, Sphere):
             shapes.append(replace(o, center=pt(o.center), radius=o.radius * scale))
-    lights = [replace(lt, center=pt(lt.center), radius=lt.radius * scale) for lt in scene.lights]
+        else:
+            raise SceneError(o.label, f"{type(o).__name__} is not supported here")
+    lights = [_moved_light(lt, pt, scale) for lt in scene.lights]
     cam = replace(scene.camera, origin=pt(scene.camera.origin), target=pt(scene.camera.target))
     return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam)
+
+
+def _moved_light(
+    lt: SphereLight | PointLight | DirectionalLight, pt: Callable[[Sequence[float]], Vec3], scale: float
+) -> SphereLight | PointLight | DirectionalLight:
+    """One light under p -> (p − offset)·scale: sphere centre and radius, point position and intensity·scale²."""
+    if isinstance(lt, SphereLight):
+        return replace(lt, center=pt(lt.center), radius=lt.radius * scale)
+    if isinstance(lt, PointLight):
+        return replace(lt, position=pt(lt.position), intensity=lt.intensity * scale * scale)
+    if isinstance(lt, DirectionalLight):
+        return lt  # direction and irradiance do not depend on position or scale
+    raise SceneError(lt.label, f"{type(lt).__name__} is not supported here")
 
 
 def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | None:

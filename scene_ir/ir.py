@@ -433,6 +433,19 @@ class DirectionalLight(_Named):
         n = _norm(self.direction)
         return (self.direction[0] / n, self.direction[1] / n, self.direction[2] / n)
 
+    @property
+    def rotation_from_minus_z(self) -> tuple[float, float, float, float]:
+        """Unit quaternion (x, y, z, w) of a rotation taking (0, 0, −1) onto :attr:`unit_direction`.
+
+        glTF and USD distant lights shine along their local −Z. Built from the half-way rotation, well
+        conditioned when the direction lies in the −Z hemisphere; otherwise a half turn about +Y (−Z to +Z)
+        is composed with the rotation from +Z. The rotated −Z equals the unit direction to float64 rounding.
+        """
+        bx, by, bz = self.unit_direction
+        q = (by, -bx, 0.0, 1.0 - bz) if bz <= 0.0 else (0.0, 1.0 + bz, -by, -bx)
+        n = math.sqrt(sum(c * c for c in q))
+        return tuple(c / n + 0.0 for c in q)  # type: ignore[return-value]  # (+ 0.0: no −0.0)
+
 
 Light = Annotated[SphereLight | PointLight | DirectionalLight, Field(discriminator="type")]
 

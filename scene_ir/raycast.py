@@ -9,10 +9,39 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ir import Camera, Rectangle, Scene, Sphere, SphereLight
+from .errors import SceneError
+from .ir import Camera, DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight
 from .tol import tol
 
-__all__ = ["camera_rays", "project", "id_map", "cell_map", "intersect", "intersect_bundle", "clip_range"]
+__all__ = [
+    "camera_rays",
+    "project",
+    "id_map",
+    "cell_map",
+    "intersect",
+    "intersect_bundle",
+    "clip_range",
+    "has_surface",
+    "occluded",
+]
+
+#: Objects without a surface (punctual and directional lights): no ray hits them, no pixel shows them.
+NO_SURFACE = (PointLight, DirectionalLight)
+
+
+def has_surface(obj: object) -> bool:
+    """True for objects a ray can hit (rectangles, spheres, sphere lights); False for point and directional lights.
+
+    Raises
+    ------
+    SceneError
+        For a type this module does not know.
+    """
+    if isinstance(obj, (Rectangle, Sphere, SphereLight)):
+        return True
+    if isinstance(obj, NO_SURFACE):
+        return False
+    raise SceneError(getattr(obj, "label", type(obj).__name__), f"{type(obj).__name__} is not supported here")
 
 
 def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -80,11 +109,36 @@ def intersect(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.n
     best = np.full(d.shape[:-1], np.inf)
     ids = np.zeros(d.shape[:-1], dtype=np.int32)
     for k, obj in enumerate(scene.objects, start=1):
+        if not has_surface(obj):
+            continue  # point and directional lights: nothing to hit
         t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
         closer = t < best
         best = np.where(closer, t, best)
         ids[closer] = k
     return ids, best
+
+
+def occluded(scene: Scene, origins: np.ndarray, dirs: np.ndarray, max_t: np.ndarray | float) -> np.ndarray:
+    """Shadow rays: True where something lies along each ray closer than ``max_t``.
+
+    Parameters
+    ----------
+    scene
+        The scene; every object with a surface can block (sphere lights too, as in Mitsuba).
+    origins
+        (N, 3) or (3,) ray origins (scene units), already offset off the surface they leave.
+    dirs
+        (N, 3) unit directions.
+    max_t
+        (N,) or scalar distance to the light (scene units); ``inf`` for a directional light.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) bool.
+    """
+    ids, t = intersect(scene, origins, dirs)
+    return (ids > 0) & (t < max_t)
 
 
 def intersect_bundle(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,6 +155,8 @@ def intersect_bundle(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tup
     ids = np.zeros((P, K), dtype=np.int32)
     flat = d.reshape(-1, 3)
     for k, obj in enumerate(scene.objects, start=1):
+        if not has_surface(obj):
+            continue  # point and directional lights: nothing to hit
         oc = o - np.asarray(obj.center, dtype=np.float64)
         if isinstance(obj, Rectangle):
             n = np.asarray(obj.normal)
@@ -164,9 +220,12 @@ def cell_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np
 
 
 def _corners(obj: Rectangle | Sphere | SphereLight) -> np.ndarray:
+    """Corners of an object's bounding box (rectangles: their four corners), (K, 3)."""
     if isinstance(obj, Rectangle):
         c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
         return np.array([c + a * u + b * v for a in (-1, 1) for b in (-1, 1)])
+    if not isinstance(obj, (Sphere, SphereLight)):
+        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
     c = np.asarray(obj.center, dtype=np.float64)
     r = obj.radius
     return np.array([c + np.array([x, y, z]) * r for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
@@ -176,13 +235,14 @@ def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float
     """(near, far) clip distances for a rasterizer that keep the whole scene and its depth precision.
 
     ``far`` is 1.01 × the largest distance from the camera to any object's
-    bounding box; ``near`` is 0.5 × the smallest distance from the camera to
+    bounding box (objects with a surface: point and directional lights are not drawn); ``near`` is 0.5 × the smallest distance from the camera to
     the nearest visible surface (from the analytic id map at 64×64), bounded
     below by far · ``tol.near_min_fraction``.
     """
     cam = camera or scene.camera
     o = np.asarray(cam.origin, dtype=np.float64)
-    pts = np.concatenate([_corners(ob) for ob in scene.objects]) if scene.objects else o[None] + 1.0
+    drawn = [ob for ob in scene.objects if has_surface(ob)]
+    pts = np.concatenate([_corners(ob) for ob in drawn]) if drawn else o[None] + 1.0
     far = float(np.linalg.norm(pts - o, axis=1).max()) * 1.01
     small = cam.model_copy(update={"width": 64, "height": max(1, round(64 * cam.height / cam.width))})
     _, depth = id_map(scene, small)

@@ -5,8 +5,10 @@ id and depth buffers, or the analytic ray caster), :func:`shade` returns the
 linear outgoing radiance towards the eye:
 
 * **Diffuse surfaces**: ρ/π · (E_direct + E_env + E_ind). E_direct is
-  computed at the point itself (Σ visibility · π r² L cos θ / d², with only the
-  visibility interpolated from the bake's vertices); E_env and E_ind are the
+  computed at the point itself: sphere lights Σ visibility · π r² L cos θ / d²,
+  with only the visibility interpolated from the bake's vertices; point lights
+  I cos θ / d² and directional lights E cos θ with exact hard-shadow visibility
+  from one shadow ray traced from the point. E_env and E_ind are the
   bake's, interpolated within the check cell.
 * **Emitters**: their radiance L.
 * **Plastic** (Mitsuba's smooth ``plastic``, linear): the coat's mirror
@@ -15,7 +17,8 @@ linear outgoing radiance towards the eye:
   ρ/(1 − F_dr,int) · (1 − F(θ_i))(1 − F(θ_o)) / η² · E/π with the bake's
   irradiance E. The reflected ray is traced on the IR and shaded the same
   way (``bounces`` deep; beyond that a plastic surface shows only its base).
-  Rays that escape see the uniform environment.
+  Rays that escape see the uniform environment; point and directional lights
+  have no surface, so no ray (camera or mirror) ever sees them.
 
 Pure numpy: no renderer.
 """
@@ -26,8 +29,9 @@ import math
 
 import numpy as np
 
-from .bake import Bake, BakedFace, interpolate, ray_eps
-from .ir import Plastic, Rectangle, Scene
+from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
+from .errors import SceneError
+from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from .raycast import intersect
 from .tol import tol
 
@@ -67,21 +71,32 @@ def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.nda
         obj = scene.objects[k - 1]
         if isinstance(obj, Rectangle):
             n[m] = obj.normal
-        else:
+        elif isinstance(obj, (Sphere, SphereLight)):
             d = points[m] - np.asarray(obj.center)
             n[m] = d / np.linalg.norm(d, axis=1, keepdims=True)
+        else:
+            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
     return n
 
 
 def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """E_direct (at the point, visibility interpolated) + E_env + E_ind (interpolated) at points on one face."""
+    """E_direct + E_env + E_ind (interpolated) at points p on one face, whose lit side has normals n.
+
+    E_direct is evaluated at the points: sphere lights with the bake's visibility interpolated, point and
+    directional lights exactly, with one shadow ray per point.
+    """
     e = interpolate(b, face, face.environment + face.indirect, p)
     for light in scene.lights:
-        vis = interpolate(b, face, face.visibility[light.name], p)
-        d = np.asarray(light.center) - p
-        dist = np.linalg.norm(d, axis=1)
-        cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-        e += vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+        if isinstance(light, SphereLight):
+            vis = interpolate(b, face, face.visibility[light.name], p)
+            d = np.asarray(light.center) - p
+            dist = np.linalg.norm(d, axis=1)
+            cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
+            e += vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+        elif isinstance(light, (PointLight, DirectionalLight)):
+            e += punctual_irradiance(scene, light, p, n)
+        else:
+            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
     return e
 
 
@@ -116,6 +131,8 @@ def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.n
                     nn = n[sel] if face is faces[0] else -n[sel]
                     out[m[sel]] = _albedo(face, p[sel]) / math.pi * _irradiance(b, scene, face, p[sel], nn)
             continue
+        if not isinstance(obj, (Sphere, SphereLight)):
+            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
         face = faces[0]
         if face.kind == "emitter":
             out[m] = face.albedo[0]

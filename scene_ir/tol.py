@@ -44,6 +44,31 @@ class Tolerances:
     ray_offset: float = 1e-6
     #: The bake's radiosity iteration stops when no sample's radiance changes by more than this (relative).
     radiosity: float = 1e-7
+    # ---- importing what other tools write (scene_ir.recognize); their files hold float32 geometry
+    #: Vertices closer than this (relative to the mesh's extent) are one vertex (float32 seams: ~6e-8).
+    import_weld: float = 1e-7
+    #: Two triangles lie in one plane when 1 − n_a·n_b < import_coplanar (1e-8: an angle of 0.008°).
+    import_coplanar: float = 1e-8
+    #: A planar part's vertices lie within this (relative to its size) of its plane.
+    import_planar: float = 1e-6
+    #: A rectangle's corner angles are right when |cos| ≤ this (float32 corners: ~1e-7); the shear left is removed.
+    import_perpendicular: float = 1e-5
+    #: The triangles of a rectangle cover its outline's area to this relative precision (no holes, no overlaps).
+    import_area: float = 1e-5
+    #: A tessellated sphere's vertices lie on the fitted sphere within this fraction of the radius.
+    import_sphere_vertex: float = 1e-5
+    #: The facets' solid angles about the centre add up to 4π within this fraction (closed, facing out).
+    import_closed: float = 1e-3
+    #: Coarsest tessellation read as a sphere: facets at most this fraction of the radius inside it (a cube: 42%).
+    import_sphere_facets: float = 0.05
+    #: Texture coordinates are one affine map of a rectangle within this (in image widths), and its edges fall on
+    #: texel boundaries within this fraction of a texel.
+    import_uv: float = 1e-4
+    #: A point light at an emissive sphere's centre is that sphere light when its intensity is π r² L within this
+    #: (relative; float32 radii); it must sit within this fraction of the radius of the centre.
+    import_light_match: float = 1e-4
+    #: Colours are grey when their channels agree within this (relative).
+    import_grey: float = 1e-6
     #: Guard against division by zero (never a tolerance on a result).
     tiny: float = 1e-300
 

@@ -57,6 +57,13 @@ def _float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number (got {text!r})") from None
 
 
+def _nonneg_float(text: str) -> float:
+    x = _float(text)
+    if not (x >= 0.0 and x < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 (got {text!r})")
+    return x
+
+
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr)
 
@@ -449,20 +456,6 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_import(args: argparse.Namespace) -> int:
-    import exporters
-
-    out = Path(args.output)
-    check_writable(out)
-    scene = exporters.import_scene(args.input)
-    with atomic_outputs() as outs:
-        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
-    print(
-        f"wrote {out}: scene '{scene.name}', {len(scene.shapes)} shapes, {len(scene.lights)} lights (from {args.input})"
-    )
-    return 0
-
-
 # --------------------------------------------------------------------------- parser
 
 
@@ -602,10 +595,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--display", help="display file (.json): peak white, black, bit depth, gamma or LUT")
     s.set_defaults(func=cmd_study)
 
-    s = sub.add_parser("import", help="rebuild a scene file from a glTF or USD file (.glb .gltf .usda .usdc .usdz)")
-    s.add_argument("input")
-    s.add_argument("-o", "--output", required=True, help="scene file to write (.json)")
-    s.set_defaults(func=cmd_import)
+    from scene_ir_app.import_cmd import add_parser as add_import
+
+    add_import(sub, _positive_int, _nonneg_float)
     return p
 
 

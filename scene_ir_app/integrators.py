@@ -7,9 +7,10 @@ path is traced ``split`` times independently and averaged. Each continuation is
 an unbiased estimate of the light leaving that point, so the average is too;
 the camera ray, the first intersection and its emission are paid for once.
 
-With ``all_lights``, next-event estimation samples every lamp at every vertex,
-each with its own shadow ray, instead of choosing one; environments are then
-reached by BSDF sampling only, with MIS weight 1.
+With ``all_lights``, next-event estimation samples every lamp (area, point and
+directional lights) at every vertex, each with its own shadow ray, instead of
+choosing one; environments are then reached by BSDF sampling only, with MIS
+weight 1.
 
 It is registered with :func:`register` (``mi.register_integrator``) and used
 only by the bench (``Config(integrator="splitpath")``). With ``split`` = 1 it
@@ -65,7 +66,9 @@ def register() -> None:
             return dr.select(active_em, w * value * em_weight, 0.0)
 
         def _lamps(self, scene: Any) -> list:
-            return [e for e in scene.emitters() if not mi.has_flag(e.flags(), mi.EmitterFlags.Infinite)]
+            """Every emitter but the environment: area, point and directional lights (the last is infinite
+            too, but a delta direction that BSDF sampling never hits, so it must be sampled here)."""
+            return [e for e in scene.emitters() if not e.is_environment()]
 
         def _nee_all(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
             """One sample of every lamp (no selection), each with its own shadow ray; environments are left
@@ -78,15 +81,17 @@ def register() -> None:
                 ok = active_em & (ds.pdf != 0.0)
                 ok &= ~scene.ray_test(si.spawn_ray_to(ds.p), ok)
                 value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), ok)
-                out += dr.select(ok, mis(ds.pdf, pdf) * value * w, 0.0)
+                m = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))  # BSDF sampling never finds a delta light
+                out += dr.select(ok, m * value * w, 0.0)
             return out
 
         def _emitter_pdf(self, scene: Any, si_prev: Any, ds: Any, active: Any) -> Any:
             """Density with which next-event estimation would have chosen the direction ``ds``."""
             if not self.all_lights:
                 return scene.pdf_emitter_direction(si_prev, ds, active)
-            infinite = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Infinite)
-            return dr.select(infinite, 0.0, ds.emitter.pdf_direction(si_prev, ds, active & ~infinite))
+            flags = ds.emitter.flags()
+            env = mi.has_flag(flags, mi.EmitterFlags.Infinite) & ~mi.has_flag(flags, mi.EmitterFlags.Delta)
+            return dr.select(env, 0.0, ds.emitter.pdf_direction(si_prev, ds, active & ~env))
 
         @dr.syntax
         def _continue(self, scene: Any, sampler: Any, si0: Any, active: Any) -> Any:

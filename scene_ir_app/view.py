@@ -284,7 +284,26 @@ def approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
             "error": "edge pixels differ; region interiors do not",
         },
     ]
-    return out
+    return out + _punctual_approximations(scene, bake)
+
+
+def _punctual_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+    """The record entry for point and directional lights (none when the scene has neither)."""
+    from scene_ir.ir import DirectionalLight, PointLight
+
+    if not any(isinstance(lt, (PointLight, DirectionalLight)) for lt in scene.lights):
+        return []
+    k = bake.settings.subdiv
+    return [
+        {
+            "item": "point and directional lights (viewer)",
+            "approximation": "their direct light is the bake's: I·cosθ/d² or E·cosθ exact at each vertex with one "
+            f"shadow ray there, interpolated linearly over {k}×{k} sub-quads per check; the lights themselves are "
+            "invisible (no surface), also in the sphere reflections",
+            "error": "hard shadow edges blurred over one sub-quad; I·cosθ/d² is not linear, so the interpolation "
+            "errs most on walls close to a point light",
+        }
+    ]
 
 
 def snapshot_result(scene: Scene, bake: Any, rep: dict[str, Any], meta: dict[str, Any]) -> RenderResult:

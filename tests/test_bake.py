@@ -137,3 +137,32 @@ def test_cache_hit_reuse_and_invalidation(tmp_path):
     for f in tmp_path.glob("*.npz"):
         f.write_bytes(b"broken")
     assert not cached_bake(s, tmp_path, small)[1]
+
+
+def test_cache_round_trip_and_key_with_point_and_directional_lights(tmp_path):
+    """The new lights have no faces, their 0/1 visibility is stored and read back, and they change the key."""
+    from scene_ir import DirectionalLight, PointLight
+
+    s = corner_scene(light=False)
+    lit = replace(
+        s,
+        lights=(
+            PointLight(name="bulb", position=(0.3, 1.2, 0.2), intensity=2.0),
+            DirectionalLight(name="sun", direction=(0.2, -1, -0.3), irradiance=1.0),
+        ),
+    )
+    small = BakeSettings(light_samples=8, hemi_samples=16, subdiv=2)
+    assert len({bake_key(s, small), bake_key(lit, small)}) == 2
+    b1, hit1 = cached_bake(lit, tmp_path, small)
+    b2, hit2 = cached_bake(lit, tmp_path, small)
+    assert (hit1, hit2) == (False, True)
+    assert {f.index for f in b1.faces} == {1, 2}  # the floor and the wall; the lights have none
+    for f1, f2 in zip(b1.faces, b2.faces, strict=True):
+        assert set(f2.visibility) == (set() if f1.kind == "black" else {"bulb", "sun"})
+        if f1.kind == "black":
+            continue
+        for name in ("bulb", "sun"):
+            np.testing.assert_array_equal(f1.visibility[name], f2.visibility[name])
+            assert set(np.unique(f1.visibility[name])) <= {0.0, 1.0}
+        np.testing.assert_array_equal(f1.radiance, f2.radiance)
+    assert b1.faces_of(1)[0].direct.max() > 0

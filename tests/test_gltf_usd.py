@@ -1,5 +1,6 @@
 """glTF and USD: validators, exact round trips, units, camera projection, check orientation."""
 
+import importlib
 import json
 import math
 
@@ -15,6 +16,8 @@ from scene_ir.geometry import sphere_tessellation_error, unit_sphere
 from scene_ir.raycast import project
 from tests.helpers import F32, assert_scene_close, issues_text, validate_gltf
 from tests.test_scenefile import scenes
+
+gltf_read = importlib.import_module("exporters.gltf.read")  # the module (the package exports read())
 
 FORMATS = [".glb", ".gltf", ".usda", ".usdc", ".usdz"]
 
@@ -265,7 +268,7 @@ def test_check_cells_land_on_the_same_3d_region(room, tmp_path):
         expect = np.array([rect.cell_center(i, j, rows, cols) for i in range(rows) for j in range(cols)])
         values = grid.reshape(-1)
         # glTF: quads in the node frame
-        ((ni, node, m, owner),) = [w for w in gltf._walk(doc) if w[3]["name"] == rect.name]
+        ((ni, node, m, _),) = [w for w in gltf_read._walk(doc) if w[1].get("name") == f"{rect.name}.quads"]
         prim = doc["meshes"][node["mesh"]]["primitives"][0]
         pos = gltf.accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
         col = gltf.accessor(doc, binary, prim["attributes"]["COLOR_0"])

@@ -168,3 +168,30 @@ def test_auto_prefers_a_usable_cuda_device(monkeypatch):
     import drjit as dr
 
     assert em.cuda_usable() == bool(dr.has_backend(dr.JitBackend.CUDA))  # False on a machine without a GPU
+
+
+def test_point_and_directional_lights_as_mitsuba_emitters(tmp_path):
+    """``point`` (position, intensity) and ``directional`` (unit direction, irradiance) emitters, in the dict and
+    the XML (same image for the same seed); with a lamp present the environment's sampling weight stays 0, and
+    power weights follow 4πI (point) and E·πR² (directional)."""
+    from scene_ir import DirectionalLight, PointLight
+
+    mi = em._import_mitsuba()[0]
+    em.choose_variant("auto")
+    pt = PointLight(name="bulb", position=(0.2, 0.3, 1.0), intensity=2.0)
+    sun = DirectionalLight(name="sun", direction=(0, 0, -2), irradiance=0.5)
+    s = replace(plane_scene(size=16), lights=(pt, sun))
+    d = em.to_mitsuba_dict(s, spp=8, light_weights="power")
+    assert d["bulb"]["type"] == "point" and d["bulb"]["position"] == [0.2, 0.3, 1.0]
+    assert d["bulb"]["intensity"]["value"] == 2.0
+    assert d["sun"] == {
+        "type": "directional",
+        "direction": [0.0, 0.0, -1.0],
+        "irradiance": {"type": "rgb", "value": 0.5},
+        "sampling_weight": pytest.approx(em.lamp_power(s, sun) / max(em.lamp_power(s, sun), 8 * math.pi)),
+    }
+    assert em.lamp_power(s, pt) == pytest.approx(8 * math.pi) and d["environment"]["sampling_weight"] == 0.0
+    em.write_xml(s, tmp_path / "p.xml")
+    a = np.asarray(mi.render(em.load(em.to_mitsuba_dict(s, spp=8)), seed=3))
+    b = np.asarray(mi.render(mi.load_file(str(tmp_path / "p.xml"), spp=8, optimize=False), seed=3))
+    assert np.abs(a - b).max() <= 1e-5 * float(a.max()) and a.max() > 0

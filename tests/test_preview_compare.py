@@ -208,3 +208,30 @@ def test_compare_finds_the_worst_check_cell():
     assert res["count"] > 50 and res["within_3pct"] == pytest.approx(1 - 1 / res["count"])
     exact = compare(s, ref, RenderResult(truth), margin=1)["cells"]
     assert exact["within_3pct"] == 1.0 and abs(exact["worst"][0]["z"]) < 5
+
+
+def test_room_with_point_and_directional_lights_bundles_and_compares(tmp_path):
+    """The default room plus a point light and a directional light: both tiers render, the bundles' sidecars
+    list the lights with 0 pixels, compare runs, and the walls agree within the bake's few percent."""
+    from scene_ir import DirectionalLight, PointLight, replace
+    from scene_ir.bundle import bundle_paths, read_bundle, write_bundle
+
+    s = snyder2005(width=32, height=32)
+    extra = (
+        PointLight(name="bulb", position=(0.0, 1.5, -5.0), intensity=2.0),
+        DirectionalLight(name="sun", direction=(0.2, -1.0, -0.4), irradiance=0.5),  # the roof shades the room
+    )
+    s = replace(s, lights=s.lights + extra)
+    ref = em.render_reference(s, spp=64, batches=8, notice=lambda m: None)
+    prev = pv.render_preview(s)
+    items = {a["item"] for a in prev.approximations}
+    assert {"point and directional lights (direct)", "point and directional lights (interreflection)"} <= items
+    for name, r in (("ref", ref), ("prev", prev)):
+        write_bundle(bundle_paths(tmp_path / name, error_bars=r.batches is not None), r, s)
+    side = json.loads((tmp_path / "prev.json").read_text())
+    assert side["regions"]["bulb"]["pixels"] == 0 and side["regions"]["sun"]["pixels"] == 0
+    assert side["ids_legend"][str(len(s.objects))] == {"name": "sun", "role": "light", "type": "directional_light"}
+    res = compare(s, read_bundle(tmp_path / "ref.exr"), read_bundle(tmp_path / "prev.exr"), margin=2)
+    assert res["regions"]["bulb"] == {"kind": "object", "role": "light", "pixels": 0}
+    w = res["regions"]["walls"]
+    assert abs(w["bias_pct"]) < 6 + 3 * w["bias_se_pct"], w

@@ -82,3 +82,19 @@ def test_grey_base_under_the_coat_matches_the_path_tracer():
         m = keep & (cos > lo) & (cos <= hi)
         rm, rse = mean_se(ref.batches[:, m].mean(axis=1))
         assert abs(lum[m].mean() - rm) <= 0.015 * rm + 3 * rse, (lo, hi, lum[m].mean(), rm, rse)
+
+
+def test_point_and_directional_lights_are_not_seen_in_a_mirror():
+    """No surface: a black plastic sphere alone under a point and a directional light (and nothing else to
+    reflect) is black in the preview and in Mitsuba; the same sphere under an environment is not."""
+    from scene_ir import DirectionalLight, PointLight, replace
+
+    lights = (
+        PointLight(name="bulb", position=(0.0, 0.0, 3.0), intensity=50.0),  # right behind the camera's line
+        DirectionalLight(name="sun", direction=(0.0, 0.0, -1.0), irradiance=5.0),  # along the view: a glint
+    )
+    s = replace(ball(0.0), environment=None, lights=lights)
+    p = pv.render_preview(s)
+    ref = em.render_reference(s, spp=16, batches=4, notice=lambda m: None)
+    assert p.luminance.max() == 0.0 and ref.luminance.max() == 0.0
+    assert pv.render_preview(ball(0.0)).luminance.max() > 0.3  # the test can see a reflection

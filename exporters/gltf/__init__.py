@@ -23,7 +23,7 @@ which the CLI prints.
 from .baked import baked_approximations, to_gltf_baked, write_baked
 from .common import SPHERE_SEGMENTS
 from .container import accessor, decode, encode_glb, encode_gltf
-from .read import _walk, from_gltf, read  # noqa: F401  (_walk: tests)
+from .read import from_gltf, import_gltf, read, source_of
 from .write import approximations, to_gltf, to_gltf_document, write
 
 __all__ = [
@@ -35,6 +35,8 @@ __all__ = [
     "encode_glb",
     "encode_gltf",
     "from_gltf",
+    "import_gltf",
+    "source_of",
     "read",
     "to_gltf",
     "to_gltf_baked",

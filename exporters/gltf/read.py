@@ -1,7 +1,21 @@
-"""glTF 2.0 import: document -> IR."""
+"""glTF 2.0 import: a thin reader of the format; :mod:`scene_ir.recognize` turns what it finds into the IR.
+
+The reader walks the node hierarchy (matrices or TRS, to any depth), reads every triangle primitive's
+positions, indices, TEXCOORD and COLOR_0 through their accessors (any component type, stride,
+normalisation), decodes base-colour images (PNG, JPEG; sRGB as the format says) with their samplers and
+``KHR_texture_transform``, maps materials (metallic-roughness, ``KHR_materials_ior``, ``_specular``,
+``_emissive_strength``, ``_unlit``), ``KHR_lights_punctual`` lights and perspective cameras, all into
+world space. It does not decide what anything *is*.
+
+trimesh (a design-card dependency) reads glTF scenes too, but it drops what this importer must see:
+samplers' filters, ``KHR_lights_punctual``, the material extensions and cameras, and it flips texture v
+(see RENDERER_NOTES). So the document is read with pygltflib's container decoder (``container.decode``)
+and this small accessor walk.
+"""
 
 from __future__ import annotations
 
+import base64
 import math
 from pathlib import Path
 from typing import Any
@@ -9,190 +23,359 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.geometry import grid_from_cells
-from scene_ir.ir import Camera, Diffuse, Plastic, Rectangle, RenderHints, Scene, Sphere, SphereLight, UniformEnvironment
-from scene_ir.tol import tol
+from scene_ir.ir import Scene
+from scene_ir.recognize import (
+    ImportOptions,
+    ImportReport,
+    SourceCamera,
+    SourceLight,
+    SourceMaterial,
+    SourceMesh,
+    SourceScene,
+    Texture,
+    recognize,
+)
+from scene_ir.sandbox import inside_folder
 
-from .common import _snap
-from .container import accessor, decode
+from .container import decode
 
-__all__ = ["from_gltf", "read"]
+__all__ = ["from_gltf", "read", "source_of"]
+
+_COMP = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+_NUM = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+_WRAP = {10497: "repeat", 33071: "clamp", 33648: "mirror"}
+#: Material extensions that change the look and that the IR has no model for.
+_UNSUPPORTED = (
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_iridescence",
+    "KHR_materials_anisotropy",
+    "KHR_materials_dispersion",
+    "KHR_materials_diffuse_transmission",
+    "KHR_materials_pbrSpecularGlossiness",
+)
+
+
+class _Doc:
+    """The document with its buffers resolved (buffer 0 from the GLB, others by URI beside the file)."""
+
+    def __init__(self, doc: dict[str, Any], binary: bytes, base_dir: Path, source: str) -> None:
+        self.doc, self.source, self.base_dir = doc, source, base_dir
+        self.buffers = []
+        for i, b in enumerate(doc.get("buffers") or []):
+            uri = b.get("uri")
+            if not uri:
+                self.buffers.append(binary)
+            elif uri.startswith("data:"):
+                self.buffers.append(base64.b64decode(uri.split(",", 1)[1]))
+            else:
+                self.buffers.append(inside_folder(uri, base_dir, f"{source}: buffers[{i}].uri").read_bytes())
+        self.images: dict[int, np.ndarray] = {}
+
+    def view_bytes(self, index: int) -> bytes:
+        v = self.doc["bufferViews"][index]
+        start = v.get("byteOffset", 0)
+        return self.buffers[v.get("buffer", 0)][start : start + v["byteLength"]]
+
+    def accessor(self, index: int) -> np.ndarray:
+        acc = self.doc["accessors"][index]
+        if "sparse" in acc:
+            raise SceneError(f"accessors[{index}]", "sparse accessors are not read")
+        dt, n, count = np.dtype(_COMP[acc["componentType"]]), _NUM[acc["type"]], acc["count"]
+        if "bufferView" not in acc:
+            return np.zeros((count, n))
+        view = self.doc["bufferViews"][acc["bufferView"]]
+        buf = self.buffers[view.get("buffer", 0)]
+        start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+        stride = view.get("byteStride") or dt.itemsize * n
+        arr = np.ndarray((count, n), dtype=dt, buffer=buf, offset=start, strides=(stride, dt.itemsize)).copy()
+        if acc.get("normalized") and dt.kind in "iu":
+            arr = np.maximum(arr / float(np.iinfo(dt).max), -1.0)
+        return arr
+
+    def image(self, index: int) -> np.ndarray:
+        if index not in self.images:
+            import imageio.v3 as iio
+
+            img = self.doc["images"][index]
+            if "bufferView" in img:
+                data = self.view_bytes(img["bufferView"])
+            elif img.get("uri", "").startswith("data:"):
+                data = base64.b64decode(img["uri"].split(",", 1)[1])
+            else:
+                data = inside_folder(img["uri"], self.base_dir, f"{self.source}: images[{index}].uri").read_bytes()
+            try:
+                codes = np.asarray(iio.imread(data))
+            except Exception as exc:  # imageio raises many types for undecodable data
+                raise SceneError(f"images[{index}]", f"cannot be decoded ({type(exc).__name__})") from None
+            self.images[index] = codes[..., None] if codes.ndim == 2 else codes
+        return self.images[index]
 
 
 def _node_matrix(node: dict[str, Any]) -> np.ndarray:
     if "matrix" in node:
         return np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T
     m = np.eye(4)
-    if "rotation" in node:
-        x, y, z, w = node["rotation"]
-        m[:3, :3] = [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
+    x, y, z, w = node.get("rotation", [0.0, 0.0, 0.0, 1.0])
+    m[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
     m[:3, :3] = m[:3, :3] * np.asarray(node.get("scale", [1.0, 1.0, 1.0]))[None, :]
     m[:3, 3] = node.get("translation", [0.0, 0.0, 0.0])
     return m
 
 
-def _vec(a: np.ndarray) -> tuple[float, float, float]:
-    return tuple(_snap(float(x)) for x in a)  # type: ignore[return-value]
-
-
-def _grid_from_mesh(doc: dict[str, Any], binary: bytes, prim: dict[str, Any]) -> tuple[tuple[float, ...], ...]:
-    pos = accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
-    col = accessor(doc, binary, prim["attributes"]["COLOR_0"]).astype(np.float64)
-    tri = accessor(doc, binary, prim["indices"]).reshape(-1, 3)
-    grid = grid_from_cells(pos, pos[tri].mean(axis=1), col[tri[:, 0], 0], f"mesh '{prim.get('name', '?')}'")
-    return tuple(tuple(float(x) for x in row) for row in grid)
-
-
-def from_gltf(doc: dict[str, Any], binary: bytes, source: str = "glTF") -> Scene:
-    """Rebuild the IR from a glTF document written by :func:`to_gltf` (or one shaped like it).
-
-    Geometry, materials, lights and the camera come from the glTF content;
-    ``extras.scene_ir`` supplies only what glTF cannot hold (roles, the
-    environment, render hints, image size, camera target distance).
-    """
-    try:
-        return _from_gltf(doc, binary)
-    except SceneError as exc:
-        raise SceneError(source, str(exc)) from None
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
-        raise SceneError(source, f"unexpected glTF content ({type(exc).__name__}: {exc})") from None
-
-
 def _walk(doc: dict[str, Any]):
-    """(index, node, world matrix, owner) for every node with a mesh or camera, depth first.
-
-    ``owner`` is the outermost node on the path: it carries the object's
-    name and extras (a rectangle is a frame node with a scaled mesh child).
-    """
-    stack = [(ni, np.eye(4), None) for ni in reversed(doc["scenes"][doc.get("scene", 0)]["nodes"])]
-    seen = set()
+    """(index, node, world matrix, parent index) for every node of the default scene, depth first."""
+    scenes = doc.get("scenes") or [{"nodes": []}]
+    stack = [(ni, np.eye(4), None) for ni in reversed(scenes[doc.get("scene", 0)].get("nodes", []))]
+    seen: set[int] = set()
     while stack:
-        ni, parent, owner = stack.pop()
+        ni, parent, up = stack.pop()
         if ni in seen:
             raise SceneError(f"nodes[{ni}]", "node graph has a cycle or a shared node")
         seen.add(ni)
         node = doc["nodes"][ni]
         m = parent @ _node_matrix(node)
-        own = owner if owner is not None else node
-        if "mesh" in node or "camera" in node:
-            yield ni, node, m, own
+        yield ni, node, m, up
         for child in reversed(node.get("children", [])):
-            stack.append((child, m, own))
+            stack.append((child, m, ni))
 
 
-def _read_camera(doc: dict[str, Any], node: dict[str, Any], m: np.ndarray, meta: dict[str, Any]) -> Camera:
-    """The IR camera from a glTF perspective camera node (image size, axis, up, target distance from extras)."""
-    cdoc = doc["cameras"][node["camera"]]["perspective"]
-    cm = meta.get("camera", {})
-    aspect = cdoc.get("aspectRatio", 1.0)
-    width = int(cm.get("width", 512))
-    height = int(cm.get("height", round(width / aspect)))
-    axis = cm.get("fov_axis", "y")
-    fov_y = math.degrees(cdoc["yfov"])
-    fov = fov_y if axis == "y" else math.degrees(2 * math.atan(math.tan(cdoc["yfov"] / 2) * aspect))
-    origin = m[:3, 3]
+def _texture(d: _Doc, ref: dict[str, Any]) -> tuple[Texture, int, np.ndarray | None]:
+    """The base-colour texture of a material: (texture, texCoord set, KHR_texture_transform 3×3 or None)."""
+    tex = d.doc["textures"][ref["index"]]
+    src = tex.get("source")
+    if src is None:
+        raise SceneError(f"textures[{ref['index']}]", "has no image source that glTF 2.0 core can read")
+    sampler = d.doc["samplers"][tex["sampler"]] if "sampler" in tex else {}
+    codes = d.image(src)
+    name = d.doc["images"][src].get("name") or f"image{src}"
+    wrap = (_WRAP[sampler.get("wrapS", 10497)], _WRAP[sampler.get("wrapT", 10497)])
+    texture = Texture(name, codes, int(np.iinfo(codes.dtype).max), "srgb", sampler.get("magFilter") == 9728, wrap)
+    tt = ref.get("extensions", {}).get("KHR_texture_transform")
+    xf = None
+    if tt:
+        (ox, oy), r, (sx, sy) = tt.get("offset", [0, 0]), tt.get("rotation", 0.0), tt.get("scale", [1, 1])
+        c, s = math.cos(r), math.sin(r)
+        xf = np.array([[1, 0, ox], [0, 1, oy], [0, 0, 1]]) @ np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+        xf = xf @ np.diag([sx, sy, 1.0])
+    return texture, int((tt or {}).get("texCoord", ref.get("texCoord", 0))), xf
+
+
+def _material(d: _Doc, index: int | None) -> tuple[SourceMaterial, int, np.ndarray | None]:
+    mat = d.doc["materials"][index] if index is not None else {}
+    name = mat.get("name") or (f"material{index}" if index is not None else "default material")
+    pbr = mat.get("pbrMetallicRoughness", {})
+    ext = mat.get("extensions", {})
+    base = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
+    texture, uv_set, xf = _texture(d, pbr["baseColorTexture"]) if "baseColorTexture" in pbr else (None, 0, None)
+    unsupported = [k for k in _UNSUPPORTED if k in ext]
+    unsupported += [f"{k} (a texture)" for k in ("normalTexture", "emissiveTexture") if k in mat]
+    if "metallicRoughnessTexture" in pbr:
+        unsupported.append("metallicRoughnessTexture (a texture)")
+    spec = ext.get("KHR_materials_specular", {})
+    colour = spec.get("specularColorFactor", [1.0, 1.0, 1.0])
+    strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
+    scene_ir = mat.get("extras", {}).get("scene_ir", {})
+    exact = [("ext_ior", float(scene_ir["ext_ior"]))] if "ext_ior" in scene_ir else []
+    exact += [("plastic", 1.0)] if scene_ir.get("material") == "plastic" else []
+    out = SourceMaterial(
+        name=name,
+        base_color=tuple(float(x) for x in base[:3]),
+        base_texture=texture,
+        metallic=float(pbr.get("metallicFactor", 1.0)),
+        roughness=float(pbr.get("roughnessFactor", 1.0)),
+        ior=float(ext.get("KHR_materials_ior", {}).get("ior", 1.5)),
+        specular=float(spec.get("specularFactor", 1.0)) * float(max(colour)),
+        emission=tuple(float(x) * strength for x in mat.get("emissiveFactor", [0.0, 0.0, 0.0])),
+        double_sided=bool(mat.get("doubleSided", False)),
+        unlit="KHR_materials_unlit" in ext,
+        opacity=float(base[3]) if mat.get("alphaMode") == "BLEND" else 1.0,
+        unsupported=tuple(unsupported),
+        exact=tuple(exact),
+    )
+    return out, uv_set, xf
+
+
+def _triangles(d: _Doc, prim: dict[str, Any], count: int, where: str) -> np.ndarray:
+    idx = d.accessor(prim["indices"]).reshape(-1).astype(np.int64) if "indices" in prim else np.arange(count)
+    mode = prim.get("mode", 4)
+    if mode == 4:
+        return idx.reshape(-1, 3)
+    if mode == 5:  # strip: every other triangle flips
+        tri = np.stack([idx[:-2], idx[1:-1], idx[2:]], axis=1)
+        tri[1::2] = tri[1::2, [1, 0, 2]]
+        return tri
+    if mode == 6:  # fan
+        return np.stack([np.full(len(idx) - 2, idx[0]), idx[1:-1], idx[2:]], axis=1)
+    raise SceneError(where, f"primitive mode {mode} (points or lines) has no surface")
+
+
+def _names(doc: dict[str, Any], ni: int, node: dict[str, Any], parent: int | None) -> tuple[str, dict[str, Any]]:
+    """A node's IR name and its extras. scene-ir's own rectangles are a frame node with a '<name>.quads' child."""
+    name = node.get("name") or (doc["meshes"][node["mesh"]].get("name") if "mesh" in node else None)
+    name = name or f"node{ni}"
+    extras = node.get("extras") if isinstance(node.get("extras"), dict) else {}
+    if parent is not None:
+        up = doc["nodes"][parent]
+        if up.get("name") and name == f"{up['name']}.quads":
+            return up["name"], up.get("extras") or {}
+    return name, extras
+
+
+def _role(extras: dict[str, Any]) -> str | None:
+    role = extras.get("scene_ir", {}).get("role") if isinstance(extras.get("scene_ir"), dict) else None
+    return role or (extras.get("role") if isinstance(extras.get("role"), str) else None)
+
+
+def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int | None) -> list[SourceMesh]:
+    name, extras = _names(d.doc, ni, node, parent)
+    prims = d.doc["meshes"][node["mesh"]]["primitives"]
+    flip = np.linalg.det(m[:3, :3]) < 0
+    out = []
+    for k, prim in enumerate(prims):
+        label = f"node '{name}'" + (f" primitive {k}" if len(prims) > 1 else "")
+        attrs = prim["attributes"]
+        local = d.accessor(attrs["POSITION"]).astype(np.float64)
+        pos = local @ m[:3, :3].T + m[:3, 3]
+        tri = _triangles(d, prim, len(pos), label)
+        tri = tri[:, [0, 2, 1]] if flip else tri
+        material, uv_set, xf = _material(d, prim.get("material"))
+        uvs = d.accessor(attrs[f"TEXCOORD_{uv_set}"]).astype(np.float64) if f"TEXCOORD_{uv_set}" in attrs else None
+        if uvs is not None and xf is not None:
+            uvs = (np.c_[uvs, np.ones(len(uvs))] @ xf.T)[:, :2]
+        colors = d.accessor(attrs["COLOR_0"]).astype(np.float64)[:, :3] if "COLOR_0" in attrs else None
+        out.append(
+            SourceMesh(
+                label,
+                name if len(prims) == 1 else f"{name}.{k}",
+                pos,
+                tri,
+                material,
+                uvs,
+                colors,
+                _role(extras),
+                matrix=m,
+                tagged=extras.get("scene_ir", {}).get("type") if isinstance(extras.get("scene_ir"), dict) else None,
+                local=local,
+            )
+        )
+    return out
+
+
+def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight:
+    lt = d.doc["extensions"]["KHR_lights_punctual"]["lights"][node["extensions"]["KHR_lights_punctual"]["light"]]
+    name = lt.get("name") or node.get("name") or f"light{ni}"
+    label = (
+        f"node '{node.get('name') or ni}' light '{name}'" if lt.get("name") != node.get("name") else f"node '{name}'"
+    )
+    kind, notes, refusal = lt.get("type"), [], None
+    if kind == "spot":
+        refusal = "a spot light (scene-ir has point, directional and sphere lights)"
+    elif kind not in ("point", "directional"):
+        refusal = f"light type {kind!r} is not glTF 2.0's"
+    if "range" in lt:
+        notes.append(f"range {lt['range']:g} ignored (a physical light has no cut-off)")
     fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
-    dist = float(cm.get("target_distance", 1.0))
-    up = cm.get("up", list(m[:3, 1]))
-    return Camera(
-        origin=_vec(origin),
-        target=_vec(origin + dist * fwd),
-        up=tuple(up),
-        fov_deg=fov,
-        fov_axis=axis,
-        width=width,
-        height=height,
+    return SourceLight(
+        label,
+        name,
+        "point" if kind != "directional" else "directional",
+        float(lt.get("intensity", 1.0)),
+        tuple(lt.get("color", [1.0, 1.0, 1.0])),
+        tuple(m[:3, 3]),
+        tuple(fwd),
+        role=_role(node.get("extras") or {}),
+        notes=tuple(notes),
+        refusal=refusal,
     )
 
 
-def _read_light(
-    doc: dict[str, Any], node: dict[str, Any], m: np.ndarray, mat: dict[str, Any], name: str, role
-) -> SphereLight:
-    """A sphere light from its emissive sphere; its point light must carry π r² L."""
-    lights_ext = doc.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
-    ext = mat.get("extensions", {})
-    strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
-    radiance = float(mat.get("emissiveFactor", [0, 0, 0])[0]) * strength
-    lt = lights_ext[node["extensions"]["KHR_lights_punctual"]["light"]]
-    radius = float(m[0, 0]) if "scale" not in node else float(node["scale"][0])
-    light = SphereLight(name=name, role=role or "light", center=_vec(m[:3, 3]), radius=radius, radiance=radiance)
-    expect = math.pi * radius**2 * radiance
-    if not math.isclose(lt.get("intensity", 1.0), expect, rel_tol=tol.readback_f64, abs_tol=tol.tiny):
-        raise SceneError(f"light '{name}'", f"point intensity {lt.get('intensity')} is not pi*r^2*L = {expect}")
-    return light
+def _camera(d: _Doc, node: dict[str, Any], ni: int, m: np.ndarray) -> SourceCamera:
+    cam = d.doc["cameras"][node["camera"]]
+    label = f"node '{node.get('name') or ni}' camera"
+    if cam.get("type") != "perspective":
+        return SourceCamera(label, m, refusal=f"a {cam.get('type')} camera (scene-ir has perspective cameras)")
+    p = cam["perspective"]
+    mm = m.copy()
+    mm[:3, :3] /= np.linalg.norm(mm[:3, :3], axis=0)
+    return SourceCamera(
+        label, mm, yfov_deg=math.degrees(p["yfov"]), aspect=p.get("aspectRatio"), near=p.get("znear"), far=p.get("zfar")
+    )
 
 
-def _read_shape(doc, binary, node, m, prim, mat, name, role) -> Rectangle | Sphere:
-    """A rectangle (a unit square in z = 0, checks from COLOR_0) or a sphere (matte, or plastic by its ior)."""
-    pbr = mat.get("pbrMetallicRoughness", {})
-    ext = mat.get("extensions", {})
-    pos = accessor(doc, binary, prim["attributes"]["POSITION"])
-    if np.all(pos[:, 2] == 0.0):
-        two = bool(mat.get("doubleSided", False))
-        if "COLOR_0" in prim["attributes"]:
-            material: Diffuse | Plastic = Diffuse(checks=_grid_from_mesh(doc, binary, prim), two_sided=two)
-        else:
-            material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]), two_sided=two)
-        c, u, v = _vec(m[:3, 3]), _vec(m[:3, 0]), _vec(m[:3, 1])
-        return Rectangle(name=name, role=role, center=c, u=u, v=v, material=material)
-    if "KHR_materials_ior" in ext:
-        ext_ior = float(mat.get("extras", {}).get("scene_ir", {}).get("ext_ior", 1.0))
-        material = Plastic(
-            diffuse_reflectance=float(pbr.get("baseColorFactor", [0.0])[0]),
-            int_ior=float(ext["KHR_materials_ior"]["ior"]) * ext_ior,
-            ext_ior=ext_ior,
-        )
-    else:
-        material = Diffuse(reflectance=float(pbr.get("baseColorFactor", [1.0])[0]))
-    radius = float(node["scale"][0]) if "scale" in node else float(np.linalg.norm(m[:3, 0]))
-    return Sphere(name=name, role=role, center=_vec(m[:3, 3]), radius=radius, material=material)
-
-
-def _from_gltf(doc: dict[str, Any], binary: bytes) -> Scene:
-    meta = doc.get("extras", {}).get("scene_ir", {})
+def source_of(doc: dict[str, Any], binary: bytes, source: str = "glTF", base_dir: Path | None = None) -> SourceScene:
+    """What the glTF document holds, in world space, for :func:`scene_ir.recognize.recognize`."""
+    meta = doc.get("extras", {}).get("scene_ir", {}) if isinstance(doc.get("extras"), dict) else {}
     if meta.get("baked"):
         raise SceneError(
             "extras.scene_ir.baked",
             "a baked export (lighting in vertex colours) is not a scene: import the plain export",
         )
-    shapes: list[Rectangle | Sphere] = []
-    lights: list[SphereLight] = []
-    camera = None
-    for ni, node, m, owner in _walk(doc):
-        role = owner.get("extras", {}).get("scene_ir", {}).get("role")
-        name = owner.get("name") or f"node{ni}"
-        if "camera" in node:
-            camera = _read_camera(doc, node, m, meta)
-            continue
-        prim = doc["meshes"][node["mesh"]]["primitives"][0]
-        mat = doc["materials"][prim["material"]] if "material" in prim else {}
+    d = _Doc(doc, binary, base_dir or Path("."), source)
+    meshes, lights, cameras, refused = [], [], [], []
+    for ni, node, m, parent in _walk(doc):
+        if "mesh" in node:
+            meshes += _meshes(d, ni, node, m, parent)
         if "KHR_lights_punctual" in node.get("extensions", {}):
-            lights.append(_read_light(doc, node, m, mat, name, role))
-        else:
-            shapes.append(_read_shape(doc, binary, node, m, prim, mat, name, role))
-    if camera is None:
-        raise SceneError("cameras", "the file has no camera node")
-    env = meta.get("environment")
-    return Scene(
-        name=meta.get("name", "scene"),
-        shapes=tuple(shapes),
-        lights=tuple(lights),
-        environment=None if env is None else UniformEnvironment(radiance=env["radiance"]),
-        camera=camera,
-        render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
+            lights.append(_light(d, ni, node, m))
+        if "camera" in node:
+            cameras.append(_camera(d, node, ni, m))
+    if doc.get("extensionsRequired"):
+        known = {"KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"}
+        for e in set(doc["extensionsRequired"]) - known:
+            refused.append((f"extensionsRequired '{e}'", "an extension this importer cannot read"))
+    return SourceScene(
+        source,
+        tuple(meshes),
+        tuple(lights),
+        tuple(cameras),
+        has_environment_slot=False,
+        meta=meta,
+        refused=tuple(refused),
     )
 
 
-def read(path: str | Path) -> Scene:
-    """Read a ``.glb`` or ``.gltf`` file into the IR."""
+def from_gltf(
+    doc: dict[str, Any],
+    binary: bytes,
+    source: str = "glTF",
+    options: ImportOptions | None = None,
+    base_dir: Path | None = None,
+) -> Scene:
+    """Rebuild the IR from a glTF document (see :func:`import_gltf` for the report)."""
+    return import_gltf(doc, binary, source, options, base_dir)[0]
+
+
+def import_gltf(
+    doc: dict[str, Any],
+    binary: bytes,
+    source: str = "glTF",
+    options: ImportOptions | None = None,
+    base_dir: Path | None = None,
+) -> tuple[Scene, ImportReport]:
+    """The IR scene and the import report; one-line :class:`SceneError` for what cannot be read."""
+    try:
+        src = source_of(doc, binary, source, base_dir)
+    except SceneError as exc:
+        raise SceneError(source, str(exc)) from None
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        raise SceneError(source, f"unexpected glTF content ({type(exc).__name__}: {exc})") from None
+    return recognize(src, options)
+
+
+def read(path: str | Path, options: ImportOptions | None = None, report: bool = False):
+    """Read a ``.glb`` or ``.gltf`` file into the IR (with the import report when ``report``)."""
     p = Path(path)
     try:
         data = p.read_bytes()
     except OSError as exc:
         raise SceneError(str(p), exc.strerror or str(exc)) from None
     doc, binary = decode(data, str(p), p.parent)
-    return from_gltf(doc, binary, str(p))
+    scene, rep = import_gltf(doc, binary, str(p), options, p.parent)
+    return (scene, rep) if report else scene

@@ -12,6 +12,12 @@ Exactness:
 * Spheres and sphere lights share one unit UV-sphere mesh, placed by node
   ``translation`` (centre) and ``scale`` (radius): exact values, tessellated
   surface (the error is recorded).
+* Point lights are ``KHR_lights_punctual`` point lights (intensity = the IR's
+  intensity, candela) on a mesh-less node whose ``translation`` is the
+  position; directional lights are ``KHR_lights_punctual`` directional lights
+  (intensity = irradiance, lux) on a mesh-less node whose ``rotation``
+  quaternion maps the light's local −Z (where glTF directional lights shine)
+  onto the IR's unit direction, to float64 rounding.
 
 The document, its buffers, accessors and the GLB container are pygltflib
 objects (:func:`to_gltf_document` is the pure IR -> ``pygltflib.GLTF2``
@@ -29,8 +35,9 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
-from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range
 from scene_ir.scenefile import format_record
 
@@ -63,27 +70,7 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
                 "error": f"surface up to {err:.3%} of the radius inside the true sphere",
             }
         )
-    if scene.lights:
-        out.append(
-            {
-                "item": "sphere lights",
-                "approximation": "emissive sphere (emissiveStrength = radiance, nits) plus "
-                "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
-                "error": "exact at distances where the whole sphere is visible; viewers cast no shadows unless "
-                "enabled, so lights hidden behind walls may light through them",
-            }
-        )
-        out.append(
-            {
-                "item": "light units",
-                "approximation": "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
-                "point-light intensity in candela (pi*r^2*L); no 683 lm/W conversion is implied",
-                "error": "a reader that converts candela to watts (Blender's glTF importer in its default "
-                "'Standard' lighting mode) makes the point lights about 683x dimmer than the emissive spheres; "
-                "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
-                "lights and path-trace the emissive spheres",
-            }
-        )
+    out += _light_approximations(scene)
     if scene.environment is not None:
         out.append(
             {
@@ -125,6 +112,53 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
             "error": "not used by viewers",
         }
     )
+    return out
+
+
+def _light_approximations(scene: Scene) -> list[dict[str, str]]:
+    """Record entries for the scene's lights, one per kind present, and the units they are written in."""
+    out: list[dict[str, str]] = []
+    no_shadows = "viewers cast no shadows unless enabled, so lights hidden behind walls may light through them"
+    if any(isinstance(lt, SphereLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "sphere lights",
+                "approximation": "emissive sphere (emissiveStrength = radiance, nits) plus "
+                "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
+                "error": f"exact at distances where the whole sphere is visible; {no_shadows}",
+            }
+        )
+    if any(isinstance(lt, PointLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "point lights",
+                "approximation": "KHR_lights_punctual point light, intensity = the IR's intensity (candela), node "
+                "translation = position, no mesh (nothing sees it, as in the IR)",
+                "error": f"values exact; {no_shadows}",
+            }
+        )
+    if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "directional lights",
+                "approximation": "KHR_lights_punctual directional light, intensity = the IR's irradiance (lux); "
+                "the node's rotation quaternion maps its local -Z onto the unit direction; no mesh",
+                "error": f"direction to float64 rounding (~1e-16); {no_shadows}",
+            }
+        )
+    if scene.lights:
+        out.append(
+            {
+                "item": "light units",
+                "approximation": "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
+                "point-light intensity in candela (pi*r^2*L for sphere lights), directional-light intensity in lux; "
+                "no 683 lm/W conversion is implied",
+                "error": "a reader that converts candela or lux to watts (Blender's glTF importer in its default "
+                "'Standard' lighting mode) makes the punctual lights about 683x dimmer than the emissive spheres; "
+                "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
+                "lights and path-trace the emissive spheres",
+            }
+        )
     return out
 
 
@@ -263,7 +297,28 @@ class _Builder:
         t, r = [float(x) for x in obj.center], float(obj.radius)
         self.node(name=obj.name, mesh=mesh, translation=t, scale=[r] * 3, extras=_object_extras(obj))
 
-    def light(self, light: SphereLight) -> None:
+    def light(self, light: SphereLight | PointLight | DirectionalLight) -> None:
+        """A light: a sphere light (:meth:`sphere_light`), a point light or a directional light (mesh-less nodes)."""
+        if isinstance(light, SphereLight):
+            self.sphere_light(light)
+        elif isinstance(light, PointLight):
+            self.punctual(light, "point", light.intensity, translation=[float(x) for x in light.position])
+        elif isinstance(light, DirectionalLight):
+            self.punctual(light, "directional", light.irradiance, rotation=list(light.rotation_from_minus_z))
+        else:
+            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+
+    def punctual(self, light: PointLight | DirectionalLight, kind: str, intensity: float, **place: Any) -> None:
+        """A KHR_lights_punctual light of ``kind`` ('point': candela, 'directional': lux) on a node without a mesh."""
+        self.lights.append({"name": light.name, "type": kind, "color": [1.0, 1.0, 1.0], "intensity": float(intensity)})
+        self.node(
+            name=light.name,
+            extensions={"KHR_lights_punctual": {"light": len(self.lights) - 1}},
+            extras={"scene_ir": {"type": light.type, "role": light.role}},
+            **place,
+        )
+
+    def sphere_light(self, light: SphereLight) -> None:
         """An emissive sphere plus a KHR_lights_punctual point light of intensity π r² L at its centre."""
         mesh = self.sphere_mesh(light.name, _emitter_material(self.G, light))
         self.lights.append(
@@ -314,7 +369,8 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
     return {
         **format_record(scene),
         "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
-        "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela",
+        "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela; "
+        "directional-light intensity in lux",
         "approximations": approximations(scene, segments),
     }
 
@@ -325,8 +381,10 @@ def to_gltf_document(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) 
     for obj in scene.shapes:
         if isinstance(obj, Rectangle):
             b.rectangle(obj)
-        else:
+        elif isinstance(obj, Sphere):
             b.sphere(obj)
+        else:
+            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
     for light in scene.lights:
         b.light(light)
     b.camera(scene)

@@ -28,7 +28,7 @@ The approximations record is in the root layer's ``customLayerData``
 """
 
 from .common import FOCAL_LENGTH, SPHERE_SEGMENTS
-from .read import check_dependencies, from_usd, read
+from .read import check_dependencies, from_usd, import_usd, read, source_of
 from .write import approximations, to_usd, validate, write
 
 __all__ = [
@@ -37,6 +37,8 @@ __all__ = [
     "approximations",
     "check_dependencies",
     "from_usd",
+    "import_usd",
+    "source_of",
     "read",
     "to_usd",
     "validate",

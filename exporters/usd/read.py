@@ -1,153 +1,419 @@
-"""USD import: stage -> IR (nothing outside the file's folder is read)."""
+"""USD import: a thin reader of the stage; :mod:`scene_ir.recognize` turns what it finds into the IR.
+
+The reader composes the stage (nothing outside the file's folder is read), converts ``upAxis`` Z to the
+IR's Y up and ``metersPerUnit`` to metres (lengths × metersPerUnit; radiance unchanged; a point light's
+intensity × metersPerUnit², so that the picture is the same), and hands every ``Mesh`` (and the implicit
+``Sphere``, ``Cube`` and ``Plane``) in world space with its ``UsdPreviewSurface``, every ``UsdLux`` light and
+every ``Camera`` to the recognition. Transforms come from the whole parent chain (``XformCache``).
+
+UsdLux units: emitted radiance = intensity · 2^exposure · colour, divided by the light's world-space area
+(in stage units) when ``normalize`` is on. A ``SphereLight`` with ``treatAsPoint`` or radius 0 is a point
+light of intensity π r² L (= intensity/4 with ``normalize``). A ``DistantLight`` gives the irradiance
+intensity · 2^exposure · colour when normalized or of angle 0, else π sin²(angle/2) times that.
+"""
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.geometry import grid_from_cells
-from scene_ir.ir import Camera, Diffuse, Plastic, Rectangle, RenderHints, Scene, Sphere, SphereLight, UniformEnvironment
+from scene_ir.geometry import unit_sphere
+from scene_ir.ir import Scene
+from scene_ir.recognize import (
+    ImportOptions,
+    ImportReport,
+    SourceCamera,
+    SourceLight,
+    SourceMaterial,
+    SourceMesh,
+    SourceScene,
+    recognize,
+)
 from scene_ir.sandbox import inside_folder, silenced_stderr
-from scene_ir.tol import tol
 
-from .common import _pxr
+from .common import SPHERE_SEGMENTS, _pxr
+from .shading import material_of, uniform_image
 
-__all__ = ["check_dependencies", "from_usd", "read"]
+__all__ = ["check_dependencies", "from_usd", "import_usd", "read", "source_of"]
+
+#: Prim types that are geometry the IR has no shape for.
+_OTHER_GEOMETRY = ("Cylinder", "Cone", "Capsule", "Points", "BasisCurves", "NurbsCurves", "NurbsPatch", "TetMesh")
+_OTHER_LIGHTS = ("RectLight", "DiskLight", "CylinderLight", "GeometryLight", "PortalLight")
 
 
-def from_usd(stage: Any, source: str = "usd") -> Scene:
-    """Rebuild the IR from a stage written by :func:`to_usd` (or one shaped like it)."""
+class _Stage:
+    """The stage with its axis/unit conversion and a transform cache."""
+
+    def __init__(self, stage: Any, source: str, folder: Path) -> None:
+        _, _, Usd, UsdGeom, *_ = _pxr()
+        self.stage, self.source, self.folder = stage, source, folder
+        self.cache = UsdGeom.XformCache(Usd.TimeCode.Default())
+        up = UsdGeom.GetStageUpAxis(stage)
+        self.k = float(UsdGeom.GetStageMetersPerUnit(stage))
+        axes = np.eye(3) if up == "Y" else np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])
+        self.root = np.eye(4)
+        self.root[:3, :3] = self.k * axes
+        self.notes: list[tuple[str, str]] = []
+        if up != "Y":
+            self.notes.append(("stage", f"upAxis {up}: rotated to the IR's +y up (exact)"))
+        if not stage.HasAuthoredMetadata("metersPerUnit"):
+            self.notes.append(("stage", "metersPerUnit not authored: USD's fallback 0.01 (centimetres) applies"))
+
+    def world(self, prim: Any) -> np.ndarray:
+        """Prim-to-IR-world matrix (column vectors, metres, +y up)."""
+        return self.root @ np.array(self.cache.GetLocalToWorldTransform(prim), dtype=np.float64).T
+
+    def layer_dir(self, prim: Any) -> Path:
+        layer = prim.GetPrimStack()[0].layer if prim.GetPrimStack() else self.stage.GetRootLayer()
+        return Path(layer.realPath).parent if layer.realPath else self.folder
+
+
+def _name(prim: Any) -> str:
+    """The IR name: scene-ir's own tag, else the prim's name, or its Xform parent's when the prim is that
+    parent's only child (DCC tools write /World/floor/floorShape)."""
+    tag = prim.GetCustomDataByKey("scene_ir:name")
+    if tag:
+        return str(tag)
+    parent = prim.GetParent()
+    if parent and parent.GetTypeName() == "Xform" and len(parent.GetChildren()) == 1 and parent.GetParent():
+        return parent.GetName()
+    return prim.GetName()
+
+
+def _role(prim: Any) -> str | None:
+    for p in (prim, prim.GetParent()):
+        if not p:
+            continue
+        for key in ("scene_ir:role", "role"):
+            v = p.GetCustomDataByKey(key)
+            if isinstance(v, str):
+                return v
+        attr = p.GetAttribute("userProperties:role")
+        if attr and isinstance(attr.Get(), str):
+            return attr.Get()
+    return None
+
+
+def _primvar(prim: Any, name: str) -> tuple[np.ndarray, str] | None:
+    _, _, _, UsdGeom, *_ = _pxr()
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
+    if not pv or not pv.HasValue():
+        return None
+    return np.asarray(pv.ComputeFlattened(), dtype=np.float64), str(pv.GetInterpolation())
+
+
+def _per_corner(values: np.ndarray, interp: str, counts: np.ndarray, idx: np.ndarray, where: str) -> np.ndarray:
+    """A primitive variable expanded to one value per face corner."""
+    if interp == "constant":
+        return np.repeat(values[:1], len(idx), axis=0)
+    if interp == "uniform":
+        return np.repeat(values, counts, axis=0)
+    if interp in ("vertex", "varying"):
+        return values[idx]
+    if interp == "faceVarying":
+        return values
+    raise SceneError(where, f"primvar interpolation {interp!r} is not read")
+
+
+def _topology(prim: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, list[str]]:
+    """(points, face vertex counts, face vertex indices, a local scale matrix applied before the prim's
+    transform, left-handed?, notes) of a Mesh or an implicit Sphere/Cube/Plane."""
+    _, _, _, UsdGeom, *_ = _pxr()
+    t = prim.GetTypeName()
+    eye = np.eye(4)
+    if t == "Sphere":  # the exact sphere: the unit tessellation under a scale of its radius
+        pos, tri = unit_sphere(*SPHERE_SEGMENTS)
+        r = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get())
+        return (
+            pos.astype(np.float64),
+            np.full(len(tri), 3),
+            tri.reshape(-1).astype(np.int64),
+            np.diag([r, r, r, 1.0]),
+            False,
+            [],
+        )
+    if t == "Cube":
+        s = float(UsdGeom.Cube(prim).GetSizeAttr().Get()) / 2
+        pts = np.array([[x, y, z] for x in (-s, s) for y in (-s, s) for z in (-s, s)])
+        faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+        return pts, np.full(6, 4), np.array(faces).reshape(-1), eye, False, []
+    if t == "Plane":
+        pl = UsdGeom.Plane(prim)
+        w, h, ax = float(pl.GetWidthAttr().Get()) / 2, float(pl.GetLengthAttr().Get()) / 2, str(pl.GetAxisAttr().Get())
+        quad = {
+            "Z": [[-w, -h, 0], [w, -h, 0], [w, h, 0], [-w, h, 0]],
+            "Y": [[-w, 0, h], [w, 0, h], [w, 0, -h], [-w, 0, -h]],
+            "X": [[0, -w, -h], [0, w, -h], [0, w, h], [0, -w, h]],
+        }[ax]
+        return np.array(quad, dtype=np.float64), np.array([4]), np.arange(4), eye, False, []
+    mesh = UsdGeom.Mesh(prim)
+    pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
+    counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
+    idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=np.int64)
+    if mesh.GetHoleIndicesAttr().Get():
+        raise SceneError(f"prim <{prim.GetPath()}>", "has holeIndices (faces cut out), not read")
+    notes = []
+    if (mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark") != "none" and prim.GetCustomDataByKey(
+        "scene_ir:shape"
+    ) is None:
+        notes.append(
+            "subdivisionScheme is not 'none': the control mesh is read (a planar quad is its own limit surface; a "
+            "curved mesh's limit surface lies inside its control points)"
+        )
+    return pts, counts, idx, eye, mesh.GetOrientationAttr().Get() == "leftHanded", notes
+
+
+def _fan(counts: np.ndarray) -> np.ndarray:
+    """Triangles over face corners (corner k of the flattened faceVertexIndices), a fan per face."""
+    starts = np.r_[0, np.cumsum(counts)[:-1]]
+    return np.array(
+        [(s, s + j, s + j + 1) for s, n in zip(starts, counts, strict=True) for j in range(1, n - 1)], dtype=np.int64
+    ).reshape(-1, 3)
+
+
+def _mesh(st: _Stage, prim: Any) -> SourceMesh:
+    where = f"prim <{prim.GetPath()}>"
+    _, _, _, UsdGeom, *_ = _pxr()
+    pts, counts, idx, scale, left, notes = _topology(prim)
+    if len(counts) == 0 or (counts < 3).any():
+        raise SceneError(where, "has no faces, or faces with fewer than 3 vertices")
+    m = st.world(prim) @ scale
+    local = pts[idx]
+    tri = _fan(counts)
+    if left != (np.linalg.det(m[:3, :3]) < 0):
+        tri = tri[:, [0, 2, 1]]
+    material, sh = material_of(prim, st.folder, st.layer_dir(prim))
+    colours = None
+    if material is None:
+        notes.append("no material bound: its displayColor is read as a Lambertian reflectance")
+        material = SourceMaterial(name="(no material)", specular=0.0)
+        sh.colour_primvar = "displayColor"
+    if sh.colour_primvar:
+        pv = _primvar(prim, sh.colour_primvar)
+        colours = None if pv is None else _per_corner(pv[0], pv[1], counts, idx, where)[:, :3]
+    uvs = None
+    if material.base_texture is not None:
+        pv = _primvar(prim, sh.st_name or "st")
+        if pv is None:
+            raise SceneError(where, f"its texture is read through primvar '{sh.st_name}', which it does not have")
+        st_ = _per_corner(pv[0], pv[1], counts, idx, where)
+        uvs = np.stack([st_[:, 0], 1.0 - st_[:, 1]], axis=1)  # USD st origin is the image's bottom-left
+    two = bool(UsdGeom.Gprim(prim).GetDoubleSidedAttr().Get())
+    material = replace(material, double_sided=two)
+    tag = "sphere" if prim.GetTypeName() == "Sphere" else prim.GetCustomDataByKey("scene_ir:shape")
+    return SourceMesh(
+        where,
+        _name(prim),
+        local @ m[:3, :3].T + m[:3, 3],
+        tri,
+        material,
+        uvs,
+        colours,
+        _role(prim),
+        matrix=m,
+        tagged=tag,
+        local=local,
+        notes=tuple(notes),
+    )
+
+
+def _uniform_scale(lin: np.ndarray, where: str) -> float:
+    s = float(np.cbrt(abs(np.linalg.det(lin))))
+    if s <= 0 or np.abs(lin.T @ lin - s * s * np.eye(3)).max() > 1e-6 * s * s:
+        raise SceneError(
+            where, "is scaled non-uniformly or sheared (a light or camera needs rotation and uniform scale)"
+        )
+    return s
+
+
+def _emission(lt: Any, prim: Any) -> tuple[float, tuple[float, float, float]]:
+    """(intensity · 2^exposure, colour); the exact float64 value of a scene-ir file rides along in customData."""
+    value = float(lt.GetIntensityAttr().Get()) * 2.0 ** float(lt.GetExposureAttr().Get() or 0.0)
+    exact = prim.GetCustomDataByKey("scene_ir:radiance")
+    if exact is not None and math.isclose(float(exact), value, rel_tol=1e-6):
+        value = float(exact)
+    colour = lt.GetColorAttr().Get()
+    return value, (1.0, 1.0, 1.0) if colour is None else tuple(float(c) for c in colour)
+
+
+def _sphere_light(st: _Stage, prim: Any, base: dict[str, Any], value: float) -> SourceLight:
+    _, _, _, _, UsdLux, *_ = _pxr()
+    sl = UsdLux.SphereLight(prim)
+    m = st.world(prim)
+    r_stage = float(sl.GetRadiusAttr().Get()) * _uniform_scale(m[:3, :3] / st.k, base["label"])
+    normalize = bool(sl.GetNormalizeAttr().Get())
+    if sl.GetTreatAsPointAttr().Get() or r_stage == 0.0:
+        j = value / 4.0 if normalize else math.pi * r_stage**2 * value
+        notes = base.pop("notes", ()) + (
+            (f"sphere light of radius {r_stage * st.k:g} read as a point (treatAsPoint)",) if r_stage else ()
+        )
+        if j == 0.0 and not normalize:
+            return SourceLight(
+                **base,
+                kind="point",
+                value=0.0,
+                refusal="a zero-radius SphereLight without normalize emits nothing (UsdLux)",
+            )
+        return SourceLight(**base, kind="point", value=j * st.k**2, position=tuple(m[:3, 3]), notes=notes)
+    L = value / (4 * math.pi * r_stage**2) if normalize else value
+    notes = base.pop("notes", ())
+    if prim.GetCustomDataByKey("scene_ir:radiance") is None:
+        notes += (
+            "a UsdLux SphereLight is not geometry; the IR's sphere light is also an opaque black sphere that "
+            "absorbs the light reaching it (in the Snyder room about 6-12% on the walls)",
+        )
+    return SourceLight(**base, kind="sphere", value=L, position=tuple(m[:3, 3]), radius=r_stage * st.k, notes=notes)
+
+
+def _light(st: _Stage, prim: Any) -> SourceLight:
+    _, _, _, _, UsdLux, *_ = _pxr()
+    where, t = f"prim <{prim.GetPath()}>", prim.GetTypeName()
+    base = {"label": where, "name": _name(prim), "role": _role(prim)}
+    if t in _OTHER_LIGHTS or t not in ("SphereLight", "DistantLight", "DomeLight"):
+        return SourceLight(
+            **base,
+            kind="point",
+            value=0.0,
+            refusal=f"a {t} (scene-ir has sphere, point and directional lights and a uniform dome)",
+        )
+    lt = UsdLux.LightAPI(prim)
+    value, colour = _emission(lt, prim)
+    base["colour"] = colour
+    notes: tuple[str, ...] = ()
+    if lt.GetEnableColorTemperatureAttr().Get():
+        kelvin = float(lt.GetColorTemperatureAttr().Get())
+        rgb = UsdLux.BlackbodyTemperatureAsRgb(kelvin)
+        value *= 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]  # UsdLux normalises it to luminance 1
+        notes = (
+            f"colour temperature {kelvin:g} K: its tint ({rgb[0]:.4g}, {rgb[1]:.4g}, {rgb[2]:.4g}) dropped, "
+            "its luminance kept",
+        )
+    base["notes"] = notes
+    if t == "SphereLight":
+        return _sphere_light(st, prim, base, value)
+    if t == "DomeLight":
+        tex = UsdLux.DomeLight(prim).GetTextureFileAttr().Get()
+        if tex and getattr(tex, "path", str(tex)):
+            try:
+                rgb = uniform_image(tex, st.folder, st.layer_dir(prim), where)
+            except SceneError as exc:
+                return SourceLight(**base, kind="environment", value=0.0, refusal=exc.what)
+            base["colour"] = tuple(c * x for c, x in zip(colour, rgb, strict=True))
+        return SourceLight(**base, kind="environment", value=value)
+    angle = float(UsdLux.DistantLight(prim).GetAngleAttr().Get() or 0.0)
+    half = math.radians(min(max(angle, 0.0), 360.0)) / 2
+    size = 1.0 if angle == 0.0 or lt.GetNormalizeAttr().Get() else math.pi * math.sin(min(half, math.pi / 2)) ** 2
+    m = st.world(prim)
+    d = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
+    if angle > 0:
+        base["notes"] += (f"angular diameter {angle:g}° read as collimated (its penumbra dropped)",)
+    return SourceLight(**base, kind="directional", value=value * size, direction=tuple(d / np.linalg.norm(d)))
+
+
+def _camera(st: _Stage, prim: Any) -> SourceCamera:
+    _, _, _, UsdGeom, *_ = _pxr()
+    where = f"prim <{prim.GetPath()}>"
+    cam = UsdGeom.Camera(prim)
+    m = st.world(prim)
+    m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
+    if cam.GetProjectionAttr().Get() != "perspective":
+        return SourceCamera(where, m, refusal="an orthographic camera (scene-ir has perspective cameras)")
+    off = (
+        float(cam.GetHorizontalApertureOffsetAttr().Get() or 0),
+        float(cam.GetVerticalApertureOffsetAttr().Get() or 0),
+    )
+    if any(off):
+        return SourceCamera(
+            where, m, refusal=f"an off-axis camera (aperture offsets {off}); scene-ir cameras are centred"
+        )
+    f = float(cam.GetFocalLengthAttr().Get())
+    ha, va = float(cam.GetHorizontalApertureAttr().Get()), float(cam.GetVerticalApertureAttr().Get())
+    clip = cam.GetClippingRangeAttr().Get()
+    return SourceCamera(
+        where,
+        m,
+        yfov_deg=math.degrees(2 * math.atan(va / (2 * f))),
+        xfov_deg=math.degrees(2 * math.atan(ha / (2 * f))),
+        aspect=ha / va,
+        near=None if clip is None else float(clip[0]) * st.k,
+        far=None if clip is None else float(clip[1]) * st.k,
+    )
+
+
+def _classify_prim(st: _Stage, prim: Any, out: dict[str, list]) -> None:
+    _, _, _, UsdGeom, UsdLux, *_ = _pxr()
+    where, t = f"prim <{prim.GetPath()}>", prim.GetTypeName()
+    if prim.IsA(UsdGeom.Imageable):
+        img = UsdGeom.Imageable(prim)
+        if img.ComputeVisibility() == UsdGeom.Tokens.invisible and t not in ("Xform", "Scope"):
+            out["ignored"].append((where, "invisible"))
+            return
+        if img.ComputePurpose() in (UsdGeom.Tokens.guide, UsdGeom.Tokens.proxy):
+            out["ignored"].append((where, f"purpose {img.ComputePurpose()} (not rendered)"))
+            return
     try:
-        return _from_usd(stage)
+        if t in ("Mesh", "Sphere", "Cube", "Plane"):
+            if prim.HasAPI(UsdLux.MeshLightAPI):
+                raise SceneError(
+                    where, "is a mesh light (MeshLightAPI); scene-ir lights are spheres, points, directions"
+                )
+            out["meshes"].append(_mesh(st, prim))
+        elif prim.HasAPI(UsdLux.LightAPI) or t in _OTHER_LIGHTS:
+            out["lights"].append(_light(st, prim))
+        elif t == "Camera":
+            out["cameras"].append(_camera(st, prim))
+        elif t in _OTHER_GEOMETRY or t == "PointInstancer":
+            out["refused"].append((where, f"a {t} (scene-ir models rectangles and spheres)"))
+        elif t == "GeomSubset" and prim.HasAPI(__import__("pxr").UsdShade.MaterialBindingAPI):
+            out["refused"].append((where, "a per-face material subset (one material per mesh is read)"))
+    except SceneError as exc:
+        out["refused"].append((exc.where, exc.what))
+
+
+def source_of(stage: Any, source: str = "usd", folder: Path | None = None) -> SourceScene:
+    """What the stage holds, in IR world space, for :func:`scene_ir.recognize.recognize`."""
+    st = _Stage(stage, source, folder or Path("."))
+    meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
+    out: dict[str, list] = {"meshes": [], "lights": [], "cameras": [], "refused": [], "ignored": []}
+    for prim in stage.Traverse():
+        _classify_prim(st, prim, out)
+    return SourceScene(
+        source,
+        tuple(out["meshes"]),
+        tuple(out["lights"]),
+        tuple(out["cameras"]),
+        meta=meta,
+        refused=tuple(out["refused"]),
+        notes=(),
+        info=tuple(st.notes),
+        ignored=tuple(out["ignored"]),
+    )
+
+
+def from_usd(
+    stage: Any, source: str = "usd", options: ImportOptions | None = None, folder: Path | None = None
+) -> Scene:
+    """Rebuild the IR from a stage (see :func:`import_usd` for the report)."""
+    return import_usd(stage, source, options, folder)[0]
+
+
+def import_usd(
+    stage: Any, source: str = "usd", options: ImportOptions | None = None, folder: Path | None = None
+) -> tuple[Scene, ImportReport]:
+    """The IR scene and the import report; one-line :class:`SceneError` for what cannot be read."""
+    try:
+        src = source_of(stage, source, folder)
     except SceneError as exc:
         raise SceneError(source, str(exc)) from None
     except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
         raise SceneError(source, f"unexpected USD content ({type(exc).__name__}: {exc})") from None
-
-
-def _local(xf: Any) -> np.ndarray:
-    return np.array(xf.GetLocalTransformation(), dtype=np.float64).T
-
-
-def _read_mesh(prim: Any, name: str, role: Any) -> Rectangle:
-    """A rectangle from a quad mesh in the unit square: the grid from per-face displayColor."""
-    _, _, _, UsdGeom, *_ = _pxr()
-    mesh = UsdGeom.Mesh(prim)
-    m = _local(mesh)
-    pts = np.array(mesh.GetPointsAttr().Get(), dtype=np.float64)
-    counts = np.array(mesh.GetFaceVertexCountsAttr().Get())
-    idx = np.array(mesh.GetFaceVertexIndicesAttr().Get())
-    if not (counts == 4).all():
-        raise SceneError(f"mesh '{name}'", "only quad meshes of rectangles are read")
-    col = np.array(mesh.GetDisplayColorPrimvar().Get(), dtype=np.float64)
-    cen = pts[idx.reshape(-1, 4)].mean(axis=1)
-    vals = col[:, 0] if len(col) == len(cen) else np.full(len(cen), col[0, 0])
-    grid = grid_from_cells(pts, cen, vals, f"mesh '{name}'")
-    two = bool(mesh.GetDoubleSidedAttr().Get())
-    if grid.size == 1:
-        mat = Diffuse(reflectance=float(grid[0, 0]), two_sided=two)
-    else:
-        mat = Diffuse(checks=tuple(tuple(float(x) for x in r) for r in grid), two_sided=two)
-    return Rectangle(name=name, role=role, center=_v(m[:3, 3]), u=_v(m[:3, 0]), v=_v(m[:3, 1]), material=mat)
-
-
-def _read_sphere(stage: Any, prim: Any, name: str, role: Any) -> Sphere:
-    """A sphere (a tagged unit-sphere mesh, or a UsdGeom.Sphere): matte by displayColor, or plastic."""
-    _, _, _, UsdGeom, _, UsdShade, _ = _pxr()
-    sph = UsdGeom.Sphere(prim) if prim.IsA(UsdGeom.Sphere) else UsdGeom.Mesh(prim)
-    m = _local(sph)
-    colour = float(sph.GetDisplayColorAttr().Get()[0][0])
-    if prim.GetCustomDataByKey("scene_ir:material") == "plastic":
-        ext = float(prim.GetCustomDataByKey("scene_ir:ext_ior") or 1.0)
-        look = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0]
-        shader = UsdShade.Shader(stage.GetPrimAtPath(look.GetPath().AppendChild("surface")))
-        ior = float(shader.GetInput("ior").Get())
-        mat: Diffuse | Plastic = Plastic(diffuse_reflectance=colour, int_ior=ior * ext, ext_ior=ext)
-    else:
-        mat = Diffuse(reflectance=colour)
-    scale = float(np.linalg.norm(m[:3, 0]))
-    radius = float(sph.GetRadiusAttr().Get()) * scale if prim.IsA(UsdGeom.Sphere) else scale
-    return Sphere(name=name, role=role, center=_v(m[:3, 3]), radius=radius, material=mat)
-
-
-def _light_radiance(light: Any, prim: Any) -> float:
-    """intensity · 2^exposure (· colour); the exact float64 value rides along in customData (float32 attributes)."""
-    radiance = float(light.GetIntensityAttr().Get()) * 2.0 ** float(light.GetExposureAttr().Get() or 0.0)
-    colour = light.GetColorAttr().Get()
-    if colour is not None:
-        radiance *= float(colour[0])
-    exact = prim.GetCustomDataByKey("scene_ir:radiance")
-    if exact is not None and math.isclose(exact, radiance, rel_tol=tol.readback_f32):
-        radiance = float(exact)
-    return radiance
-
-
-def _read_camera(prim: Any, meta: dict[str, Any]) -> Camera:
-    """The IR camera from focal length and apertures; image size, axis, up and target distance from layer data."""
-    _, _, _, UsdGeom, *_ = _pxr()
-    ucam = UsdGeom.Camera(prim)
-    m = _local(ucam)
-    f = float(ucam.GetFocalLengthAttr().Get())
-    fovx = math.degrees(2 * math.atan(float(ucam.GetHorizontalApertureAttr().Get()) / (2 * f)))
-    fovy = math.degrees(2 * math.atan(float(ucam.GetVerticalApertureAttr().Get()) / (2 * f)))
-    cm = meta.get("camera", {})
-    axis = cm.get("fov_axis", "x")
-    origin = m[:3, 3]
-    fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
-    width = int(cm.get("width", 512))
-    aspect_h = max(1, round(width * math.tan(math.radians(fovy) / 2) / math.tan(math.radians(fovx) / 2)))
-    return Camera(
-        origin=_v(origin),
-        target=_v(origin + float(cm.get("target_distance", 1.0)) * fwd),
-        up=tuple(cm.get("up", list(m[:3, 1]))),
-        fov_deg=fovx if axis == "x" else fovy,
-        fov_axis=axis,
-        width=width,
-        height=int(cm.get("height", aspect_h)),
-    )
-
-
-def _from_usd(stage: Any) -> Scene:
-    _, _, Usd, UsdGeom, UsdLux, *_ = _pxr()
-    meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
-    shapes: list[Rectangle | Sphere] = []
-    lights: list[SphereLight] = []
-    env = camera = None
-    for prim in Usd.PrimRange(stage.GetDefaultPrim() or stage.GetPseudoRoot()):
-        name = prim.GetCustomDataByKey("scene_ir:name") or prim.GetName()
-        role = prim.GetCustomDataByKey("scene_ir:role")
-        if prim.IsA(UsdGeom.Mesh) and prim.GetCustomDataByKey("scene_ir:shape") != "sphere":
-            shapes.append(_read_mesh(prim, name, role))
-        elif prim.IsA(UsdGeom.Sphere) or prim.IsA(UsdGeom.Mesh):
-            shapes.append(_read_sphere(stage, prim, name, role))
-        elif prim.IsA(UsdLux.SphereLight):
-            lt = UsdLux.SphereLight(prim)
-            center, radius = _v(_local(lt)[:3, 3]), float(lt.GetRadiusAttr().Get())
-            radiance = _light_radiance(lt, prim)
-            lights.append(SphereLight(name=name, role=role or "light", center=center, radius=radius, radiance=radiance))
-        elif prim.IsA(UsdLux.DomeLight):
-            env = UniformEnvironment(radiance=_light_radiance(UsdLux.DomeLight(prim), prim))
-        elif prim.IsA(UsdGeom.Camera):
-            camera = _read_camera(prim, meta)
-    if camera is None:
-        raise SceneError("camera", "the stage has no UsdGeom.Camera")
-    return Scene(
-        name=meta.get("name", "scene"),
-        shapes=tuple(shapes),
-        lights=tuple(lights),
-        environment=env,
-        camera=camera,
-        render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
-    )
-
-
-def _v(a: np.ndarray) -> tuple[float, float, float]:
-    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
+    return recognize(src, options)
 
 
 #: Longest chain of layers (sublayers, references, payloads) followed when checking a file's dependencies.
@@ -157,8 +423,7 @@ MAX_LAYERS = 256
 def check_dependencies(path: Path) -> None:
     """Refuse a USD file whose sublayers, references or payloads (followed through every layer) leave its folder.
 
-    Only the layers themselves are opened (nothing is composed), with USD's
-    diagnostics kept off the terminal.
+    Only the layers themselves are opened (nothing is composed), with USD's diagnostics kept off the terminal.
     """
     _, Sdf, *_ = _pxr()
     folder = path.parent
@@ -181,8 +446,8 @@ def check_dependencies(path: Path) -> None:
                 todo.append(target)
 
 
-def read(path: str | Path) -> Scene:
-    """Read a ``.usda``/``.usdc``/``.usdz`` file into the IR (nothing outside its folder is read)."""
+def read(path: str | Path, options: ImportOptions | None = None, report: bool = False):
+    """Read a ``.usda``/``.usdc``/``.usdz`` file into the IR (with the import report when ``report``)."""
     _, _, Usd, *_ = _pxr()
     p = Path(path)
     if not p.is_file():
@@ -196,4 +461,5 @@ def read(path: str | Path) -> Scene:
         raise SceneError(str(p), f"not a readable USD file ({first.strip()[:160]})") from None
     if stage is None:
         raise SceneError(str(p), "not a readable USD file")
-    return from_usd(stage, str(p))
+    scene, rep = import_usd(stage, str(p), options, p.parent)
+    return (scene, rep) if report else scene

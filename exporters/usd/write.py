@@ -17,6 +17,14 @@ Exactness:
 * Sphere lights are ``UsdLux.SphereLight`` (radius, intensity = radiance,
   exposure 0, normalize off: emitted radiance = intensity); the uniform
   environment is a ``DomeLight`` without a texture, colour (1, 1, 1) authored.
+* Point lights are ``UsdLux.SphereLight`` with ``treatAsPoint`` true, radius 0,
+  normalize on and intensity 4·I (normalized, a sphere light's radiance is
+  intensity/(4πr²), so its intensity per steradian πr²·L is intensity/4 at any
+  radius), under a double translate op (the position).
+* Directional lights are ``UsdLux.DistantLight`` with angle 0, normalize on and
+  intensity = irradiance (a normalized distant light's intensity is the
+  illuminance it gives), under a double orient op whose quaternion maps the
+  light's local −Z (where it shines) onto the IR's unit direction.
 * Matte surfaces have no specular lobe by UsdPreviewSurface's own
   definition: metallic workflow, metallic 0, ``ior`` 1 (normal-incidence
   reflectance ((ior − 1)/(ior + 1))² = 0), ``specularColor`` 0, roughness 1.
@@ -40,7 +48,7 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
-from scene_ir.ir import Diffuse, Plastic, Rectangle, Scene, Sphere
+from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range
 from scene_ir.scenefile import format_record
 
@@ -68,6 +76,7 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             "error": "not used by USD renderers",
         },
     ]
+    out += _light_approximations(scene)
     if any(isinstance(s, Sphere) for s in scene.shapes):
         out.append(
             {
@@ -104,6 +113,32 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
             "takes ior 1 as Principled IOR 1, which has no specular)",
         }
     )
+    return out
+
+
+def _light_approximations(scene: Scene) -> list[dict[str, str]]:
+    """Record entries for point and directional lights (none when the scene has neither)."""
+    out: list[dict[str, str]] = []
+    if any(isinstance(lt, PointLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "point lights",
+                "approximation": "UsdLux.SphereLight with treatAsPoint, radius 0, normalize on, intensity = 4 x the "
+                "IR's intensity (a normalized sphere light's intensity per steradian is intensity/4), exposure 0",
+                "error": "values exact (intensity float32); renderers that ignore normalize or treatAsPoint show "
+                "no light or a light of another strength",
+            }
+        )
+    if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "directional lights",
+                "approximation": "UsdLux.DistantLight, angle 0, normalize on, intensity = the IR's irradiance; a "
+                "double orient op maps its local -Z onto the direction",
+                "error": "direction to float64 rounding; intensity float32; renderers that need a non-zero angle "
+                "widen it (soft shadows)",
+            }
+        )
     return out
 
 
@@ -232,19 +267,47 @@ def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
     return sph.GetPrim(), look
 
 
-def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
-    """Sphere lights (intensity = radiance, normalize off) and the environment as a texture-less DomeLight."""
+def _add_light(stage: Any, light: SphereLight | PointLight | DirectionalLight, path: str) -> None:
+    """One light: a sphere light (intensity = radiance, normalize off), a point light (a normalized
+    point-like SphereLight of intensity 4·I) or a directional light (a normalized DistantLight)."""
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
-    for light in scene.lights:
-        lt = UsdLux.SphereLight.Define(stage, f"/World/{prim_name(light.name)}")
+    if isinstance(light, SphereLight):
+        lt = UsdLux.SphereLight.Define(stage, path)
         lt.CreateRadiusAttr(float(light.radius))
         lt.CreateIntensityAttr(float(light.radiance))
-        lt.CreateExposureAttr(0.0)
         lt.CreateNormalizeAttr(False)
-        lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
         lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
-        _tag(lt.GetPrim(), light)
         lt.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
+    elif isinstance(light, PointLight):
+        lt = UsdLux.SphereLight.Define(stage, path)
+        lt.CreateTreatAsPointAttr(True)
+        lt.CreateRadiusAttr(0.0)
+        lt.CreateIntensityAttr(4.0 * float(light.intensity))
+        lt.CreateNormalizeAttr(True)
+        lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.position))
+        lt.GetPrim().SetCustomDataByKey("scene_ir:intensity", float(light.intensity))
+    elif isinstance(light, DirectionalLight):
+        lt = UsdLux.DistantLight.Define(stage, path)
+        lt.CreateAngleAttr(0.0)
+        lt.CreateIntensityAttr(float(light.irradiance))
+        lt.CreateNormalizeAttr(True)
+        x, y, z, w = light.rotation_from_minus_z
+        lt.AddOrientOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Quatd(w, x, y, z))
+        lt.GetPrim().SetCustomDataByKey("scene_ir:irradiance", float(light.irradiance))
+        lt.GetPrim().SetCustomDataByKey("scene_ir:direction", Gf.Vec3d(*light.unit_direction))
+    else:
+        raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    lt.CreateExposureAttr(0.0)
+    lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
+    lt.GetPrim().SetCustomDataByKey("scene_ir:type", light.type)
+    _tag(lt.GetPrim(), light)
+
+
+def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
+    """Every light (:func:`_add_light`) and the environment as a texture-less DomeLight."""
+    Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
+    for light in scene.lights:
+        _add_light(stage, light, f"/World/{prim_name(light.name)}")
     if scene.environment is not None:
         dome = UsdLux.DomeLight.Define(stage, "/World/environment")
         dome.CreateIntensityAttr(float(scene.environment.radiance))
@@ -273,7 +336,8 @@ def _layer_data(stage: Any, scene: Scene) -> None:
     *_, Vt = _pxr()
     meta = {
         **format_record(scene),
-        "units": "lengths in scene units (metersPerUnit 1); light intensity = emitted radiance",
+        "units": "lengths in scene units (metersPerUnit 1); sphere-light intensity = emitted radiance; "
+        "point lights: intensity = 4 x intensity per steradian (normalized); distant lights: intensity = irradiance",
     }
     approx = approximations(scene)
     stage.GetRootLayer().customLayerData = {
@@ -292,7 +356,12 @@ def to_usd(scene: Scene) -> Any:
     prim_name = _PrimNames()
     for obj in scene.shapes:
         pn = prim_name(obj.name)
-        prim, look = _add_rectangle(stage, obj, pn) if isinstance(obj, Rectangle) else _add_sphere(stage, obj, pn)
+        if isinstance(obj, Rectangle):
+            prim, look = _add_rectangle(stage, obj, pn)
+        elif isinstance(obj, Sphere):
+            prim, look = _add_sphere(stage, obj, pn)
+        else:
+            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
         UsdShade.MaterialBindingAPI.Apply(prim).Bind(look)
         _tag(prim, obj)
     _add_lights(stage, scene, prim_name)

@@ -1,0 +1,371 @@
+"""Assemble the IR scene from what a reader found: shapes, lights (bulbs merged), camera, environment."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from ..errors import SceneError
+from ..images import srgb_decode
+from ..ir import (
+    ROLES,
+    Diffuse,
+    DirectionalLight,
+    Plastic,
+    PointLight,
+    Rectangle,
+    RenderHints,
+    Scene,
+    Sphere,
+    SphereLight,
+    UniformEnvironment,
+)
+from ..tol import tol
+from .checks import grey, grid_from_colours, grid_from_texture, rect_frame
+from .materials import Surface, classify
+from .report import ImportReport
+from .shapes import Refused, SphereFit, fit_sphere, planar_parts, rectangle_of, weld
+from .source import ImportOptions, SourceLight, SourceMesh, SourceScene
+
+__all__ = ["recognize"]
+
+_NAME = re.compile(r"[^A-Za-z0-9_.\-]")
+
+
+class _Names:
+    """File names → valid, unique IR names (other characters become '_')."""
+
+    def __init__(self) -> None:
+        self.used: set[str] = set()
+
+    def __call__(self, name: str) -> str:
+        clean = _NAME.sub("_", name or "object")[:120]
+        if not re.match(r"[A-Za-z_]", clean):
+            clean = "_" + clean
+        out, k = clean, 2
+        while out in self.used:
+            out, k = f"{clean}_{k}", k + 1
+        self.used.add(out)
+        return out
+
+
+def _v(a) -> tuple[float, float, float]:
+    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
+
+
+def _sphere_note(fit: SphereFit) -> str:
+    return (
+        f"tessellated sphere ({fit.triangles} triangles) read as the exact sphere: its facets lie up to "
+        f"{fit.facet_gap:.3%} of the radius inside it (silhouette), its volume is {fit.volume_error:.3%} smaller"
+    )
+
+
+def _note_sphere(mesh: SourceMesh, fit: SphereFit, exact: bool, rep: ImportReport) -> None:
+    if not (exact and mesh.tagged in ("sphere", "sphere_light")):
+        rep.approx(mesh.label, _sphere_note(fit))
+
+
+def _fit(mesh: SourceMesh) -> tuple[SphereFit, np.ndarray, float, bool]:
+    """The sphere of a mesh: (fit, centre, radius, exact). Fitted in the node's frame when its matrix is a
+    similarity (rotation × uniform scale); a unit sphere about the local origin takes the matrix's exact centre
+    and scale."""
+    m = mesh.matrix
+    if m is not None and mesh.local is not None:
+        lin = m[:3, :3]
+        scale = float(np.cbrt(abs(np.linalg.det(lin))))
+        if scale > 0 and np.abs(lin.T @ lin - scale**2 * np.eye(3)).max() <= tol.import_sphere_vertex * scale**2:
+            f = fit_sphere(mesh.local, mesh.triangles)
+            if abs(f.radius - 1.0) <= tol.import_sphere_vertex and np.linalg.norm(f.center) <= tol.import_sphere_vertex:
+                return f, m[:3, 3].astype(np.float64), scale, True
+            return f, lin @ f.center + m[:3, 3], f.radius * scale, False
+    f = fit_sphere(mesh.positions, mesh.triangles)
+    return f, f.center, f.radius, False
+
+
+def _uniform_value(mesh: SourceMesh, surf: Surface) -> float:
+    """A sphere's single reflectance: the factor times a uniform texture or uniform vertex colours."""
+    value = surf.factor
+    tex = mesh.material.base_texture
+    if tex is not None:
+        codes = tex.codes[..., :3]
+        if np.any(codes != codes.reshape(-1, codes.shape[-1])[0]):
+            raise Refused(f"has a varying texture '{tex.name}': a scene-ir sphere has one reflectance")
+        c = codes.reshape(-1, codes.shape[-1])[0] / tex.max_code
+        value *= grey(srgb_decode(c) if tex.encoding == "srgb" else c, f"texture '{tex.name}'")
+    if mesh.colors is not None:
+        col = mesh.colors[np.unique(mesh.triangles)]
+        if np.abs(col - col[0]).max() > tol.import_grey * max(float(np.abs(col).max()), tol.tiny):
+            raise Refused("has varying vertex colours: a scene-ir sphere has one reflectance")
+        value *= grey(col[0], "vertex colour")
+    return value
+
+
+def _rect_material(mesh: SourceMesh, frame, surf: Surface, approximate: bool, rep: ImportReport):
+    """The IR material of one rectangle of ``mesh`` (checks from its texture or vertex colours)."""
+    if surf.kind == "plastic":
+        return Plastic(diffuse_reflectance=surf.factor, int_ior=surf.int_ior, ext_ior=surf.ext_ior), surf.desc
+    two = bool(mesh.material.double_sided)
+    grid, desc = np.full((1, 1), 1.0), surf.desc
+    tex = mesh.material.base_texture
+    if tex is not None:
+        grid, info, notes = grid_from_texture(frame, tex, approximate)
+        for n in notes:
+            rep.approx(mesh.label, n)
+        desc = (
+            f"checks {info['rows']}x{info['cols']} from image '{tex.name}' ({info['texels_per_cell'][0]}x"
+            f"{info['texels_per_cell'][1]} texels per cell, {info['encoding']}), {surf.desc}"
+        )
+    if mesh.colors is not None:
+        cgrid = grid_from_colours(frame, mesh.positions, mesh.triangles, mesh.colors)
+        if tex is not None and cgrid.size > 1:
+            raise Refused("has both a check texture and vertex colours that vary (scene-ir reads one of the two)")
+        if tex is None:
+            desc = f"checks {cgrid.shape[0]}x{cgrid.shape[1]} from vertex colours, {surf.desc}"
+        grid = grid * cgrid
+    grid = np.clip(grid * surf.factor, 0.0, None)
+    if grid.max() > 1.0:
+        raise Refused(f"has a reflectance above 1 ({grid.max():.6g})")
+    if np.all(grid == grid.flat[0]):
+        if grid.size > 1 or mesh.colors is not None:
+            desc = f"uniform reflectance {grid.flat[0]:.6g}, {surf.desc}"
+        return Diffuse(reflectance=float(grid.flat[0]), two_sided=two), desc
+    return Diffuse(checks=tuple(tuple(float(x) for x in row) for row in grid), two_sided=two), desc
+
+
+def _rectangles(mesh: SourceMesh, surf: Surface, names: _Names, opts: ImportOptions, rep: ImportReport):
+    """Every rectangle of ``mesh`` (one per planar part), or :class:`Refused` with the first part's reason."""
+    local = mesh.local is not None and mesh.matrix is not None
+    pos, tri = (mesh.local, mesh.triangles) if local else (mesh.positions, mesh.triangles)
+    parts, area, normal = planar_parts(pos, tri)
+    if not parts:
+        raise Refused("has no triangles of non-zero area")
+    fits = [rectangle_of(pos, tri, p, area, normal) for p in parts]
+    out = []
+    for k, fit in enumerate(fits):
+        part_tri = tri[fit.triangles]
+        frame = rect_frame(fit, pos, tri, mesh.uvs, mesh.matrix if local else None)
+        sub = SourceMesh(mesh.label, mesh.name, pos, part_tri, mesh.material, mesh.uvs, mesh.colors)
+        material, desc = _rect_material(sub, frame, surf, opts.approximate, rep)
+        name = names(mesh.name if len(fits) == 1 else f"{mesh.name}.{k}")
+        c, u, v = frame.world
+        r = Rectangle(name=name, role=mesh.role, center=_v(c), u=_v(u), v=_v(v), material=material)
+        out.append(r)
+        rep.add(mesh.label, f"rectangle '{name}' ({desc})")
+    return out
+
+
+def _off_plane(p: np.ndarray) -> float:
+    """Largest distance of a vertex from the plane through three others (a few vertices: a non-planar quad)."""
+    best = 0.0
+    for i in range(len(p)):
+        rest = np.delete(p, i, axis=0)
+        n = np.cross(rest[1] - rest[0], rest[2] - rest[0])
+        if np.linalg.norm(n) > 0:
+            best = max(best, float(abs((p[i] - rest[0]) @ n) / np.linalg.norm(n)))
+    return best
+
+
+def _why_not(mesh: SourceMesh, rect_err: Refused, sphere_err: Refused) -> str:
+    """The most useful refusal for a mesh that is neither a rectangle nor a sphere."""
+    _, p = weld(mesh.positions)
+    n = len(mesh.triangles)
+    if len(p) >= 4:
+        q = p - p.mean(axis=0)
+        sv = np.linalg.svd(q, compute_uv=False)
+        size = float(np.ptp(p, axis=0).max())
+        if sv[-1] / max(sv[0], tol.tiny) < 0.1:
+            off = _off_plane(p) if len(p) <= 8 else float(np.abs(q @ np.linalg.svd(q)[2][-1]).max())
+            if off > tol.import_planar * size:
+                return f"is not planar: a vertex lies {off:.3g} off the plane of the others ({n}-triangle mesh)"
+            return str(rect_err)
+    if "sphere" in str(sphere_err) and "off the best-fit" not in str(sphere_err):
+        return str(sphere_err)
+    return f"a {n}-triangle mesh is neither a rectangle nor a sphere (scene-ir models rectangles and spheres)"
+
+
+def _mesh_objects(mesh: SourceMesh, names: _Names, opts: ImportOptions, rep: ImportReport, lights: list):
+    """The IR objects of one mesh; refusals go to the report."""
+    try:
+        surf = classify(mesh.material, opts.approximate)
+        if mesh.tagged == "sphere_light" and surf.kind != "emitter":  # a scene-ir light of radiance 0
+            surf = Surface("emitter", radiance=0.0, desc="emitter, radiance 0")
+        for n in surf.notes + list(mesh.notes):
+            rep.approx(mesh.label, n)
+        if surf.kind == "emitter":
+            return [_bulb(mesh, surf, names, rep, lights, opts.light_scale)]
+        try:
+            return _rectangles(mesh, surf, names, opts, rep)
+        except Refused as rect_err:
+            try:
+                fit, center, radius, exact = _fit(mesh)
+            except Refused as sphere_err:
+                raise Refused(_why_not(mesh, rect_err, sphere_err)) from None
+        value = _uniform_value(mesh, surf)
+        if surf.kind == "plastic":
+            material = Plastic(diffuse_reflectance=value, int_ior=surf.int_ior, ext_ior=surf.ext_ior)
+        else:
+            material = Diffuse(reflectance=value)
+        name = names(mesh.name)
+        _note_sphere(mesh, fit, exact, rep)
+        rep.add(mesh.label, f"sphere '{name}' (radius {radius:.6g}, {surf.desc})")
+        return [Sphere(name=name, role=mesh.role, center=_v(center), radius=float(radius), material=material)]
+    except (Refused, SceneError) as exc:
+        rep.refuse(mesh.label, str(exc))
+        return []
+
+
+def _bulb(mesh: SourceMesh, surf: Surface, names: _Names, rep: ImportReport, lights: list, scale: float) -> SphereLight:
+    """An emissive sphere: a sphere light; a point or sphere light of the file at its centre merges into it."""
+    try:
+        fit, center, radius, exact = _fit(mesh)
+    except Refused as exc:
+        raise Refused(
+            f"is emissive but not a sphere ({exc}); scene-ir's lights are spheres, points and directions"
+        ) from None
+    name = names(mesh.name)
+    L = surf.radiance * scale
+    for k, lt in enumerate(lights):
+        if lt is None or lt.kind not in ("point", "sphere"):
+            continue
+        if np.linalg.norm(np.subtract(lt.position, center)) > tol.import_light_match * radius:
+            continue
+        lights[k] = None  # consumed: either merged or refused here
+        _merge(lt, name, radius, L, rep, scale)
+    _note_sphere(mesh, fit, exact, rep)
+    rep.add(mesh.label, f"sphere light '{name}' (radius {radius:.6g}, radiance {L:.6g})")
+    return SphereLight(name=name, role=mesh.role or "light", center=_v(center), radius=float(radius), radiance=L)
+
+
+def _merge(lt: SourceLight, name: str, radius: float, L: float, rep: ImportReport, scale: float) -> None:
+    value = lt.value * grey(lt.colour, f"{lt.label} colour") * scale
+    if lt.kind == "point":
+        expect, what = math.pi * radius**2 * L, f"intensity {value:.6g}, not pi*r^2*L = {math.pi * radius**2 * L:.6g}"
+    else:
+        expect, what = L, f"radiance {value:.6g} (radius {lt.radius:.6g}), not the sphere's {L:.6g}"
+        if abs(lt.radius - radius) > tol.import_light_match * radius:
+            expect = -1.0
+    if abs(value - expect) <= tol.import_light_match * max(expect, tol.tiny):
+        rep.add(lt.label, f"{lt.kind} light merged into sphere light '{name}' (the same light)", "merged")
+    else:
+        rep.refuse(
+            lt.label,
+            f"{lt.kind} light at the centre of emissive sphere '{name}' has {what}: the two would "
+            "count the light twice (remove one, or make them agree)",
+        )
+
+
+def _light(lt: SourceLight, names: _Names, rep: ImportReport, scale: float):
+    """An IR light for a file light that no emissive sphere took over."""
+    if lt.refusal:
+        rep.refuse(lt.label, lt.refusal)
+        return None
+    for n in lt.notes:
+        rep.approx(lt.label, n)
+    try:
+        value = lt.value * grey(lt.colour, "colour") * scale
+        name = names(lt.name)
+        role = lt.role or "light"
+        if lt.kind == "point":
+            obj = PointLight(name=name, role=role, position=_v(lt.position), intensity=value)
+            desc = f"point light '{name}' (intensity {value:.6g})"
+        elif lt.kind == "directional":
+            obj = DirectionalLight(name=name, role=role, direction=_v(lt.direction), irradiance=value)
+            desc = f"directional light '{name}' (irradiance {value:.6g})"
+        else:
+            obj = SphereLight(name=name, role=role, center=_v(lt.position), radius=lt.radius, radiance=value)
+            desc = f"sphere light '{name}' (radius {lt.radius:.6g}, radiance {value:.6g})"
+    except (Refused, SceneError) as exc:
+        rep.refuse(lt.label, str(exc))
+        return None
+    rep.add(lt.label, desc)
+    return obj
+
+
+def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
+    envs = [lt for lt in src.lights if lt.kind == "environment"]
+    if opts.environment is not None:
+        if envs:
+            rep.add(envs[0].label, f"ignored: --environment {opts.environment:g} replaces it", "ignored")
+        rep.add("environment", f"uniform radiance {opts.environment:g} (from --environment)", "info")
+        return UniformEnvironment(radiance=opts.environment)
+    if not envs:
+        if "environment" in src.meta:
+            env = src.meta["environment"]
+            return None if env is None else UniformEnvironment(radiance=float(env["radiance"]))
+        why = "the format cannot hold one" if not src.has_environment_slot else "it has no dome light"
+        rep.add("environment", f"the file has none ({why}); none imported: give --environment L", "info")
+        return None
+    for extra in envs[1:]:
+        rep.refuse(extra.label, "a second environment (scene-ir has one uniform environment)")
+    lt = envs[0]
+    if lt.refusal:
+        rep.refuse(lt.label, lt.refusal)
+        return None
+    for n in lt.notes:
+        rep.approx(lt.label, n)
+    try:
+        value = lt.value * grey(lt.colour, "colour") * opts.light_scale
+    except Refused as exc:
+        rep.refuse(lt.label, str(exc))
+        return None
+    rep.add(lt.label, f"uniform environment (radiance {value:.6g})")
+    return UniformEnvironment(radiance=value)
+
+
+def recognize(src: SourceScene, opts: ImportOptions | None = None) -> tuple[Scene, ImportReport]:
+    """The IR scene that ``src`` describes, and the report; :class:`ImportRefused` if anything is refused."""
+    from .camera import camera_of
+
+    opts = opts or ImportOptions()
+    rep = ImportReport(src.source)
+    for label, why in src.refused:
+        rep.refuse(label, why)
+    for label, what in src.notes:
+        rep.approx(label, what)
+    for label, what in src.info:
+        rep.add(label, what, "info")
+    for label, what in src.ignored:
+        rep.add(label, what, "ignored")
+    names = _Names()
+    lights: list = list(src.lights)
+    roles = dict(opts.roles)
+    shapes, bulbs = [], []
+    for mesh in src.meshes:
+        for obj in _mesh_objects(mesh, names, opts, rep, lights):
+            (bulbs if isinstance(obj, SphereLight) else shapes).append(obj)
+    others = [_light(lt, names, rep, opts.light_scale) for lt in lights if lt is not None and lt.kind != "environment"]
+    env = _environment(src, opts, rep)
+    objs = [_with_role(o, roles, rep) for o in shapes + bulbs + [o for o in others if o is not None]]
+    camera = camera_of(src, opts, [o for o in objs if not isinstance(o, (PointLight, DirectionalLight))], rep)
+    if opts.light_scale != 1.0:
+        rep.add("lights", f"every light of the file scaled by {opts.light_scale:.6g} (--light-scale)", "info")
+    if opts.strict:
+        for a in rep.approximations:
+            rep.refuse(a.source, f"--strict: {a.approximation}")
+    rep.raise_refusals()
+    meta = src.meta
+    return (
+        Scene(
+            name=names(meta.get("name", "scene")) if "name" in meta else "scene",
+            shapes=tuple(o for o in objs if isinstance(o, (Rectangle, Sphere))),
+            lights=tuple(o for o in objs if isinstance(o, (SphereLight, PointLight, DirectionalLight))),
+            environment=env,
+            camera=camera,
+            render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
+        ),
+        rep,
+    )
+
+
+def _with_role(obj, roles: dict[str, str], rep: ImportReport):
+    role = roles.get(obj.name, obj.role)
+    if role is not None and role not in ROLES:
+        rep.add(f"object '{obj.name}'", f"ignored: role {role!r} is not one of {', '.join(ROLES)}", "ignored")
+        role = None
+    if role == obj.role:
+        return obj
+    data = {k: getattr(obj, k) for k in type(obj).model_fields}
+    data["role"] = role
+    return type(obj)(**data)
