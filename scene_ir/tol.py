@@ -44,6 +44,9 @@ class Tolerances:
     ray_offset: float = 1e-6
     #: The bake's radiosity iteration stops when no sample's radiance changes by more than this (relative).
     radiosity: float = 1e-7
+    #: The baked glTF moves each sheet of a two-sided surface this fraction of the scene's diagonal along its own
+    #: normal, so that front and back never share a plane (Cycles ignores back-face culling and z-fights them).
+    baked_sheet_offset: float = 1e-4
     # ---- importing what other tools write (scene_ir.recognize); their files hold float32 geometry
     #: Vertices closer than this (relative to the mesh's extent) are one vertex (float32 seams: ~6e-8).
     import_weld: float = 1e-7

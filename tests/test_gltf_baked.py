@@ -39,13 +39,40 @@ def test_vertex_colours_are_the_bakes_radiance(baked, small_room):
         pos = gltf.accessor(doc, binary, prim["attributes"]["POSITION"])
         np.testing.assert_array_equal(exact, face.radiance.astype(np.float32))
         np.testing.assert_array_equal(col[:, 0], np.clip(face.radiance, 0, 1).astype(np.float32))
-        np.testing.assert_array_equal(pos, face.positions.astype(np.float32))
+        eps = gltf.sheet_offset(small_room)  # two-sided: each sheet moved along its own normal
+        np.testing.assert_array_equal(pos, (face.positions + eps * face.normals).astype(np.float32))
         assert doc["materials"][prim["material"]]["extensions"] == {"KHR_materials_unlit": {}}
     assert "floor.back" not in nodes  # one-sided: its black back is left out
     assert max(f.radiance.max() for f in b.faces if f.kind == "diffuse") > 1  # the roof by the lamps: clamped
     items = {a["item"] for a in doc["extras"]["scene_ir"]["approximations"]}
     assert {"lighting (baked)", "plastic spheres", "units"} <= items
     assert doc["extras"]["scene_ir"]["baked"]["settings"]["subdiv"] == b.settings.subdiv
+
+
+def test_two_sided_sheets_are_apart_and_face_outwards_one_sided_faces_stay(baked, small_room):
+    """Cycles ignores back-face culling: coplanar front and back sheets z-fought (+1000%); now they are 2ε apart."""
+    path, b = baked
+    doc, binary = gltf.decode(path.read_bytes())
+    nodes = {n["name"]: n for n in doc["nodes"] if "mesh" in n}
+    eps = gltf.sheet_offset(small_room)
+    assert 0 < eps < 1e-3 * 15  # 1e-4 of the room's diagonal (about 12 units)
+
+    def sheet(name):
+        prim = doc["meshes"][nodes[name]["mesh"]]["primitives"][0]
+        pos = gltf.accessor(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
+        tri = gltf.accessor(doc, binary, prim["indices"]).reshape(-1, 3)
+        n = np.cross(pos[tri[:, 1]] - pos[tri[:, 0]], pos[tri[:, 2]] - pos[tri[:, 0]])
+        return pos, n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    rect = small_room.get("mid_right")
+    for name, sign in (("mid_right", 1), ("mid_right.back", -1)):
+        pos, n = sheet(name)
+        assert np.allclose(n, sign * np.array(rect.normal), atol=1e-5)  # winding faces its own side
+        assert np.allclose((pos - rect.center) @ rect.normal, sign * eps, atol=1e-6)
+    pos, _ = sheet("floor")
+    assert np.allclose((pos - small_room.get("floor").center) @ small_room.get("floor").normal, 0, atol=1e-6)
+    items = {a["item"] for a in doc["extras"]["scene_ir"]["approximations"]}
+    assert "two-sided surfaces" in items
 
 
 def test_cli_export_baked_and_refused_import(tmp_path, small_room):

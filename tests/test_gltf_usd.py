@@ -149,12 +149,23 @@ def test_units_point_light_intensity(room):
         assert lt["type"] == "point" and lt["intensity"] == pytest.approx(math.pi * ir.radius**2 * ir.radiance)
     mats = {m["name"]: m for m in doc["materials"]}
     assert mats["light_left"]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] == 3.0
-    from pxr import UsdLux
+    from pxr import UsdGeom, UsdLux, UsdShade
 
+    # USD: the lamp is an emissive black sphere mesh (what a path tracer reads as the IR's opaque emitting
+    # sphere; Blender turns a UsdLux.SphereLight into an unoccluded soft-falloff point light, +6..12% on walls)
     stage = usd.to_usd(room)
-    lt = UsdLux.SphereLight(stage.GetPrimAtPath("/World/light_left"))
-    assert (lt.GetIntensityAttr().Get(), lt.GetRadiusAttr().Get(), lt.GetNormalizeAttr().Get()) == (3.0, 0.625, False)
-    assert lt.GetExposureAttr().Get() == 0.0
+    prim = stage.GetPrimAtPath("/World/light_left")
+    assert prim.IsA(UsdGeom.Mesh) and prim.GetCustomDataByKey("scene_ir:type") == "sphere_light"
+    assert not any(
+        p.HasAPI(UsdLux.LightAPI) and p.IsA(UsdLux.SphereLight) and p.GetName().startswith("light")
+        for p in stage.Traverse()
+    )
+    ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
+    assert tuple(ops[0].Get()) == room.get("light_left").center and tuple(ops[1].Get()) == (0.625,) * 3
+    sh = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0].ComputeSurfaceSource()[0]
+    assert tuple(sh.GetInput("emissiveColor").Get()) == (3.0, 3.0, 3.0)
+    assert tuple(sh.GetInput("diffuseColor").Get()) == (0.0, 0.0, 0.0) and sh.GetInput("ior").Get() == 1.0
+    assert usd.validate(stage) == []
 
 
 def test_sphere_light_equals_point_light_irradiance():

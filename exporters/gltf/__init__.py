@@ -20,7 +20,7 @@ document's approximations record (``extras.scene_ir.approximations``),
 which the CLI prints.
 """
 
-from .baked import baked_approximations, to_gltf_baked, write_baked
+from .baked import baked_approximations, sheet_offset, to_gltf_baked, write_baked
 from .common import SPHERE_SEGMENTS
 from .container import accessor, decode, encode_glb, encode_gltf
 from .read import from_gltf, import_gltf, read, source_of
@@ -38,6 +38,7 @@ __all__ = [
     "import_gltf",
     "source_of",
     "read",
+    "sheet_offset",
     "to_gltf",
     "to_gltf_baked",
     "to_gltf_document",

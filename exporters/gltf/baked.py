@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.frame import extent
 from scene_ir.ir import Plastic, Rectangle, Scene
 from scene_ir.shade import plastic_base_factor
+from scene_ir.tol import tol
 
 from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SPHERE_SEGMENTS
 from .container import encode_glb, encode_gltf
@@ -20,7 +22,7 @@ from .write import _Builder
 __all__ = ["baked_approximations", "to_gltf_baked", "write_baked"]
 
 
-def _baked_face(b: _Builder, face: Any, name: str) -> None:
+def _baked_face(b: _Builder, face: Any, name: str, offset: float = 0.0) -> None:
     """One face of the light bake: world-space vertices, linear outgoing radiance as COLOR_0, unlit.
 
     A plastic face carries its base (:func:`_baked_radiance`) and, in its node's extras, what a
@@ -29,7 +31,7 @@ def _baked_face(b: _Builder, face: Any, name: str) -> None:
     G = b.G
     radiance_v = _baked_radiance(face)
     attrs = {
-        "POSITION": b.accessor(face.positions.astype(np.float32), "VEC3", ARRAY_BUFFER, True),
+        "POSITION": b.accessor((face.positions + offset * face.normals).astype(np.float32), "VEC3", ARRAY_BUFFER, True),
         "NORMAL": b.accessor(face.normals.astype(np.float32), "VEC3", ARRAY_BUFFER),
         # glTF vertex colours lie in [0, 1]: what a display shows (white at 1); the exact value rides along
         "COLOR_0": b.accessor(
@@ -62,6 +64,12 @@ def _baked_radiance(face: Any) -> np.ndarray:
     return plastic_base_factor(face.obj.material) * (face.direct + face.environment + face.indirect) / math.pi
 
 
+def sheet_offset(scene: Scene) -> float:
+    """How far each sheet of a two-sided surface is moved along its own normal: ``tol.baked_sheet_offset`` of
+    the scene's diagonal (scene units), so front and back never share a plane."""
+    return tol.baked_sheet_offset * extent(scene)[1]
+
+
 def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
     """What a baked export shows, and how it differs from the path-traced reference."""
     st = bake.settings
@@ -88,6 +96,13 @@ def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
             "error": "seen from behind they vanish instead of showing black",
         },
         {
+            "item": "two-sided surfaces",
+            "approximation": f"front and back are separate sheets, each moved {sheet_offset(scene):.3g} (scene units) "
+            "along its own normal, so that viewers with or without back-face culling see the right side",
+            "error": "those surfaces sit that far off their place (1e-4 of the scene's size); a path tracer that "
+            "ignores culling (Cycles) no longer z-fights the two sheets",
+        },
+        {
             "item": "roles, render hints, image size",
             "approximation": "kept in extras.scene_ir; this file cannot be imported back (import the plain export)",
             "error": "not used by viewers",
@@ -107,11 +122,14 @@ def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
 def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
     """The light bake of ``scene`` as a glTF document (dict) and buffer: what any glTF viewer can show of it."""
     b = _Builder(SPHERE_SEGMENTS)
+    eps = sheet_offset(scene)
     for face in bake.faces:
         if face.kind == "black":
             continue
-        back = isinstance(face.obj, Rectangle) and face is bake.faces_of(face.index)[1]
-        _baked_face(b, face, f"{face.obj.name}.back" if back else face.obj.name)
+        rect = isinstance(face.obj, Rectangle)
+        back = rect and face is bake.faces_of(face.index)[1]
+        two = rect and all(f.kind != "black" for f in bake.faces_of(face.index))
+        _baked_face(b, face, f"{face.obj.name}.back" if back else face.obj.name, eps if two else 0.0)
     b.camera(scene)
     g = b.finish(scene)
     meta = g.extras["scene_ir"]

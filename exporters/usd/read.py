@@ -206,7 +206,8 @@ def _mesh(st: _Stage, prim: Any) -> SourceMesh:
         uvs = np.stack([st_[:, 0], 1.0 - st_[:, 1]], axis=1)  # USD st origin is the image's bottom-left
     two = bool(UsdGeom.Gprim(prim).GetDoubleSidedAttr().Get())
     material = replace(material, double_sided=two)
-    tag = "sphere" if prim.GetTypeName() == "Sphere" else prim.GetCustomDataByKey("scene_ir:shape")
+    tag = prim.GetCustomDataByKey("scene_ir:type") or prim.GetCustomDataByKey("scene_ir:shape")
+    tag = "sphere" if prim.GetTypeName() == "Sphere" else tag
     return SourceMesh(
         where,
         _name(prim),

@@ -179,6 +179,8 @@ def material_of(prim: Any, folder: Path, layer_dir: Path) -> tuple[SourceMateria
     ext = prim.GetCustomDataByKey("scene_ir:ext_ior")
     exact = [("ext_ior", float(ext))] if ext is not None else []
     exact += [("plastic", 1.0)] if prim.GetCustomDataByKey("scene_ir:material") == "plastic" else []
+    radiance = prim.GetCustomDataByKey("scene_ir:radiance")
+    exact += [("radiance", float(radiance))] if radiance is not None else []
     emissive = _value(surface, "emissiveColor") or (0.0, 0.0, 0.0)
     out = SourceMaterial(
         name=mat.GetPrim().GetName(),

@@ -14,9 +14,14 @@ Exactness:
   IR's centre and radius are exact, and consumers that drop the material
   binding of a ``UsdGeom.Sphere`` (Blender) keep it on a mesh. The importer
   also reads ``UsdGeom.Sphere`` prims (files written before).
-* Sphere lights are ``UsdLux.SphereLight`` (radius, intensity = radiance,
-  exposure 0, normalize off: emitted radiance = intensity); the uniform
-  environment is a ``DomeLight`` without a texture, colour (1, 1, 1) authored.
+* Sphere lights are emissive sphere meshes (the unit UV sphere under the exact
+  translate and scale; UsdPreviewSurface black, no specular, ``emissiveColor``
+  = radiance), tagged ``scene_ir:type = "sphere_light"``: an opaque black
+  sphere that emits, as the IR's lamp is. Blender's importer turns a
+  ``UsdLux.SphereLight`` into a soft-falloff point light that nothing occludes
+  (walls 6–12% too bright in Cycles); this form reads within +0.4% there
+  (docs/blender/README.md). The uniform environment is a ``DomeLight`` without
+  a texture, colour (1, 1, 1) authored.
 * Point lights are ``UsdLux.SphereLight`` with ``treatAsPoint`` true, radius 0,
   normalize on and intensity 4·I (normalized, a sphere light's radiance is
   intensity/(4πr²), so its intensity per steradian πr²·L is intensity/4 at any
@@ -119,6 +124,17 @@ def approximations(scene: Scene) -> list[dict[str, str]]:
 def _light_approximations(scene: Scene) -> list[dict[str, str]]:
     """Record entries for point and directional lights (none when the scene has neither)."""
     out: list[dict[str, str]] = []
+    if any(isinstance(lt, SphereLight) for lt in scene.lights):
+        out.append(
+            {
+                "item": "sphere lights",
+                "approximation": "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
+                "specular, emissiveColor = radiance, float32; the exact value in customData), not UsdLux lights",
+                "error": "path tracers that light with emissive geometry read them as the IR's opaque emitting "
+                "spheres (Blender 5.0 Cycles: walls +0.4% against the Mitsuba reference); rasterizers that light "
+                "only with UsdLux lights (Storm) show no light from them",
+            }
+        )
     if any(isinstance(lt, PointLight) for lt in scene.lights):
         out.append(
             {
@@ -155,6 +171,7 @@ def _surface(
     diffuse: float | None,
     roughness: float,
     ior: float | None = None,
+    emissive: float | None = None,
 ) -> Any:
     Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
     mat = UsdShade.Material.Define(stage, path)
@@ -177,6 +194,8 @@ def _surface(
     sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(1.0 if ior is None else ior)
     if ior is None:
         sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
+    if emissive is not None:
+        sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(emissive, emissive, emissive))
     mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
     return mat
 
@@ -237,12 +256,11 @@ def _add_rectangle(stage: Any, obj: Rectangle, pn: str) -> tuple[Any, Any]:
     return mesh.GetPrim(), look
 
 
-def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
-    """The unit UV-sphere mesh under an exact double translate (centre) and scale (radius), matte or plastic."""
+def _sphere_mesh(stage: Any, path: str, center, radius: float) -> Any:
+    """The unit UV-sphere mesh under an exact double translate (centre) and scale (radius)."""
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
-    mat = obj.material
     pos, tri = unit_sphere(*SPHERE_SEGMENTS)
-    sph = UsdGeom.Mesh.Define(stage, f"/World/{pn}")
+    sph = UsdGeom.Mesh.Define(stage, path)
     sph.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pos, dtype=np.float32)))
     sph.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(tri)))
     sph.CreateFaceVertexIndicesAttr(Vt.IntArray([int(i) for i in tri.reshape(-1)]))
@@ -251,10 +269,18 @@ def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
     sph.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(nrm, dtype=np.float32)))
     sph.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
     sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, -1), Gf.Vec3f(1, 1, 1)]))
-    r = float(obj.radius)
-    sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
+    r = float(radius)
+    sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*center))
     sph.AddScaleOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(r, r, r))
     sph.GetPrim().SetCustomDataByKey("scene_ir:shape", "sphere")
+    return sph
+
+
+def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
+    """A sphere mesh (:func:`_sphere_mesh`), matte or plastic."""
+    Gf, _, _, _, _, _, Vt = _pxr()
+    mat = obj.material
+    sph = _sphere_mesh(stage, f"/World/{pn}", obj.center, obj.radius)
     if isinstance(mat, Plastic):
         rho = mat.diffuse_reflectance
         look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
@@ -267,18 +293,26 @@ def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
     return sph.GetPrim(), look
 
 
+def _add_sphere_light(stage: Any, light: SphereLight, pn: str) -> None:
+    """An emissive, black, non-specular sphere mesh: emissiveColor = radiance (float32; exact in customData)."""
+    _, _, _, _, _, UsdShade, _ = _pxr()
+    sph = _sphere_mesh(stage, f"/World/{pn}", light.center, light.radius)
+    look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=0.0, roughness=1.0, emissive=float(light.radiance))
+    UsdShade.MaterialBindingAPI.Apply(sph.GetPrim()).Bind(look)
+    prim = sph.GetPrim()
+    prim.SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
+    prim.SetCustomDataByKey("scene_ir:type", light.type)
+    _tag(prim, light)
+
+
 def _add_light(stage: Any, light: SphereLight | PointLight | DirectionalLight, path: str) -> None:
-    """One light: a sphere light (intensity = radiance, normalize off), a point light (a normalized
-    point-like SphereLight of intensity 4·I) or a directional light (a normalized DistantLight)."""
+    """One light: a sphere light (an emissive sphere mesh), a point light (a normalized point-like SphereLight
+    of intensity 4·I) or a directional light (a normalized DistantLight)."""
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
     if isinstance(light, SphereLight):
-        lt = UsdLux.SphereLight.Define(stage, path)
-        lt.CreateRadiusAttr(float(light.radius))
-        lt.CreateIntensityAttr(float(light.radiance))
-        lt.CreateNormalizeAttr(False)
-        lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
-        lt.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
-    elif isinstance(light, PointLight):
+        _add_sphere_light(stage, light, path.rsplit("/", 1)[1])
+        return
+    if isinstance(light, PointLight):
         lt = UsdLux.SphereLight.Define(stage, path)
         lt.CreateTreatAsPointAttr(True)
         lt.CreateRadiusAttr(0.0)

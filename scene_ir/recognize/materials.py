@@ -91,13 +91,15 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
     who = f"material '{m.name}'"
     _gates(m, approximate, notes)
     emission = grey(m.emission, f"{who} emission")
+    exact = dict(m.exact)
+    if "radiance" in exact and math.isclose(exact["radiance"], emission, rel_tol=1e-6):
+        emission = exact["radiance"]  # a scene-ir file: the float64 value beside the float32 colour
     base = grey(m.base_color, f"{who} base colour")
     if emission > 0.0:
         if base > 0.0:
             notes.append(f"{who}: emitter's base colour {base:.4g} dropped (a scene-ir light reflects nothing)")
         return Surface("emitter", radiance=emission, desc=f"emitter, radiance {emission:.6g}", notes=notes)
     weight, ior = _specular(m)
-    exact = dict(m.exact)
     if m.metallic > 0.0:
         _refuse_or_note(
             True,

@@ -127,8 +127,8 @@ def _rect_material(mesh: SourceMesh, frame, surf: Surface, approximate: bool, re
     grid = np.clip(grid * surf.factor, 0.0, None)
     if grid.max() > 1.0:
         raise Refused(f"has a reflectance above 1 ({grid.max():.6g})")
-    if np.all(grid == grid.flat[0]):
-        if grid.size > 1 or mesh.colors is not None:
+    if grid.size == 1:  # the file's cells are kept as they are, even when their values agree
+        if mesh.colors is not None:
             desc = f"uniform reflectance {grid.flat[0]:.6g}, {surf.desc}"
         return Diffuse(reflectance=float(grid.flat[0]), two_sided=two), desc
     return Diffuse(checks=tuple(tuple(float(x) for x in row) for row in grid), two_sided=two), desc
