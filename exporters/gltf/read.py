@@ -178,6 +178,9 @@ def _material(d: _Doc, index: int | None) -> tuple[SourceMaterial, int, np.ndarr
     unsupported += [f"{k} (a texture)" for k in ("normalTexture", "emissiveTexture") if k in mat]
     if "metallicRoughnessTexture" in pbr:
         unsupported.append("metallicRoughnessTexture (a texture)")
+    alpha = texture is not None and texture.codes.shape[-1] in (2, 4)
+    if mat.get("alphaMode", "OPAQUE") != "OPAQUE" and alpha and (texture.codes[..., -1] < texture.max_code).any():
+        unsupported.append(f"texture alpha under alphaMode {mat['alphaMode']} (cut-outs or transparency)")
     spec = ext.get("KHR_materials_specular", {})
     colour = spec.get("specularColorFactor", [1.0, 1.0, 1.0])
     strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
@@ -235,7 +238,15 @@ def _role(extras: dict[str, Any]) -> str | None:
 
 def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int | None) -> list[SourceMesh]:
     name, extras = _names(d.doc, ni, node, parent)
-    prims = d.doc["meshes"][node["mesh"]]["primitives"]
+    mesh = d.doc["meshes"][node["mesh"]]
+    prims = mesh["primitives"]
+    if "skin" in node:
+        raise SceneError(f"node '{name}'", "is a skinned mesh (scene-ir reads rigid geometry)")
+    weights = node.get("weights", mesh.get("weights", []))
+    if any(w != 0 for w in weights) and any("targets" in p for p in prims):
+        raise SceneError(
+            f"node '{name}'", f"has morph targets with weights {weights} (scene-ir reads the base mesh only)"
+        )
     flip = np.linalg.det(m[:3, :3]) < 0
     out = []
     for k, prim in enumerate(prims):
@@ -250,6 +261,12 @@ def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int |
         if uvs is not None and xf is not None:
             uvs = (np.c_[uvs, np.ones(len(uvs))] @ xf.T)[:, :2]
         colors = d.accessor(attrs["COLOR_0"]).astype(np.float64)[:, :3] if "COLOR_0" in attrs else None
+        mat = d.doc["materials"][prim["material"]] if "material" in prim else {}
+        notes = (
+            ("occlusionTexture dropped (it darkens only a rasterizer's ambient light)",)
+            if "occlusionTexture" in mat
+            else ()
+        )
         out.append(
             SourceMesh(
                 label,
@@ -263,6 +280,7 @@ def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int |
                 matrix=m,
                 tagged=extras.get("scene_ir", {}).get("type") if isinstance(extras.get("scene_ir"), dict) else None,
                 local=local,
+                notes=notes,
             )
         )
     return out
@@ -271,9 +289,8 @@ def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int |
 def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight:
     lt = d.doc["extensions"]["KHR_lights_punctual"]["lights"][node["extensions"]["KHR_lights_punctual"]["light"]]
     name = lt.get("name") or node.get("name") or f"light{ni}"
-    label = (
-        f"node '{node.get('name') or ni}' light '{name}'" if lt.get("name") != node.get("name") else f"node '{name}'"
-    )
+    node_label = f"node '{node.get('name') or ni}'"
+    label = node_label if lt.get("name") in (None, node.get("name")) else f"{node_label} light '{lt['name']}'"
     kind, notes, refusal = lt.get("type"), [], None
     if kind == "spot":
         refusal = "a spot light (scene-ir has point, directional and sphere lights)"
@@ -326,6 +343,11 @@ def source_of(doc: dict[str, Any], binary: bytes, source: str = "glTF", base_dir
             lights.append(_light(d, ni, node, m))
         if "camera" in node:
             cameras.append(_camera(d, node, ni, m))
+    notes, info = [], []
+    if doc.get("animations"):
+        notes.append(("animations", f"{len(doc['animations'])} animation(s) ignored: the nodes' rest pose is read"))
+    if len(doc.get("scenes") or []) > 1:
+        info.append(("scenes", f"scene {doc.get('scene', 0)} of {len(doc['scenes'])} is read (the default)"))
     if doc.get("extensionsRequired"):
         known = {"KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"}
         for e in set(doc["extensionsRequired"]) - known:
@@ -338,6 +360,8 @@ def source_of(doc: dict[str, Any], binary: bytes, source: str = "glTF", base_dir
         has_environment_slot=False,
         meta=meta,
         refused=tuple(refused),
+        notes=tuple(notes),
+        info=tuple(info),
     )
 
 

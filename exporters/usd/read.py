@@ -272,6 +272,24 @@ def _sphere_light(st: _Stage, prim: Any, base: dict[str, Any], value: float) -> 
     return SourceLight(**base, kind="sphere", value=L, position=tuple(m[:3, 3]), radius=r_stage * st.k, notes=notes)
 
 
+def _light_refusal(prim: Any, lt: Any) -> str | None:
+    """Why a UsdLux light cannot be modelled (shaping into a spot, light filters, non-physical multipliers)."""
+    _, _, _, _, UsdLux, *_ = _pxr()
+    if prim.HasAPI(UsdLux.ShapingAPI):
+        cone = UsdLux.ShapingAPI(prim).GetShapingConeAngleAttr().Get()
+        if cone is not None and float(cone) < 180.0:
+            return f"a shaped (spot) light, cone angle {float(cone):g}° (scene-ir lights are isotropic)"
+    if lt.GetFiltersRel().GetTargets():
+        return "has light filters (not modelled)"
+    for name in ("diffuse", "specular"):
+        attr = prim.GetAttribute(f"inputs:{name}")
+        if attr and attr.HasAuthoredValue() and float(attr.Get()) != 1.0:
+            return (
+                f"inputs:{name} = {float(attr.Get()):g}: a light that lights some surfaces differently is not physical"
+            )
+    return None
+
+
 def _light(st: _Stage, prim: Any) -> SourceLight:
     _, _, _, _, UsdLux, *_ = _pxr()
     where, t = f"prim <{prim.GetPath()}>", prim.GetTypeName()
@@ -296,6 +314,9 @@ def _light(st: _Stage, prim: Any) -> SourceLight:
             "its luminance kept",
         )
     base["notes"] = notes
+    refusal = _light_refusal(prim, lt)
+    if refusal:
+        return SourceLight(**base, kind="point", value=0.0, refusal=refusal)
     if t == "SphereLight":
         return _sphere_light(st, prim, base, value)
     if t == "DomeLight":
@@ -382,7 +403,8 @@ def source_of(stage: Any, source: str = "usd", folder: Path | None = None) -> So
     st = _Stage(stage, source, folder or Path("."))
     meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
     out: dict[str, list] = {"meshes": [], "lights": [], "cameras": [], "refused": [], "ignored": []}
-    for prim in stage.Traverse():
+    _, _, Usd, *_ = _pxr()
+    for prim in stage.Traverse(Usd.TraverseInstanceProxies()):  # instanced geometry too
         _classify_prim(st, prim, out)
     return SourceScene(
         source,

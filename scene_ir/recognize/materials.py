@@ -108,6 +108,17 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
             f"{who}: metallic {m.metallic:g} read as a dielectric",
             notes,
         )
+    if "plastic" in exact and m.roughness <= 0.0 and m.metallic <= 0.0:  # scene-ir's own plastic, any ior
+        ext = float(exact.get("ext_ior", 1.0))
+        ior = m.ior if m.specular_color is None else ior
+        return Surface(
+            "plastic",
+            factor=base,
+            int_ior=ior * ext,
+            ext_ior=ext,
+            desc=f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})",
+            notes=notes,
+        )
     if weight == 0.0:
         return Surface("diffuse", factor=base, desc="Lambertian (no specular layer)", notes=notes)
     _refuse_or_note(
