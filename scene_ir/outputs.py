@@ -32,10 +32,26 @@ def check_writable(path: Path) -> None:
         raise SceneError(str(path), "cannot write: a folder has that name")
 
 
-def _umask() -> int:
-    mask = os.umask(0)
+def _read_umask() -> int:
+    """The process's umask, read without changing it where the kernel says it (Linux ``/proc``); elsewhere
+    read once by setting and restoring it, at import time (before any thread of ours runs)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+#: Read once: flipping the umask to read it is racy under threads (a study's workers write files).
+_UMASK = _read_umask()
+
+
+def _umask() -> int:
+    return _UMASK
 
 
 class OutputSet:

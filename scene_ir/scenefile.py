@@ -18,7 +18,17 @@ from pydantic import ValidationError
 from .errors import SceneError, read_text
 from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
 
-__all__ = ["dumps", "loads", "load", "save", "json_schema", "scene_hash", "format_record", "MAX_FILE_BYTES"]
+__all__ = [
+    "MAX_FILE_BYTES",
+    "canonical_hash",
+    "dumps",
+    "format_record",
+    "json_schema",
+    "load",
+    "loads",
+    "save",
+    "scene_hash",
+]
 
 #: Scene files larger than this are refused before parsing (a Snyder room is ~30 kB).
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -90,6 +100,16 @@ def json_schema() -> dict[str, Any]:
     return schema
 
 
+def canonical_hash(data: Any) -> str:
+    """SHA-256 (hex) of the canonical JSON of plain data: compact separators, sorted keys, no NaN.
+
+    The one content hash of the project: scene files (:func:`scene_hash`), light-bake cache keys and study
+    condition ids all use it, so equal content has one name everywhere.
+    """
+    canon = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
 def scene_hash(scene: Scene, content_only: bool = False) -> str:
     """SHA-256 of the canonical (compact, key-sorted) JSON of ``scene``.
 
@@ -100,8 +120,7 @@ def scene_hash(scene: Scene, content_only: bool = False) -> str:
     if content_only:
         data.pop("render", None)
         data["camera"] = {k: v for k, v in data["camera"].items() if k not in ("width", "height")}
-    canon = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(canon.encode()).hexdigest()
+    return canonical_hash(data)
 
 
 def format_record(scene: Scene) -> dict[str, Any]:

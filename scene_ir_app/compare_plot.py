@@ -24,12 +24,9 @@ def plot_comparison(
     The error map is (test − ref) / ref in percent, clipped at ±``limit_pct``;
     the bar chart shows each region's bias with a ±2 SE bar.
     """
-    import matplotlib
+    from matplotlib.figure import Figure  # a figure of its own: no pyplot state, no backend switch
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(13, 8.5), dpi=100)
+    fig = Figure(figsize=(13, 8.5), dpi=100)
     gs = fig.add_gridspec(2, 3, height_ratios=[1.0, 0.8])
     for k, (img, title) in enumerate(((ref, ref_label), (test, test_label))):
         ax = fig.add_subplot(gs[0, k])
@@ -71,4 +68,3 @@ def plot_comparison(
     )
     fig.tight_layout()
     fig.savefig(str(path), format="png")
-    plt.close(fig)
