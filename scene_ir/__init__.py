@@ -16,6 +16,8 @@ It imports no renderer, exporter, GUI, plotting or browser library:
 renderers and formats live in ``exporters``, commands in ``scene_ir_app``.
 """
 
+import logging
+
 from .errors import SceneError
 from .ir import (
     Camera,
@@ -35,6 +37,10 @@ from .scenefile import dumps, load, loads, save, scene_hash
 from .snyder2005 import snyder2005
 
 __version__ = "0.1.0"
+
+# The library floors say what they notice through loggers ("scene_ir", "exporters") and never print; the
+# application (scene_ir_app.cli) decides where messages go. Silent until it does (trimesh's convention).
+logging.getLogger("scene_ir").addHandler(logging.NullHandler())
 
 __all__ = [
     "Camera",
