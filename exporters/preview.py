@@ -41,8 +41,8 @@ from scene_ir.bake import bake as bake_light
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix, unit_sphere
-from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
-from scene_ir.raycast import camera_rays, clip_range, has_surface
+from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from scene_ir.raycast import SURFACES, camera_rays, clip_range, has_surface
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
 from scene_ir.stats import legend, region_stats
@@ -132,10 +132,31 @@ def _punctual_approximations(scene: Scene) -> list[dict[str, str]]:
 # --------------------------------------------------------------------------- raster
 
 
-def _pyrender():
-    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    if not hasattr(np, "infty"):  # pyrender 0.1.45 still uses np.infty, removed in numpy 2
+#: OpenGL platform PyOpenGL gets unless the environment names one: EGL renders headless, with no display.
+OPENGL_PLATFORM = "egl"
+
+
+def _prepare_pyrender_imports() -> None:
+    """What pyrender and PyOpenGL need before they are imported: the one place the preview changes global state.
+
+    * ``PYOPENGL_PLATFORM`` is set to :data:`OPENGL_PLATFORM` only if it is not set
+      already (a user's ``osmesa`` or ``glx`` is kept). PyOpenGL reads it once, when
+      ``OpenGL`` is first imported, so this must run before anything imports OpenGL
+      (pyrender does, on import); set later, it has no effect.
+    * ``numpy.infty``: pyrender 0.1.45 still uses it and numpy 2 removed it, so the
+      alias ``np.infty = np.inf`` is added when it is missing.
+
+    Idempotent; :func:`_pyrender` calls it before every import of pyrender.
+    """
+    if "PYOPENGL_PLATFORM" not in os.environ:
+        os.environ["PYOPENGL_PLATFORM"] = OPENGL_PLATFORM
+    if not hasattr(np, "infty"):
         np.infty = np.inf  # type: ignore[attr-defined]
+
+
+def _pyrender() -> Any:
+    """The ``pyrender`` module, imported after :func:`_prepare_pyrender_imports` (SceneError when it is missing)."""
+    _prepare_pyrender_imports()
     try:
         import pyrender
     except ImportError as exc:  # pragma: no cover
@@ -146,14 +167,13 @@ def _pyrender():
 def _object_mesh(pr: Any, obj: Any) -> Any:
     """Triangles of one object, both windings (visible from either side)."""
     if isinstance(obj, Rectangle):
-        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-        pos = np.array([c - u - v, c + u - v, c + u + v, c - u + v])
+        pos = obj.corners  # counter-clockwise seen from the front
         tri = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
     elif isinstance(obj, (Sphere, SphereLight)):
         unit, tri = unit_sphere(*SPHERE_SEGMENTS)
-        pos = np.asarray(obj.center) + obj.radius * unit.astype(np.float64)
+        pos = obj.point_at(unit.astype(np.float64))
     else:
-        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+        raise not_supported(obj)
     tri = np.concatenate([tri, tri[:, ::-1]])
     prim = pr.Primitive(positions=pos.astype(np.float32), indices=tri.astype(np.uint32), mode=4)
     return pr.Mesh(primitives=[prim])
@@ -218,19 +238,9 @@ def _hit_points(scene: Scene, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for k in np.unique(flat[flat > 0]):
         m = flat == k
         obj = scene.objects[k - 1]
-        c = np.asarray(obj.center, dtype=np.float64)
-        if isinstance(obj, Rectangle):
-            n = np.asarray(obj.normal)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t[m] = ((c - o) @ n) / (dirs[m] @ n)
-        elif not isinstance(obj, (Sphere, SphereLight)):
-            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
-        else:
-            oc = o - c
-            b = dirs[m] @ oc
-            disc = np.maximum(b * b - (oc @ oc - obj.radius**2), 0.0)
-            t0 = -b - np.sqrt(disc)
-            t[m] = np.where(t0 > 0, t0, -b + np.sqrt(disc))
+        if not isinstance(obj, SURFACES):
+            raise not_supported(obj)
+        t[m] = obj.hit_distance(o, dirs[m])  # rectangles: the plane; spheres: closest approach on a near miss
     return o + np.nan_to_num(t, posinf=0.0, neginf=0.0)[:, None] * dirs, dirs
 
 

@@ -19,8 +19,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .errors import SceneError
-from .ir import DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, Vec3, replace
+from .ir import DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, Vec3, not_supported, replace
+from .raycast import has_surface
 from .tol import tol
 
 __all__ = ["transform", "extent", "render_frame", "smallest_gap", "SAFE_MAX_COORD", "SAFE_EXTENT"]
@@ -39,19 +39,9 @@ def _points(scene: Scene) -> np.ndarray:
     Point and directional lights have no surface and are left out: the frame
     is about where rays start (a far point light must not shrink the room).
     """
-    pts = [np.asarray(scene.camera.origin, dtype=np.float64)]
-    for o in scene.objects:
-        if isinstance(o, (PointLight, DirectionalLight)):
-            continue
-        c = np.asarray(o.center, dtype=np.float64)
-        if isinstance(o, Rectangle):
-            u, v = np.asarray(o.u), np.asarray(o.v)
-            pts += [c + a * u + b * v for a in (-1, 1) for b in (-1, 1)]
-        elif isinstance(o, (Sphere, SphereLight)):
-            pts += [c - o.radius, c + o.radius]
-        else:
-            raise SceneError(o.label, f"{type(o).__name__} is not supported here")
-    return np.array(pts)
+    pts = [np.asarray(scene.camera.origin, dtype=np.float64)[None]]
+    pts += [o.corners for o in scene.objects if has_surface(o)]  # has_surface refuses unknown types
+    return np.concatenate(pts)
 
 
 def extent(scene: Scene) -> tuple[np.ndarray, float, float]:
@@ -87,7 +77,7 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
         elif isinstance(o, Sphere):
             shapes.append(replace(o, center=pt(o.center), radius=o.radius * scale))
         else:
-            raise SceneError(o.label, f"{type(o).__name__} is not supported here")
+            raise not_supported(o)
     lights = [_moved_light(lt, pt, scale) for lt in scene.lights]
     cam = replace(scene.camera, origin=pt(scene.camera.origin), target=pt(scene.camera.target))
     return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam)
@@ -103,7 +93,7 @@ def _moved_light(
         return replace(lt, position=pt(lt.position), intensity=lt.intensity * scale * scale)
     if isinstance(lt, DirectionalLight):
         return lt  # direction and irradiance do not depend on position or scale
-    raise SceneError(lt.label, f"{type(lt).__name__} is not supported here")
+    raise not_supported(lt)
 
 
 def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | None:
@@ -129,10 +119,10 @@ def smallest_gap(scene: Scene) -> tuple[float, str, str] | None:
     rects = [o for o in scene.shapes if isinstance(o, Rectangle)]
     best: tuple[float, str, str] | None = None
     for i, a in enumerate(rects):
-        na, ca = np.asarray(a.normal), np.asarray(a.center)
+        na, ca = a.frame.normal, a.frame.center
         ra = math.hypot(math.sqrt(sum(x * x for x in a.u)), math.sqrt(sum(x * x for x in a.v)))
         for b in rects[i + 1 :]:
-            nb, cb = np.asarray(b.normal), np.asarray(b.center)
+            nb, cb = b.frame.normal, b.frame.center
             if abs(float(na @ nb)) < 1 - tol.parallel:
                 continue
             d = cb - ca

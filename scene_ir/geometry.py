@@ -58,8 +58,9 @@ def grid_quads(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def rect_matrix(r: Rectangle) -> np.ndarray:
     """4×4 world matrix of a rectangle's unit square: columns u, v, n, centre."""
+    f = r.frame
     m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = r.u, r.v, r.normal, r.center
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = f.u, f.v, f.normal, f.center
     return m
 
 

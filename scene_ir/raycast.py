@@ -2,15 +2,16 @@
 
 Pure numpy, float64, renderer-neutral. The id map is the ground truth of
 which object each pixel centre sees; renderers' own id buffers are checked
-against it, and per-region statistics use it.
+against it, and per-region statistics use it. The ray–shape geometry itself
+belongs to the shapes (:mod:`scene_ir.surfaces`); this module loops over a
+scene's objects and keeps the nearest hit.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .errors import SceneError
-from .ir import Camera, DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight
+from .ir import Camera, DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
 from .tol import tol
 
 __all__ = [
@@ -25,6 +26,9 @@ __all__ = [
     "occluded",
 ]
 
+#: Objects with a surface: each has its own ray geometry (``intersect``, ``intersect_bundle``, ``hit_distance``,
+#: ``normal_at``, ``corners``; :mod:`scene_ir.surfaces`).
+SURFACES = (Rectangle, Sphere, SphereLight)
 #: Objects without a surface (punctual and directional lights): no ray hits them, no pixel shows them.
 NO_SURFACE = (PointLight, DirectionalLight)
 
@@ -37,11 +41,11 @@ def has_surface(obj: object) -> bool:
     SceneError
         For a type this module does not know.
     """
-    if isinstance(obj, (Rectangle, Sphere, SphereLight)):
+    if isinstance(obj, SURFACES):
         return True
     if isinstance(obj, NO_SURFACE):
         return False
-    raise SceneError(getattr(obj, "label", type(obj).__name__), f"{type(obj).__name__} is not supported here")
+    raise not_supported(obj)
 
 
 def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -74,30 +78,6 @@ def project(camera: Camera, points: np.ndarray) -> np.ndarray:
     return np.stack([(xn + 1) / 2 * camera.width, (1 - yn) / 2 * camera.height], axis=-1)
 
 
-def _hit_rectangle(o: np.ndarray, d: np.ndarray, r: Rectangle) -> np.ndarray:
-    c, u, v = (np.asarray(a, dtype=np.float64) for a in (r.center, r.u, r.v))
-    n = np.asarray(r.normal)
-    denom = d @ n
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t = ((c - o) @ n) / denom  # ±inf or nan for rays parallel to the plane
-        p = o + t[..., None] * d - c
-        s = (p @ u) / (u @ u)
-        q = (p @ v) / (v @ v)
-    ok = (np.abs(s) <= 1 + tol.edge) & (np.abs(q) <= 1 + tol.edge) & (t > 0) & np.isfinite(t)
-    return np.where(ok, t, np.inf)
-
-
-def _hit_sphere(o: np.ndarray, d: np.ndarray, sph: Sphere | SphereLight) -> np.ndarray:
-    oc = o - np.asarray(sph.center, dtype=np.float64)
-    b = np.einsum("...i,...i->...", d, oc)
-    cc = np.einsum("...i,...i->...", oc, oc) - sph.radius**2
-    disc = b * b - cc
-    root = np.sqrt(np.maximum(disc, 0.0))
-    t0, t1 = -b - root, -b + root
-    t = np.where(t0 > 0, t0, t1)
-    return np.where((disc >= 0) & (t > 0), t, np.inf)
-
-
 def intersect(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First hit along rays: ``origins`` (..., 3) or (3,), unit ``dirs`` (..., 3).
 
@@ -111,7 +91,7 @@ def intersect(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.n
     for k, obj in enumerate(scene.objects, start=1):
         if not has_surface(obj):
             continue  # point and directional lights: nothing to hit
-        t = _hit_rectangle(o, d, obj) if isinstance(obj, Rectangle) else _hit_sphere(o, d, obj)
+        t = obj.intersect(o, d)
         closer = t < best
         best = np.where(closer, t, best)
         ids[closer] = k
@@ -144,36 +124,19 @@ def occluded(scene: Scene, origins: np.ndarray, dirs: np.ndarray, max_t: np.ndar
 def intersect_bundle(scene: Scene, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First hit of K rays from each of P origins: ``origins`` (P, 3), unit ``dirs`` (P, K, 3).
 
-    The same answer as :func:`intersect` on the repeated origins, about twice as
+    The same answer as :func:`intersect` on the repeated origins (up to rounding), about twice as
     fast: every per-origin term is computed once per origin instead of once
     per ray. Returns ``(ids, t)`` of shape (P, K).
     """
     o = np.asarray(origins, dtype=np.float64)
     d = np.asarray(dirs, dtype=np.float64)
-    P, K = d.shape[:2]
-    best = np.full((P, K), np.inf)
-    ids = np.zeros((P, K), dtype=np.int32)
-    flat = d.reshape(-1, 3)
+    best = np.full(d.shape[:2], np.inf)
+    ids = np.zeros(d.shape[:2], dtype=np.int32)
     for k, obj in enumerate(scene.objects, start=1):
         if not has_surface(obj):
             continue  # point and directional lights: nothing to hit
-        oc = o - np.asarray(obj.center, dtype=np.float64)
-        if isinstance(obj, Rectangle):
-            n = np.asarray(obj.normal)
-            u, v = (np.asarray(a, dtype=np.float64) for a in (obj.u, obj.v))
-            u, v = u / (u @ u), v / (v @ v)
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                t = (-(oc @ n))[:, None] / (flat @ n).reshape(P, K)
-                s = (oc @ u)[:, None] + t * (flat @ u).reshape(P, K)
-                q = (oc @ v)[:, None] + t * (flat @ v).reshape(P, K)
-            ok = (np.abs(s) <= 1 + tol.edge) & (np.abs(q) <= 1 + tol.edge) & (t > 0) & np.isfinite(t)
-        else:
-            b = np.einsum("pkj,pj->pk", d, oc)
-            disc = b * b - (np.einsum("pj,pj->p", oc, oc) - obj.radius**2)[:, None]
-            root = np.sqrt(np.maximum(disc, 0.0))
-            t = np.where(-b - root > 0, -b - root, -b + root)
-            ok = (disc >= 0) & (t > 0)
-        closer = ok & (t < best)
+        t = obj.intersect_bundle(o, d)
+        closer = t < best
         best[closer] = t[closer]
         ids[closer] = k
     return ids, best
@@ -211,24 +174,9 @@ def cell_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np
             continue
         m = ids == k
         rows, cols = obj.material.grid.shape
-        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-        q = o + t[m][:, None] * d[m] - c
-        j = np.clip(np.floor(((q @ u) / (u @ u) + 1) / 2 * cols), 0, cols - 1).astype(np.int64)
-        i = np.clip(np.floor(((q @ v) / (v @ v) + 1) / 2 * rows), 0, rows - 1).astype(np.int64)
+        i, j = obj.cell_of(o + t[m][:, None] * d[m], rows, cols)
         cells[m] = i * cols + j
     return ids, cells
-
-
-def _corners(obj: Rectangle | Sphere | SphereLight) -> np.ndarray:
-    """Corners of an object's bounding box (rectangles: their four corners), (K, 3)."""
-    if isinstance(obj, Rectangle):
-        c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-        return np.array([c + a * u + b * v for a in (-1, 1) for b in (-1, 1)])
-    if not isinstance(obj, (Sphere, SphereLight)):
-        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
-    c = np.asarray(obj.center, dtype=np.float64)
-    r = obj.radius
-    return np.array([c + np.array([x, y, z]) * r for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
 
 
 def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float]:
@@ -242,7 +190,7 @@ def clip_range(scene: Scene, camera: Camera | None = None) -> tuple[float, float
     cam = camera or scene.camera
     o = np.asarray(cam.origin, dtype=np.float64)
     drawn = [ob for ob in scene.objects if has_surface(ob)]
-    pts = np.concatenate([_corners(ob) for ob in drawn]) if drawn else o[None] + 1.0
+    pts = np.concatenate([ob.corners for ob in drawn]) if drawn else o[None] + 1.0
     far = float(np.linalg.norm(pts - o, axis=1).max()) * 1.01
     small = cam.model_copy(update={"width": 64, "height": max(1, round(64 * cam.height / cam.width))})
     _, depth = id_map(scene, small)

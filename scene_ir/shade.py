@@ -30,9 +30,8 @@ import math
 import numpy as np
 
 from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
-from .errors import SceneError
-from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
-from .raycast import intersect
+from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from .raycast import SURFACES, intersect
 from .tol import tol
 
 __all__ = ["fresnel", "diffuse_fresnel", "plastic_base_factor", "shade", "surface_normals"]
@@ -69,13 +68,9 @@ def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.nda
     for k in np.unique(ids[ids > 0]):
         m = ids == k
         obj = scene.objects[k - 1]
-        if isinstance(obj, Rectangle):
-            n[m] = obj.normal
-        elif isinstance(obj, (Sphere, SphereLight)):
-            d = points[m] - np.asarray(obj.center)
-            n[m] = d / np.linalg.norm(d, axis=1, keepdims=True)
-        else:
-            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+        if not isinstance(obj, SURFACES):
+            raise not_supported(obj)
+        n[m] = obj.normal_at(points[m])
     return n
 
 
@@ -89,27 +84,24 @@ def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.nda
     for light in scene.lights:
         if isinstance(light, SphereLight):
             vis = interpolate(b, face, face.visibility[light.name], p)
-            d = np.asarray(light.center) - p
+            d = light.frame.center - p
             dist = np.linalg.norm(d, axis=1)
             cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
             e += vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
         elif isinstance(light, (PointLight, DirectionalLight)):
             e += punctual_irradiance(scene, light, p, n)
         else:
-            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+            raise not_supported(light)
     return e
 
 
 def _albedo(face: BakedFace, p: np.ndarray) -> np.ndarray:
+    """Diffuse albedo at points p (N, 3) of a face: the check under each point on a rectangle, else the face's own."""
     obj = face.obj
     if not isinstance(obj, Rectangle):
         return np.full(len(p), face.albedo[0])
     grid = obj.material.grid
-    rows, cols = grid.shape
-    c, u, v = (np.asarray(a, dtype=np.float64) for a in (obj.center, obj.u, obj.v))
-    q = p - c
-    j = np.clip(np.floor(((q @ u) / (u @ u) + 1) / 2 * cols), 0, cols - 1).astype(int)
-    i = np.clip(np.floor(((q @ v) / (v @ v) + 1) / 2 * rows), 0, rows - 1).astype(int)
+    i, j = obj.cell_of(p, *grid.shape)
     return grid[i, j]
 
 
@@ -123,8 +115,8 @@ def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.n
         p, d = points[m], dirs[m]
         faces = b.faces_of(int(k))
         if isinstance(obj, Rectangle):
-            n = np.tile(np.asarray(obj.normal), (len(m), 1))
-            front = d @ np.asarray(obj.normal) < 0
+            n = obj.normal_at(p)
+            front = d @ obj.frame.normal < 0
             out[m] = 0.0
             for face, sel in ((faces[0], front), (faces[1], ~front)):
                 if sel.any() and face.kind == "diffuse":
@@ -132,7 +124,7 @@ def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.n
                     out[m[sel]] = _albedo(face, p[sel]) / math.pi * _irradiance(b, scene, face, p[sel], nn)
             continue
         if not isinstance(obj, (Sphere, SphereLight)):
-            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+            raise not_supported(obj)
         face = faces[0]
         if face.kind == "emitter":
             out[m] = face.albedo[0]
@@ -146,7 +138,16 @@ def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.n
     return out
 
 
-def _plastic(b: Bake, scene: Scene, mat: Plastic, p, d, n, e, bounces: int) -> np.ndarray:
+def _plastic(
+    b: Bake,
+    scene: Scene,
+    mat: Plastic,
+    p: np.ndarray,
+    d: np.ndarray,
+    n: np.ndarray,
+    e: np.ndarray,
+    bounces: int,
+) -> np.ndarray:
     """Smooth plastic: Fresnel-weighted mirror reflection plus the base under the coat."""
     eta = mat.eta
     cos_o = np.clip(-np.einsum("ij,ij->i", d, n), 0.0, 1.0)

@@ -1,0 +1,218 @@
+"""Ray geometry of the IR's surfaces, on the shapes themselves: every formula written once.
+
+:class:`RectangleGeometry` is mixed into :class:`scene_ir.ir.Rectangle` and
+:class:`SphereGeometry` into :class:`scene_ir.ir.Sphere` and
+:class:`scene_ir.lights.SphereLight`. Every object with a surface then has
+
+* ``frame``: its geometry as read-only float64 arrays, computed once per object;
+* ``intersect(o, d)``: distance to the surface along rays, ``inf`` where they miss
+  (back faces count);
+* ``intersect_bundle(o, d)``: the same for K rays from each of P origins, with
+  every per-origin term computed once per origin (about twice as fast);
+* ``hit_distance(o, d)``: distance along rays known to meet the surface (a
+  rasterizer saw it there), with no bounds test;
+* ``normal_at(points)``: unit geometric front normals;
+* ``corners``: corners of a bounding box (a rectangle's own four corners).
+
+Rectangles add local coordinates: ``local`` (world → (s, t)), ``world``
+((s, t) → world) and ``cell_of`` (which cell of a rows × cols grid). Spheres
+add ``point_at`` (unit directions → surface points).
+
+Lengths are in scene units; ray origins are (..., 3) or (3,), directions are
+unit vectors (..., 3). The float64 operations, and their order, are exactly
+those the ray caster, the bake and the preview have always used, so id maps,
+bakes and previews do not change by a bit. That is why the three distances
+are three methods: they mean the same, but round differently (the bundle
+solves for a rectangle's (s, t) from per-origin terms; the preview's sphere
+distance takes its dot products with ``@``, the ray caster's with
+``einsum``, and the two differ in the last bit for about half of all
+3-vectors).
+
+Objects without a surface (point and directional lights) have none of this;
+:func:`scene_ir.raycast.has_surface` tells them apart and refuses unknown types.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .irbase import cached
+from .tol import tol
+
+__all__ = ["RectangleFrame", "RectangleGeometry", "SphereFrame", "SphereGeometry"]
+
+#: Local coordinates of a rectangle's corners, counter-clockwise seen from the front: (−1, −1), (1, −1), (1, 1), (−1, 1).
+_CORNER_S = np.array([-1.0, 1.0, 1.0, -1.0])
+_CORNER_T = np.array([-1.0, -1.0, 1.0, 1.0])
+#: The eight corners of the cube [−1, 1]³.
+_CUBE = np.array([(x, y, z) for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
+
+
+def _readonly(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    arr = np.array(values, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+class RectangleFrame:
+    """A rectangle's geometry in float64 (scene units), read-only.
+
+    ``center``, half-edges ``u`` and ``v`` and the unit front ``normal`` (3,);
+    ``uu`` = u·u and ``vv`` = v·v; ``u_dual`` = u/(u·u) and ``v_dual`` = v/(v·v),
+    so that s = (p − center)·u_dual.
+    """
+
+    __slots__ = ("center", "u", "v", "normal", "uu", "vv", "u_dual", "v_dual")
+
+    def __init__(self, center: Sequence[float], u: Sequence[float], v: Sequence[float], normal: Sequence[float]):
+        self.center, self.u, self.v, self.normal = (_readonly(a) for a in (center, u, v, normal))
+        self.uu, self.vv = self.u @ self.u, self.v @ self.v
+        self.u_dual, self.v_dual = _readonly(self.u / self.uu), _readonly(self.v / self.vv)
+
+
+class SphereFrame:
+    """A sphere's geometry: ``center`` (3,) read-only float64, ``radius`` and ``r2`` = radius² (scene units)."""
+
+    __slots__ = ("center", "radius", "r2")
+
+    def __init__(self, center: Sequence[float], radius: float):
+        self.center = _readonly(center)
+        self.radius = radius
+        self.r2 = radius**2
+
+
+def _inside(s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Local coordinates within the rectangle, up to ``tol.edge`` beyond its edges (so that seams do not leak)."""
+    return (np.abs(s) <= 1 + tol.edge) & (np.abs(t) <= 1 + tol.edge)
+
+
+def _near_root(b: np.ndarray, cc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(discriminant, t) of t² + 2bt + cc = 0: the near root where it is ahead, else the far one.
+
+    The discriminant is clamped at 0 for t, so a ray that misses gets its point of closest approach.
+    """
+    disc = b * b - cc
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t0 = -b - root
+    return disc, np.where(t0 > 0, t0, -b + root)
+
+
+class RectangleGeometry:
+    """Geometry of the rectangle ``center ± u ± v`` (a mixin: needs ``center``, ``u``, ``v`` and ``normal``)."""
+
+    @cached
+    def frame(self) -> RectangleFrame:
+        """The rectangle's float64 geometry (:class:`RectangleFrame`), computed once."""
+        return RectangleFrame(self.center, self.u, self.v, self.normal)  # type: ignore[attr-defined]
+
+    def local(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Local coordinates (s, t) of world ``points`` (..., 3): p = center + s·u + t·v (+ an offset along the normal)."""
+        f = self.frame
+        q = np.asarray(points, dtype=np.float64) - f.center
+        return (q @ f.u) / f.uu, (q @ f.v) / f.vv
+
+    def world(self, s: np.ndarray | Sequence[float], t: np.ndarray | Sequence[float]) -> np.ndarray:
+        """World points (..., 3) at local coordinates ``s``, ``t`` (...): center + s·u + t·v."""
+        f = self.frame
+        s, t = np.asarray(s, dtype=np.float64), np.asarray(t, dtype=np.float64)
+        return f.center + s[..., None] * f.u + t[..., None] * f.v
+
+    def cell_of(self, points: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
+        """(row, column) int64 of the cell of a rows × cols grid over [−1, 1]² holding each point (clamped to the grid).
+
+        Row 0 lies at the −v edge, column 0 at the −u edge (a check grid's layout).
+        """
+        s, t = self.local(points)
+        j = np.clip(np.floor((s + 1) / 2 * cols), 0, cols - 1).astype(np.int64)
+        i = np.clip(np.floor((t + 1) / 2 * rows), 0, rows - 1).astype(np.int64)
+        return i, j
+
+    @property
+    def corners(self) -> np.ndarray:
+        """The four corners (4, 3), counter-clockwise seen from the front: c − u − v, c + u − v, c + u + v, c − u + v."""
+        return self.world(_CORNER_S, _CORNER_T)
+
+    def normal_at(self, points: np.ndarray) -> np.ndarray:
+        """The front normal at every point (..., 3) (a new, writable array)."""
+        return np.broadcast_to(self.frame.normal, np.shape(points)).copy()
+
+    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Signed distance along rays to the rectangle's plane, ignoring its edges (±inf or nan when parallel)."""
+        f = self.frame
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return ((f.center - o) @ f.normal) / (d @ f.normal)
+
+    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the rectangle; inf where missed."""
+        t = self.hit_distance(o, d)
+        with np.errstate(invalid="ignore", over="ignore"):
+            s, q = self.local(o + t[..., None] * d)
+        ok = _inside(s, q) & (t > 0) & np.isfinite(t)
+        return np.where(ok, t, np.inf)
+
+    def intersect_bundle(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """:meth:`intersect` for K rays from each of P origins: ``o`` (P, 3), unit ``d`` (P, K, 3); returns (P, K)."""
+        f = self.frame
+        P, K = d.shape[:2]
+        flat = d.reshape(-1, 3)
+        oc = o - f.center
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            t = (-(oc @ f.normal))[:, None] / (flat @ f.normal).reshape(P, K)
+            s = (oc @ f.u_dual)[:, None] + t * (flat @ f.u_dual).reshape(P, K)
+            q = (oc @ f.v_dual)[:, None] + t * (flat @ f.v_dual).reshape(P, K)
+        ok = _inside(s, q) & (t > 0) & np.isfinite(t)
+        return np.where(ok, t, np.inf)
+
+
+class SphereGeometry:
+    """Geometry of a sphere of ``radius`` around ``center`` (a mixin for spheres and sphere lights)."""
+
+    @cached
+    def frame(self) -> SphereFrame:
+        """The sphere's float64 geometry (:class:`SphereFrame`), computed once."""
+        return SphereFrame(self.center, self.radius)  # type: ignore[attr-defined]
+
+    def point_at(self, directions: np.ndarray) -> np.ndarray:
+        """Surface points (..., 3) in unit ``directions`` (..., 3) from the centre: center + radius·direction."""
+        f = self.frame
+        return f.center + f.radius * directions
+
+    @property
+    def corners(self) -> np.ndarray:
+        """The eight corners (8, 3) of the sphere's axis-aligned bounding box."""
+        f = self.frame
+        return f.center + _CUBE * f.radius
+
+    def normal_at(self, points: np.ndarray) -> np.ndarray:
+        """Unit outward normals at ``points`` (..., 3) on (or near) the sphere."""
+        d = points - self.frame.center
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance along rays from one origin ``o`` (3,), unit ``d`` (N, 3), known to meet the sphere.
+
+        The near root (the far one from inside); a ray that misses by rounding
+        gets its point of closest approach instead of inf.
+        """
+        f = self.frame
+        oc = o - f.center
+        _, t = _near_root(d @ oc, oc @ oc - f.r2)
+        return t
+
+    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the sphere; inf where missed."""
+        f = self.frame
+        oc = o - f.center
+        b = np.einsum("...i,...i->...", d, oc)
+        disc, t = _near_root(b, np.einsum("...i,...i->...", oc, oc) - f.r2)
+        return np.where((disc >= 0) & (t > 0), t, np.inf)
+
+    def intersect_bundle(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """:meth:`intersect` for K rays from each of P origins: ``o`` (P, 3), unit ``d`` (P, K, 3); returns (P, K)."""
+        f = self.frame
+        oc = o - f.center
+        b = np.einsum("pkj,pj->pk", d, oc)
+        disc, t = _near_root(b, (np.einsum("pj,pj->p", oc, oc) - f.r2)[:, None])
+        return np.where((disc >= 0) & (t > 0), t, np.inf)
