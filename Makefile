@@ -1,10 +1,10 @@
-# Two entry points (see README): `make demo` (main job) and `make test`.
+# Two entry points (see README): `make demo` (main job) and `make test`; `make test-fast` for quick checks.
 VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 DEMO_SPP ?= 1024
 
-.PHONY: demo test lint setup clean
+.PHONY: demo test test-fast lint setup clean
 
 $(VENV)/.ready: pyproject.toml tools/setup.sh tools/node/package-lock.json
 	VENV=$(VENV) bash tools/setup.sh
@@ -28,8 +28,12 @@ demo: $(VENV)/.ready
 test: $(VENV)/.ready
 	$(BIN)/python -m pytest
 
+# Everything but the slow, browser and Dask tests (markers in pyproject.toml): under a minute on 2 cores.
+test-fast: $(VENV)/.ready
+	$(BIN)/python -m pytest -m "not slow and not browser and not dask"
+
 lint: $(VENV)/.ready
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
 clean:
-	rm -rf $(OUT) .pytest_cache
+	rm -rf $(OUT) .pytest_cache test-failures

@@ -14,10 +14,15 @@ each other or on the application (``scene_ir_app``: CLI, bench).
 from __future__ import annotations
 
 import importlib
+import logging
 from pathlib import Path
 from typing import Any
 
 from scene_ir.errors import SceneError
+
+# Exporters say what they notice on the "exporters" logger and never print; silent until the application
+# (scene_ir_app.cli) gives it a handler.
+logging.getLogger("exporters").addHandler(logging.NullHandler())
 
 #: File extension -> module with ``write(scene, path) -> approximations`` (and ``read(path)`` if importable).
 FORMATS = {

@@ -27,6 +27,7 @@ approximation is listed by :func:`approximations` and in the sidecar.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import time
@@ -43,66 +44,79 @@ from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix, unit_sphere
 from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
 from scene_ir.raycast import SURFACES, camera_rays, clip_range, has_surface
+from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
 from scene_ir.stats import legend, region_stats
 
-__all__ = ["to_pyrender", "render_preview", "approximations", "PyrenderScene", "BAKE", "SPHERE_SEGMENTS"]
+__all__ = [
+    "to_pyrender",
+    "render_preview",
+    "approximations",
+    "PreviewMeta",
+    "PyrenderScene",
+    "BAKE",
+    "SPHERE_SEGMENTS",
+]
 
 BAKE = BakeSettings()  # the light bake's resolution (scene_ir.bake)
 SPHERE_SEGMENTS = (96, 48)  # raster silhouette of spheres (shading uses the exact sphere)
 REFLECTION_BOUNCES = 2
 
 
-def approximations(scene: Scene) -> list[dict[str, str]]:
+def approximations(scene: Scene) -> list[Approximation]:
     """What the preview does differently from the path-traced reference."""
     out = [
-        {
-            "item": "pixels",
-            "approximation": "one sample at each pixel centre (no reconstruction filter, no anti-aliasing)",
-            "error": "object and check edges are aliased; compare region interiors",
-        },
-        {
-            "item": "direct light and shadows",
-            "approximation": f"sphere lights' irradiance exact at each pixel's point; visibility ({BAKE.light_samples} "
+        Approximation(
+            "pixels",
+            "pixels",
+            "one sample at each pixel centre (no reconstruction filter, no anti-aliasing)",
+            "object and check edges are aliased; compare region interiors",
+        ),
+        Approximation(
+            "direct-light",
+            "direct light and shadows",
+            f"sphere lights' irradiance exact at each pixel's point; visibility ({BAKE.light_samples} "
             f"points on each light's cone) baked at {BAKE.subdiv}×{BAKE.subdiv} sub-quads per check and interpolated",
-            "error": "penumbrae and shadow edges blurred over one sub-quad",
-        },
+            "penumbrae and shadow edges blurred over one sub-quad",
+        ),
         *_punctual_approximations(scene),
-        {
-            "item": "interreflection and environment",
-            "approximation": "diffuse radiosity solved to convergence on patches "
+        Approximation(
+            "interreflection",
+            "interreflection and environment",
+            "diffuse radiosity solved to convergence on patches "
             f"({BAKE.gather_per_check}×{BAKE.gather_per_check} per check, {BAKE.sphere_points} per sphere; "
             f"{BAKE.hemi_samples} fixed cosine-weighted gather directions), interpolated within each check cell, "
             f"with a final gather at the vertices of cells whose patches differ by more than {BAKE.refine:.0%}; "
             "spheres reflect diffusely in the solve",
-            "error": "up to a few percent where light changes fast, e.g. in cells at a wall's corner; up to 30% in "
+            "up to a few percent where light changes fast, e.g. in cells at a wall's corner; up to 30% in "
             "a few cells partly hidden behind a patch (docs/viewer.md)",
-        },
+        ),
     ]
     if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
         out.append(
-            {
-                "item": "plastic spheres",
-                "approximation": f"mirror reflection traced per pixel ({REFLECTION_BOUNCES} bounces) × Fresnel for "
+            Approximation(
+                "plastic-coat",
+                "plastic spheres",
+                f"mirror reflection traced per pixel ({REFLECTION_BOUNCES} bounces) × Fresnel for "
                 "the IR's index, plus the base ρ(1 − F_dr)(1 − F)/((1 − F_dr,int) η²) · E/π with the baked irradiance",
-                "error": "per-pixel Fresnel without pixel-area averaging (about 1% at mid radius); beyond two bounces "
+                "per-pixel Fresnel without pixel-area averaging (about 1% at mid radius); beyond two bounces "
                 "a sphere shows only its base",
-            }
+            )
         )
     if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
         out.append(
-            {
-                "item": "sphere silhouettes",
-                "approximation": f"rasterized as {SPHERE_SEGMENTS[0]}×{SPHERE_SEGMENTS[1]} UV spheres (shading uses "
-                "the exact sphere)",
-                "error": "silhouette pixels may show what lies behind",
-            }
+            Approximation(
+                "sphere-silhouettes",
+                "sphere silhouettes",
+                f"rasterized as {SPHERE_SEGMENTS[0]}×{SPHERE_SEGMENTS[1]} UV spheres (shading uses the exact sphere)",
+                "silhouette pixels may show what lies behind",
+            )
         )
     return out
 
 
-def _punctual_approximations(scene: Scene) -> list[dict[str, str]]:
+def _punctual_approximations(scene: Scene) -> list[Approximation]:
     """Record entries for point and directional lights (none when the scene has neither)."""
     kinds = [
         k
@@ -112,20 +126,22 @@ def _punctual_approximations(scene: Scene) -> list[dict[str, str]]:
     if not kinds:
         return []
     return [
-        {
-            "item": f"{' and '.join(kinds)} lights (direct)",
-            "approximation": "irradiance I·cosθ/d² (point) and E·cosθ (directional) evaluated at each pixel's point "
+        Approximation(
+            "punctual-direct",
+            f"{' and '.join(kinds)} lights (direct)",
+            "irradiance I·cosθ/d² (point) and E·cosθ (directional) evaluated at each pixel's point "
             "with one shadow ray (towards the light's position; along −direction to infinity): hard shadows",
-            "error": "none beyond float64 rounding and the 1e-6 relative ray offset",
-        },
-        {
-            "item": f"{' and '.join(kinds)} lights (interreflection)",
-            "approximation": "their first bounce enters the radiosity solve at the gather patches' centres, one shadow "
+            "none beyond float64 rounding and the 1e-6 relative ray offset",
+        ),
+        Approximation(
+            "punctual-interreflection",
+            f"{' and '.join(kinds)} lights (interreflection)",
+            "their first bounce enters the radiosity solve at the gather patches' centres, one shadow "
             "ray per patch centre (hard shadow edges quantised to one gather patch in the indirect light); spheres "
             "reflect them diffusely in the solve, and plastic coats show no reflection of them (they have no surface, "
             "as in the reference)",
-            "error": "as for interreflection and environment below",
-        },
+            "as for interreflection and environment below",
+        ),
     ]
 
 
@@ -253,6 +269,65 @@ def _bake_for(scene: Scene, cache_dir: str | Path | None) -> tuple[Bake, bool | 
     return cached_bake(scene, cache_dir, BAKE)
 
 
+@dataclass(frozen=True)
+class PreviewMeta(JsonRecord):
+    """A preview's settings and timings: the sidecar's ``renderer`` … ``wall_s``.
+
+    Attributes
+    ----------
+    pyrender_version, opengl_platform
+        The rasterizer and its OpenGL platform (``PYOPENGL_PLATFORM``).
+    width, height
+        Image size, pixels.
+    frame
+        The re-framing the scene was drawn in (:func:`scene_ir.frame.render_frame`), or None.
+    depth
+        The depth buffer's numbers (:func:`_depth_notice`): ``clip_range``, ``depth_step_far``, ``smallest_gap``.
+    bake_cache
+        ``'hit'``, ``'miss'`` or None (not cached).
+    setup_s, bake_s, bake_compute_s, draw_s, shade_s, wall_s
+        Times of the steps and of the whole call (s); ``bake_compute_s`` is the bake's own time when it was made.
+    """
+
+    pyrender_version: str
+    opengl_platform: str | None
+    width: int
+    height: int
+    frame: tuple[tuple[float, float, float], float] | None
+    depth: dict[str, Any]
+    bake_cache: str | None
+    setup_s: float
+    bake_s: float
+    bake_compute_s: float
+    draw_s: float
+    shade_s: float
+    wall_s: float
+    renderer: str = "pyrender"
+    shading: str = "deferred: exact hit points, scene_ir.shade from the light bake (scene_ir.bake)"
+    draw_calls: int = 1
+
+    def to_json(self) -> dict[str, Any]:
+        """The sidecar's fields, in the sidecar's order."""
+        return {
+            "renderer": self.renderer,
+            "shading": self.shading,
+            "pyrender_version": self.pyrender_version,
+            "opengl_platform": self.opengl_platform,
+            "width": self.width,
+            "height": self.height,
+            "draw_calls": self.draw_calls,
+            "frame": None if self.frame is None else {"offset": list(self.frame[0]), "scale": self.frame[1]},
+            **self.depth,
+            "bake_cache": self.bake_cache,
+            "setup_s": self.setup_s,
+            "bake_s": self.bake_s,
+            "bake_compute_s": self.bake_compute_s,
+            "draw_s": self.draw_s,
+            "shade_s": self.shade_s,
+            "wall_s": self.wall_s,
+        }
+
+
 def _depth_notice(scene: Scene, notice: Any) -> dict[str, Any]:
     """A notice when the depth buffer cannot separate the closest parallel rectangles; the numbers for the sidecar."""
     near, far = clip_range(scene)
@@ -277,9 +352,8 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     resolve the scene's smallest gap. ``cache_dir``: where bakes are kept by
     content hash (None: bake every time).
     """
-    import sys
 
-    notice = notice or (lambda m: print(m, file=sys.stderr))
+    notice = notice or logging.getLogger("exporters.preview").warning  # the CLI prints it
     t0 = time.perf_counter()
     ps = to_pyrender(scene)
     depth = _depth_notice(ps.ir, notice)
@@ -293,24 +367,21 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     t3 = time.perf_counter()
     cam = ps.ir.camera
     pr = _pyrender()
-    meta = {
-        "renderer": "pyrender",
-        "shading": "deferred: exact hit points, scene_ir.shade from the light bake (scene_ir.bake)",
-        "pyrender_version": getattr(pr, "__version__", "0.1.45"),
-        "opengl_platform": os.environ.get("PYOPENGL_PLATFORM"),
-        "width": cam.width,
-        "height": cam.height,
-        "draw_calls": 1,
-        "frame": None if ps.frame is None else {"offset": list(ps.frame[0]), "scale": ps.frame[1]},
-        **depth,
-        "bake_cache": None if hit is None else ("hit" if hit else "miss"),
-        "setup_s": tb - t0,
-        "bake_s": t1 - tb,
-        "bake_compute_s": b.time_s,
-        "draw_s": t2 - t1,
-        "shade_s": t3 - t2,
-        "wall_s": time.perf_counter() - t0,
-    }
+    meta = PreviewMeta(
+        pyrender_version=getattr(pr, "__version__", "0.1.45"),
+        opengl_platform=os.environ.get("PYOPENGL_PLATFORM"),
+        width=cam.width,
+        height=cam.height,
+        frame=ps.frame,
+        depth=depth,
+        bake_cache=None if hit is None else ("hit" if hit else "miss"),
+        setup_s=tb - t0,
+        bake_s=t1 - tb,
+        bake_compute_s=b.time_s,
+        draw_s=t2 - t1,
+        shade_s=t3 - t2,
+        wall_s=time.perf_counter() - t0,
+    )
     return RenderResult(
         lum, ids, region_stats(scene, ids, lum), legend(scene), meta, approximations=approximations(scene)
     )

@@ -27,6 +27,7 @@ from .errors import SceneError
 from .images import read_exr, read_exr_channels, write_exr, write_exr_channels, write_ids_png, write_png
 from .ir import Scene
 from .outputs import atomic_outputs, check_writable
+from .records import Approximation, LegendEntry, RegionStat, records_json
 from .result import RenderResult
 from .scenefile import scene_hash
 
@@ -94,11 +95,11 @@ def sidecar(result: RenderResult, scene: Scene, paths: dict[str, Path], scene_fi
         **result.meta,
         "files": {k: p.name for k, p in paths.items()},
         "file_contents": {k: v for k, v in FILE_CONTENTS.items() if k in paths},
-        "ids_legend": result.legend,
-        "regions": result.regions,
+        "ids_legend": records_json(result.legend),
+        "regions": records_json(result.regions),
     }
     if result.approximations:
-        out["approximations"] = result.approximations
+        out["approximations"] = records_json(result.approximations)
     return out
 
 
@@ -134,16 +135,33 @@ def read_bundle(path: str | Path) -> RenderResult:
             meta = json.loads(jpath.read_text(encoding="utf-8"))
         except (ValueError, UnicodeDecodeError):
             raise SceneError(str(jpath), "sidecar is not valid JSON") from None
+    regions, legend, approx = _sidecar_records(meta, jpath)
     return RenderResult(
         luminance=lum,
         stderr=se,
         batches=batches,
         meta=meta,
-        regions=meta.get("regions", {}),
-        legend=meta.get("ids_legend", {}),
-        approximations=meta.get("approximations", []),
+        regions=regions,
+        legend=legend,
+        approximations=approx,
         name=str(p),
     )
+
+
+def _sidecar_records(
+    meta: dict[str, Any], where: Path
+) -> tuple[dict[str, RegionStat], dict[str, LegendEntry], list[Approximation]]:
+    """The sidecar's ``regions``, ``ids_legend`` and ``approximations`` as records (empty where absent)."""
+    try:
+        return (
+            {k: RegionStat.from_json(v) for k, v in meta.get("regions", {}).items()},
+            {k: LegendEntry.from_json(v) for k, v in meta.get("ids_legend", {}).items()},
+            [Approximation.from_json(a) for a in meta.get("approximations", [])],
+        )
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise SceneError(
+            str(where), f"sidecar's regions, ids_legend or approximations are malformed ({exc!r})"
+        ) from None
 
 
 def _read_batches(path: Path, shape: tuple[int, ...]) -> np.ndarray | None:

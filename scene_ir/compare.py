@@ -14,6 +14,7 @@ deterministic image such as a rasterized preview).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,11 +22,12 @@ import numpy as np
 from .errors import SceneError
 from .ir import Scene, replace
 from .raycast import cell_map
+from .records import JsonRecord, records_json
 from .result import RenderResult
-from .stats import interior, region_masks, zscore
+from .stats import Region, interior, region_masks, zscore
 from .tol import tol
 
-__all__ = ["compare", "image_metrics", "region_table", "cell_table"]
+__all__ = ["compare", "image_metrics", "region_table", "cell_table", "RegionComparison"]
 
 #: Check cells with fewer interior pixels than this are not reported.
 MIN_CELL_PIXELS = 16
@@ -55,6 +57,75 @@ def image_metrics(ref: np.ndarray, test: np.ndarray, mask: np.ndarray) -> dict[s
     }
 
 
+@dataclass(frozen=True)
+class RegionComparison(JsonRecord):
+    """One region of :func:`compare`: both images' mean ± SE over its interior pixels, the bias and the z-score.
+
+    Attributes
+    ----------
+    kind, role, pixels
+        As in :class:`scene_ir.records.RegionStat` (``pixels``: interior pixels).
+    ref_mean, ref_se, test_mean, test_se
+        Each image's mean and standard error (:meth:`RenderResult.region`); None without pixels.
+    bias_pct, bias_se_pct
+        (test − ref) in % of ref, and its standard error; None without pixels or where ref is 0.
+    z
+        The z-score of test against ref (:func:`scene_ir.stats.zscore`); None without an error bar.
+    se_from
+        How each standard error was estimated: ``{"ref": ..., "test": ...}`` ('batches', 'pixels' or 'none').
+    """
+
+    kind: str
+    role: str | None
+    pixels: int
+    ref_mean: float | None = None
+    ref_se: float | None = None
+    test_mean: float | None = None
+    test_se: float | None = None
+    bias_pct: float | None = None
+    bias_se_pct: float | None = None
+    z: float | None = None
+    se_from: dict[str, str] | None = None
+
+    @classmethod
+    def of(cls, reg: Region, ref: RenderResult, test: RenderResult) -> RegionComparison:
+        """Measure ``reg`` (its mask) in both images."""
+        n = int(reg.mask.sum())
+        if not n:
+            return cls(reg.kind, reg.role, 0)
+        rm, rse, rhow = ref.region(reg.mask)
+        tm, tse, thow = test.region(reg.mask)
+        return cls(
+            reg.kind,
+            reg.role,
+            n,
+            ref_mean=rm,
+            ref_se=rse,
+            test_mean=tm,
+            test_se=tse,
+            bias_pct=100.0 * (tm - rm) / rm if rm else None,
+            bias_se_pct=100.0 * math.hypot(rse, tse) / abs(rm) if rm else None,
+            z=zscore(tm, tse, rm, rse),
+            se_from={"ref": rhow, "test": thow},
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """``{kind, role, pixels}``, and with pixels the measures (``cmp.json``'s ``regions`` entry)."""
+        out: dict[str, Any] = {"kind": self.kind, "role": self.role, "pixels": self.pixels}
+        if self.pixels:
+            out.update(
+                ref_mean=self.ref_mean,
+                ref_se=self.ref_se,
+                test_mean=self.test_mean,
+                test_se=self.test_se,
+                bias_pct=self.bias_pct,
+                bias_se_pct=self.bias_se_pct,
+                z=self.z,
+                se_from=dict(self.se_from or {}),
+            )
+        return out
+
+
 def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2) -> dict[str, Any]:
     """Per-region and image-level comparison of ``test`` against ``ref``.
 
@@ -79,28 +150,11 @@ def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2
         cam = replace(cam, width=w, height=h)
     ids, cells = cell_map(scene, cam)
     keep = interior(ids, margin)
-    regions: dict[str, Any] = {}
-    for name, reg in region_masks(scene, ids, keep).items():
-        n = int(reg.mask.sum())
-        entry: dict[str, Any] = {"kind": reg.kind, "role": reg.role, "pixels": n}
-        if n:
-            rm, rse, rhow = ref.region(reg.mask)
-            tm, tse, thow = test.region(reg.mask)
-            entry.update(
-                ref_mean=rm,
-                ref_se=rse,
-                test_mean=tm,
-                test_se=tse,
-                bias_pct=100.0 * (tm - rm) / rm if rm else None,
-                bias_se_pct=100.0 * math.hypot(rse, tse) / abs(rm) if rm else None,
-                z=zscore(tm, tse, rm, rse),
-                se_from={"ref": rhow, "test": thow},
-            )
-        regions[name] = entry
+    regions = {name: RegionComparison.of(reg, ref, test) for name, reg in region_masks(scene, ids, keep).items()}
     geometry = ids > 0
     out = {
         "margin_px": margin,
-        "regions": regions,
+        "regions": records_json(regions),
         "image": image_metrics(ref.luminance, test.luminance, geometry),
         "image_interior": image_metrics(ref.luminance, test.luminance, geometry & keep),
         "cells": check_cells(scene, ids, cells, ref, test, margin),

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from .records import Approximation, LegendEntry, RegionStat
 
 __all__ = ["RenderResult"]
 
@@ -22,30 +25,32 @@ class RenderResult:
     ids
         (H, W) int32 object ids (0 = nothing, k = ``scene.objects[k-1]``), or None when unknown.
     regions
-        Per-object and per-group mean luminance ± standard error and pixel count
+        name -> per-object and per-group mean luminance ± standard error and pixel count
         (:func:`scene_ir.stats.region_stats`).
     legend
-        id (as a string) -> {name, role, type}.
+        id (as a string) -> what that id shows (:func:`scene_ir.stats.legend`).
     meta
-        Renderer, versions, settings, seeds and timings (s); becomes the sidecar.
+        Renderer, versions, settings, seeds and timings (s); spread into the sidecar. A renderer gives its
+        typed record (e.g. ``exporters.mitsuba.ReferenceMeta``, a :class:`scene_ir.records.JsonRecord`);
+        :func:`scene_ir.bundle.read_bundle` gives the sidecar's dict.
     stderr
         (H, W) per-pixel standard error of ``luminance``, or None for a deterministic image.
     batches
         (B, H, W) independent renders of equal sample count whose mean is ``luminance``, or None.
     approximations
-        What the renderer does differently from the path-traced reference ({item, approximation, error}).
+        What the renderer does differently from the path-traced reference.
     name
         Where it came from (a file name), for messages.
     """
 
     luminance: np.ndarray
     ids: np.ndarray | None = None
-    regions: dict[str, dict[str, Any]] = field(default_factory=dict)
-    legend: dict[str, dict[str, Any]] = field(default_factory=dict)
-    meta: dict[str, Any] = field(default_factory=dict)
+    regions: dict[str, RegionStat] = field(default_factory=dict)
+    legend: dict[str, LegendEntry] = field(default_factory=dict)
+    meta: Mapping[str, Any] = field(default_factory=dict)
     stderr: np.ndarray | None = None
     batches: np.ndarray | None = None
-    approximations: list[dict[str, str]] = field(default_factory=list)
+    approximations: list[Approximation] = field(default_factory=list)
     name: str = "image"
 
     def region(self, mask: np.ndarray) -> tuple[float, float, str]:

@@ -23,11 +23,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from .ir import Scene
+from .records import LegendEntry, RegionStat
 
 __all__ = [
     "GROUPS",
@@ -61,11 +61,11 @@ GROUPS = {
 SEED_STRIDE = 100_003
 
 
-def legend(scene: Scene) -> dict[str, dict[str, Any]]:
-    """id (as a string, JSON-friendly) -> {name, role, type}; id 0 is 'background'."""
-    out: dict[str, dict[str, Any]] = {"0": {"name": "background", "role": None, "type": None}}
+def legend(scene: Scene) -> dict[str, LegendEntry]:
+    """id (as a string, JSON-friendly) -> what it shows; id 0 is 'background'."""
+    out = {"0": LegendEntry("background", None, None)}
     for k, obj in enumerate(scene.objects, start=1):
-        out[str(k)] = {"name": obj.name, "role": obj.role, "type": obj.type}
+        out[str(k)] = LegendEntry(obj.name, obj.role, obj.type)
     return out
 
 
@@ -135,7 +135,7 @@ def pixel_stats(batches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mean, b.std(axis=0, ddof=1) / math.sqrt(b.shape[0])
 
 
-def region_stats(scene: Scene, ids: np.ndarray, batches: np.ndarray) -> dict[str, dict[str, Any]]:
+def region_stats(scene: Scene, ids: np.ndarray, batches: np.ndarray) -> dict[str, RegionStat]:
     """Mean luminance ± standard error for every object and group.
 
     Parameters
@@ -151,22 +151,21 @@ def region_stats(scene: Scene, ids: np.ndarray, batches: np.ndarray) -> dict[str
     Returns
     -------
     dict
-        name -> {kind: 'object'|'group', role, pixels, mean, se}. ``se`` is
-        the standard error of ``mean`` from the spread of the B batch means
-        (None when B < 2); ``mean`` is None for a region no pixel shows.
+        name -> :class:`scene_ir.records.RegionStat` (kind 'object' or
+        'group', role, pixels, mean, se). ``se`` is the standard error of
+        ``mean`` from the spread of the B batch means (None when B < 2);
+        ``mean`` is None for a region no pixel shows.
     """
     b = np.asarray(batches, dtype=np.float64)
     if b.ndim == 2:
         b = b[None]
     if b.shape[1:] != ids.shape:
         raise ValueError(f"image shape {b.shape[1:]} does not match id map shape {ids.shape}")
-    out: dict[str, dict[str, Any]] = {}
+    out: dict[str, RegionStat] = {}
     for name, reg in region_masks(scene, ids).items():
         n = int(reg.mask.sum())
-        entry: dict[str, Any] = {"kind": reg.kind, "role": reg.role, "pixels": n, "mean": None, "se": None}
-        if n:
-            entry["mean"], entry["se"] = mean_se(b[:, reg.mask].mean(axis=1))
-        out[name] = entry
+        mean, se = mean_se(b[:, reg.mask].mean(axis=1)) if n else (None, None)
+        out[name] = RegionStat(reg.kind, reg.role, n, mean, se)
     return out
 
 
@@ -189,7 +188,12 @@ def patch_rel_se(scene: Scene, ids: np.ndarray, batches: np.ndarray) -> float:
 
 
 def batch_seed(seed: int, b: int) -> int:
-    """Seed of batch ``b`` of a render with base seed ``seed`` (see the module docstring)."""
+    """Seed of batch ``b`` of a render with base seed ``seed`` (see the module docstring).
+
+    A render made of parts numbers its batches on, so every part has seeds of
+    its own: ``--target-se`` round r, slot j is batch r·slots + j; the bench's
+    rung r, batch j is batch r·batches + j (its denoised tier: r·repeats + j).
+    """
     return (seed * SEED_STRIDE + b) % 2**32
 
 

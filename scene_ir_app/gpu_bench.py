@@ -54,6 +54,7 @@ def _one_variant(variant: str, size: int, ladder: list[int]) -> dict[str, Any]:
     import exporters.mitsuba as em
     from scene_ir import snyder2005
 
+    em.choose_variant(variant, notice=lambda m: None)  # this child process's one variant
     scene = snyder2005(width=size, height=size)
     em.render_reference(scene, spp=16, batches=16, variant=variant, notice=lambda m: None)  # JIT, kernels cached
     rungs = []
@@ -67,14 +68,15 @@ def _one_variant(variant: str, size: int, ladder: list[int]) -> dict[str, Any]:
                 "wall_s": wall,
                 "render_s": r.meta["render_s"],
                 "s_per_spp": r.meta["render_s"] / r.meta["spp"],
-                "standard": r.regions["standard"],
-                "comparison": r.regions["comparison"],
+                "standard": r.regions["standard"].to_json(),
+                "comparison": r.regions["comparison"].to_json(),
             }
         )
     return {"variant": variant, "size": size, "rungs": rungs}
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Time every usable variant, each in a child process; write the JSON report atomically."""
     p = argparse.ArgumentParser(prog="python -m scene_ir_app.gpu_bench", description=__doc__.split("\n\n")[0])
     p.add_argument("-o", "--output", default="out/gpu_bench.json")
     p.add_argument("--size", type=int, default=512)
@@ -86,7 +88,15 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_one_variant(args.child, args.size, ladder)))
         return 0
     import exporters.mitsuba as em
+    from scene_ir.errors import SceneError
+    from scene_ir.outputs import atomic_write_text, check_writable
 
+    out = Path(args.output)
+    try:
+        check_writable(out)  # before the renders
+    except SceneError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     variants = (["cuda_ad_mono"] if em.cuda_usable() else []) + (["llvm_ad_mono"] if em.llvm_library() else [])
     variants = variants or ["scalar_rgb"]
     result: dict[str, Any] = {"machine": machine(), "cuda_usable": em.cuda_usable(), "results": []}
@@ -105,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"{v}: {args.size}² {rung['spp']} spp in {rung['render_s']:.2f} s ({rung['s_per_spp'] * 1e3:.2f} ms/spp)"
             )
-    out = Path(args.output)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    atomic_write_text(out, json.dumps(result, indent=1) + "\n")
     print(f"wrote {out}")
     return 0
 

@@ -12,8 +12,8 @@ directional lights) at every vertex, each with its own shadow ray, instead of
 choosing one; environments are then reached by BSDF sampling only, with MIS
 weight 1.
 
-It is registered with :func:`register` (``mi.register_integrator``) and used
-only by the bench (``Config(integrator="splitpath")``). With ``split`` = 1 it
+It is registered with :func:`register` (``mi.register_integrator``, once per
+variant) and used only by the bench (``MitsubaOptions(integrator="splitpath")``). With ``split`` = 1 it
 is the plain estimator, which shows what writing an integrator in Python
 costs once Dr.Jit has compiled it.
 """
@@ -22,11 +22,14 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["register"]
+# Module globals, not closures: @dr.syntax recompiles methods against their module's globals.
+import drjit as dr
+import mitsuba as mi
 
-# Bound by register(): @dr.syntax recompiles methods against this module's globals, not closures.
-mi: Any = None
-dr: Any = None
+__all__ = ["register", "splitpath_class"]
+
+#: Variant -> its SplitPath class, filled by :func:`register` (one registration per variant).
+_REGISTERED: dict[str, type] = {}
 
 
 def mis(a: Any, b: Any) -> Any:
@@ -36,109 +39,121 @@ def mis(a: Any, b: Any) -> Any:
     return dr.select(dr.isfinite(w), w, 0)
 
 
-def register() -> None:
-    """Register ``splitpath`` with the active Mitsuba variant."""
-    global mi, dr
-    import drjit
-    import mitsuba
+class SplitPathMethods:
+    """The ``splitpath`` estimator's methods; :func:`splitpath_class` copies them into a subclass of a variant's
+    ``mi.SamplingIntegrator`` (nanobind types take a single base).
 
-    mi, dr = mitsuba, drjit
+    Properties: ``max_depth`` (-1: unlimited), ``rr_depth`` (default 5), ``split`` (continuations per first hit,
+    default 1) and ``all_lights`` (sample every lamp at every vertex, default false).
+    """
 
-    class SplitPath(mi.SamplingIntegrator):
-        def __init__(self, props: Any) -> None:
-            super().__init__(props)
-            depth = props.get("max_depth", -1)
-            self.max_depth = 0xFFFFFFFF if depth < 0 else int(depth)
-            self.rr_depth = int(props.get("rr_depth", 5))
-            self.split = int(props.get("split", 1))
-            self.all_lights = bool(props.get("all_lights", False))
+    def __init__(self, props: Any) -> None:
+        mi.SamplingIntegrator.__init__(self, props)  # the active variant's: the one this class was made for
+        depth = props.get("max_depth", -1)
+        self.max_depth = 0xFFFFFFFF if depth < 0 else int(depth)
+        self.rr_depth = int(props.get("rr_depth", 5))
+        self.split = int(props.get("split", 1))
+        self.all_lights = bool(props.get("all_lights", False))
 
-        def _nee(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
-            """One emitter sample at ``si`` (or one per lamp), MIS-weighted against BSDF sampling."""
-            if self.all_lights:
-                return self._nee_all(scene, sampler, si, bsdf, active)
-            ctx = mi.BSDFContext()
-            active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
-            active_em &= ds.pdf != 0.0
-            value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
-            w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
-            return dr.select(active_em, w * value * em_weight, 0.0)
+    def _nee(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
+        """One emitter sample at ``si`` (or one per lamp), MIS-weighted against BSDF sampling."""
+        if self.all_lights:
+            return self._nee_all(scene, sampler, si, bsdf, active)
+        ctx = mi.BSDFContext()
+        active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+        ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+        active_em &= ds.pdf != 0.0
+        value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
+        w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
+        return dr.select(active_em, w * value * em_weight, 0.0)
 
-        def _lamps(self, scene: Any) -> list:
-            """Every emitter but the environment: area, point and directional lights (the last is infinite
-            too, but a delta direction that BSDF sampling never hits, so it must be sampled here)."""
-            return [e for e in scene.emitters() if not e.is_environment()]
+    def _lamps(self, scene: Any) -> list:
+        """Every emitter but the environment: area, point and directional lights (the last is infinite
+        too, but a delta direction that BSDF sampling never hits, so it must be sampled here)."""
+        return [e for e in scene.emitters() if not e.is_environment()]
 
-        def _nee_all(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
-            """One sample of every lamp (no selection), each with its own shadow ray; environments are left
-            to BSDF sampling (their emitter pdf is then 0 in :meth:`_emitter_pdf`)."""
-            ctx = mi.BSDFContext()
-            active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-            out = mi.Spectrum(0.0)
-            for e in self._lamps(scene):
-                ds, w = e.sample_direction(si, sampler.next_2d(), active_em)
-                ok = active_em & (ds.pdf != 0.0)
-                ok &= ~scene.ray_test(si.spawn_ray_to(ds.p), ok)
-                value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), ok)
-                m = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))  # BSDF sampling never finds a delta light
-                out += dr.select(ok, m * value * w, 0.0)
-            return out
+    def _nee_all(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
+        """One sample of every lamp (no selection), each with its own shadow ray; environments are left
+        to BSDF sampling (their emitter pdf is then 0 in :meth:`_emitter_pdf`)."""
+        ctx = mi.BSDFContext()
+        active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+        out = mi.Spectrum(0.0)
+        for e in self._lamps(scene):
+            ds, w = e.sample_direction(si, sampler.next_2d(), active_em)
+            ok = active_em & (ds.pdf != 0.0)
+            ok &= ~scene.ray_test(si.spawn_ray_to(ds.p), ok)
+            value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), ok)
+            m = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))  # BSDF sampling never finds a delta light
+            out += dr.select(ok, m * value * w, 0.0)
+        return out
 
-        def _emitter_pdf(self, scene: Any, si_prev: Any, ds: Any, active: Any) -> Any:
-            """Density with which next-event estimation would have chosen the direction ``ds``."""
-            if not self.all_lights:
-                return scene.pdf_emitter_direction(si_prev, ds, active)
-            flags = ds.emitter.flags()
-            env = mi.has_flag(flags, mi.EmitterFlags.Infinite) & ~mi.has_flag(flags, mi.EmitterFlags.Delta)
-            return dr.select(env, 0.0, ds.emitter.pdf_direction(si_prev, ds, active & ~env))
+    def _emitter_pdf(self, scene: Any, si_prev: Any, ds: Any, active: Any) -> Any:
+        """Density with which next-event estimation would have chosen the direction ``ds``."""
+        if not self.all_lights:
+            return scene.pdf_emitter_direction(si_prev, ds, active)
+        flags = ds.emitter.flags()
+        env = mi.has_flag(flags, mi.EmitterFlags.Infinite) & ~mi.has_flag(flags, mi.EmitterFlags.Delta)
+        return dr.select(env, 0.0, ds.emitter.pdf_direction(si_prev, ds, active & ~env))
 
-        @dr.syntax
-        def _continue(self, scene: Any, sampler: Any, si0: Any, active: Any) -> Any:
-            """Light leaving ``si0`` towards the camera, emission excluded: one path continuation."""
-            ctx = mi.BSDFContext()
-            bsdf0 = si0.bsdf()
-            L = self._nee(scene, sampler, si0, bsdf0, active)
-            bs, weight = bsdf0.sample(ctx, si0, sampler.next_1d(), sampler.next_2d(), active)
-            beta = mi.Spectrum(weight)
-            eta = mi.Float(bs.eta)
-            ray = si0.spawn_ray(si0.to_world(bs.wo))
-            si_prev = si0
-            pdf_prev = mi.Float(bs.pdf)
-            delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
-            depth = mi.UInt32(1)
-            active = mi.Bool(active) & (dr.max(mi.unpolarized_spectrum(beta)) != 0) & (depth < self.max_depth)
-            while active:
-                si = scene.ray_intersect(ray, active)
-                ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
-                w = mis(pdf_prev, self._emitter_pdf(scene, si_prev, ds, ~delta_prev))
-                L += dr.select(active, beta * w * ds.emitter.eval(si, active), 0.0)
-                active &= si.is_valid() & (depth + 1 < self.max_depth)
-                bsdf = si.bsdf(ray)
-                L += beta * self._nee(scene, sampler, si, bsdf, active)
-                bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
-                beta *= weight
-                eta *= bs.eta
-                ray = si.spawn_ray(si.to_world(bs.wo))
-                si_prev = si
-                pdf_prev = bs.pdf
-                delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
-                depth += 1
-                b_max = dr.max(mi.unpolarized_spectrum(beta))
-                active &= b_max != 0
-                rr_prob = dr.minimum(b_max * eta**2, 0.95)
-                rr = depth >= self.rr_depth
-                beta[rr] *= dr.rcp(rr_prob)
-                active &= ~rr | (sampler.next_1d() < rr_prob)
-            return L
-
-        def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> Any:
-            active = mi.Bool(active)
+    @dr.syntax
+    def _continue(self, scene: Any, sampler: Any, si0: Any, active: Any) -> Any:
+        """Light leaving ``si0`` towards the camera, emission excluded: one path continuation."""
+        ctx = mi.BSDFContext()
+        bsdf0 = si0.bsdf()
+        L = self._nee(scene, sampler, si0, bsdf0, active)
+        bs, weight = bsdf0.sample(ctx, si0, sampler.next_1d(), sampler.next_2d(), active)
+        beta = mi.Spectrum(weight)
+        eta = mi.Float(bs.eta)
+        ray = si0.spawn_ray(si0.to_world(bs.wo))
+        si_prev = si0
+        pdf_prev = mi.Float(bs.pdf)
+        delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+        depth = mi.UInt32(1)
+        active = mi.Bool(active) & (dr.max(mi.unpolarized_spectrum(beta)) != 0) & (depth < self.max_depth)
+        while active:
             si = scene.ray_intersect(ray, active)
-            L = dr.select(active, si.emitter(scene).eval(si, active), 0.0)  # what the camera sees directly
-            go = active & si.is_valid() & (self.max_depth > 1)
-            for _ in range(self.split):
-                L += self._continue(scene, sampler, si, go) / self.split
-            return L, si.is_valid(), []
+            ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
+            w = mis(pdf_prev, self._emitter_pdf(scene, si_prev, ds, ~delta_prev))
+            L += dr.select(active, beta * w * ds.emitter.eval(si, active), 0.0)
+            active &= si.is_valid() & (depth + 1 < self.max_depth)
+            bsdf = si.bsdf(ray)
+            L += beta * self._nee(scene, sampler, si, bsdf, active)
+            bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
+            beta *= weight
+            eta *= bs.eta
+            ray = si.spawn_ray(si.to_world(bs.wo))
+            si_prev = si
+            pdf_prev = bs.pdf
+            delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            depth += 1
+            b_max = dr.max(mi.unpolarized_spectrum(beta))
+            active &= b_max != 0
+            rr_prob = dr.minimum(b_max * eta**2, 0.95)
+            rr = depth >= self.rr_depth
+            beta[rr] *= dr.rcp(rr_prob)
+            active &= ~rr | (sampler.next_1d() < rr_prob)
+        return L
 
-    mi.register_integrator("splitpath", lambda props: SplitPath(props))
+    def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> Any:
+        active = mi.Bool(active)
+        si = scene.ray_intersect(ray, active)
+        L = dr.select(active, si.emitter(scene).eval(si, active), 0.0)  # what the camera sees directly
+        go = active & si.is_valid() & (self.max_depth > 1)
+        for _ in range(self.split):
+            L += self._continue(scene, sampler, si, go) / self.split
+        return L, si.is_valid(), []
+
+
+def splitpath_class() -> type:
+    """The ``splitpath`` integrator class for the active variant (its ``mi.SamplingIntegrator`` is the base)."""
+    methods = {k: v for k, v in vars(SplitPathMethods).items() if k not in ("__dict__", "__weakref__")}
+    return type("SplitPath", (mi.SamplingIntegrator,), {**methods, "__qualname__": "SplitPath"})
+
+
+def register() -> None:
+    """Register ``splitpath`` with the active Mitsuba variant (once; later calls do nothing)."""
+    variant = mi.variant()
+    if variant not in _REGISTERED:
+        cls = splitpath_class()
+        mi.register_integrator("splitpath", lambda props: cls(props))
+        _REGISTERED[variant] = cls

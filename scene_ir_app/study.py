@@ -15,175 +15,130 @@ have this package installed. A failing condition is retried, then reported
 failed with its one-line error; a condition whose worker dies is re-run
 elsewhere by Dask. Outputs are written atomically, so nothing is ever half
 written and a re-run never duplicates a finished condition.
+
+The design file and its conditions are :mod:`scene_ir_app.study_design`'s
+(re-exported here). Nothing here changes process-wide state: an
+application calls :func:`quiet_third_party_loggers` itself.
 """
 
 from __future__ import annotations
 
 import csv
-import hashlib
-import inspect
 import json
 import logging
 import math
 import sys
 import time
-import tomllib
-from dataclasses import asdict, dataclass, field
-from itertools import product
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from scene_ir.errors import SceneError, read_text
+from scene_ir.errors import SceneError
 from scene_ir.outputs import atomic_outputs
+from scene_ir_app.study_design import (
+    BUILDERS,
+    Design,
+    Reference,
+    builder_function,
+    condition_id,
+    conditions,
+    load_design,
+    parse_design,
+)
 
 __all__ = [
     "BUILDERS",
     "Design",
-    "load_design",
-    "conditions",
+    "StudyJob",
+    "StudyResult",
     "condition_id",
+    "conditions",
+    "load_design",
+    "parse_design",
+    "print_progress",
+    "quiet_third_party_loggers",
     "run_condition",
     "run_study",
-    "StudyResult",
+    "write_display",
+    "write_manifest",
+    "write_summary",
 ]
 
-#: Builders a design may name: name -> "module:function". Their keyword arguments are the factors.
-BUILDERS = {"snyder2005": "scene_ir.snyder2005:snyder2005"}
-EXPORTS = ("glb", "gltf", "usda", "usdc", "usdz", "xml")
-REFERENCE_KEYS = {"spp": int, "target_se": float, "batches": int, "max_spp": int, "max_time_s": float}
+#: Loggers of the libraries under Dask that :func:`quiet_third_party_loggers` silences.
+THIRD_PARTY_LOGGERS = ("distributed", "tornado", "bokeh")
+
+
+def quiet_third_party_loggers() -> None:
+    """Silence Dask's, Tornado's and Bokeh's loggers in this process (the study reports failures itself).
+
+    For an application to call once, before :func:`run_study`: it changes
+    process-wide logging state, so the library never calls it. It imports
+    ``distributed`` first, because that import sets those loggers' levels.
+    """
+    try:
+        import distributed  # noqa: F401
+    except ImportError:  # pragma: no cover
+        return
+    for name in THIRD_PARTY_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 @dataclass(frozen=True)
-class Design:
-    """A study design, validated. ``factors``: name -> list of levels (full factorial, in file order)."""
+class StudyJob:
+    """One condition as its worker gets it: what to build and render, and where.
 
-    name: str
+    Attributes
+    ----------
+    id : str
+        The condition's id (:func:`condition_id`).
+    builder : str
+        The builder's name (a key of :data:`BUILDERS`).
+    factors, fixed : dict
+        The condition's factor values and the study's fixed arguments.
+    reference : Reference or None
+        The reference render, or None for none.
+    preview : bool
+        Whether to render the preview bundle.
+    exports : tuple of str
+        Scene formats to export.
+    folder : str
+        The condition's folder (absolute).
+    force : bool
+        Render even when the folder holds the outputs of the same scene.
+    cache : str or None
+        The light-bake cache folder of the preview.
+    """
+
+    id: str
     builder: str
-    factors: dict[str, list[Any]]
-    fixed: dict[str, Any] = field(default_factory=dict)
-    reference: dict[str, Any] | None = field(default_factory=lambda: {"spp": 256})
-    preview: bool = False
-    exports: tuple[str, ...] = ()
+    factors: dict[str, Any]
+    fixed: dict[str, Any]
+    reference: Reference | None
+    preview: bool
+    exports: tuple[str, ...]
+    folder: str
+    force: bool = False
+    cache: str | None = None
 
-
-# --------------------------------------------------------------------------- design
-
-
-def _builder(name: str):
-    import importlib
-
-    module, func = BUILDERS[name].split(":")
-    return getattr(importlib.import_module(module), func)
-
-
-def _check_value(where: str, value: Any, default: Any) -> Any:
-    """A level or fixed value of the type of the builder's default (ints are accepted for floats)."""
-    if isinstance(default, bool):
-        ok = isinstance(value, bool)
-    elif isinstance(default, int):
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif isinstance(default, float):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-        value = float(value) if ok else value
-    else:
-        ok = True
-    if not ok:
-        raise SceneError(where, f"expected {type(default).__name__} (got {value!r})")
-    return value
-
-
-def _parse_outputs(where: str, out: Any) -> tuple[dict[str, Any] | None, bool, tuple[str, ...]]:
-    if not isinstance(out, dict):
-        raise SceneError(where, "must be a table")
-    unknown = set(out) - {"reference", "preview", "exports"}
-    if unknown:
-        raise SceneError(f"{where}.{sorted(unknown)[0]}", "unknown output (known: reference, preview, exports)")
-    ref = out.get("reference")
-    if ref is not None:
-        if not isinstance(ref, dict) or not ({"spp", "target_se"} & set(ref)):
-            raise SceneError(f"{where}.reference", "must be a table with spp or target_se, e.g. { spp = 1024 }")
-        for k, v in ref.items():
-            if k not in REFERENCE_KEYS:
-                raise SceneError(f"{where}.reference.{k}", f"unknown key (known: {', '.join(REFERENCE_KEYS)})")
-            t = REFERENCE_KEYS[k]
-            if (
-                isinstance(v, bool)
-                or not isinstance(v, (int, float))
-                or (t is int and not isinstance(v, int))
-                or v <= 0
-            ):
-                raise SceneError(f"{where}.reference.{k}", f"expected a positive {t.__name__} (got {v!r})")
-    preview = out.get("preview", False)
-    if not isinstance(preview, bool):
-        raise SceneError(f"{where}.preview", f"expected true or false (got {preview!r})")
-    exports = out.get("exports", [])
-    if not isinstance(exports, list) or any(e not in EXPORTS for e in exports):
-        raise SceneError(f"{where}.exports", f"expected a list of {', '.join(EXPORTS)} (got {exports!r})")
-    return ref, preview, tuple(exports)
-
-
-def parse_design(data: dict[str, Any], where: str = "design") -> Design:
-    """Validate a design table (see the module docstring); every error names its key."""
-    unknown = set(data) - {"study", "factors", "fixed", "outputs"}
-    if unknown:
-        raise SceneError(f"{where}: {sorted(unknown)[0]}", "unknown table (known: study, factors, fixed, outputs)")
-    study = data.get("study")
-    if not isinstance(study, dict) or not isinstance(study.get("name"), str) or not study["name"]:
-        raise SceneError(f"{where}: study.name", 'missing: every design needs [study] name = "..."')
-    builder = study.get("builder")
-    if builder not in BUILDERS:
-        raise SceneError(f"{where}: study.builder", f"no builder {builder!r} (known: {', '.join(BUILDERS)})")
-    params = {n: p.default for n, p in inspect.signature(_builder(builder)).parameters.items()}
-    factors = data.get("factors")
-    if not isinstance(factors, dict) or not factors:
-        raise SceneError(f"{where}: factors", "missing: a design needs at least one factor")
-    fixed = data.get("fixed", {})
-    out_f: dict[str, list[Any]] = {}
-    for name, levels in factors.items():
-        key = f"{where}: factors.{name}"
-        if name not in params:
-            raise SceneError(key, f"unknown factor: {builder} takes {', '.join(params)}")
-        if not isinstance(levels, list) or not levels:
-            raise SceneError(key, f"expected a non-empty list of levels (got {levels!r})")
-        out_f[name] = [_check_value(f"{key}[{i}]", v, params[name]) for i, v in enumerate(levels)]
-        if len(set(map(repr, out_f[name]))) != len(levels):
-            raise SceneError(key, "the same level is listed twice")
-    out_x = {}
-    for name, value in fixed.items():
-        key = f"{where}: fixed.{name}"
-        if name not in params:
-            raise SceneError(key, f"unknown argument: {builder} takes {', '.join(params)}")
-        if name in out_f:
-            raise SceneError(key, "is also a factor")
-        out_x[name] = _check_value(key, value, params[name])
-    ref, preview, exports = _parse_outputs(f"{where}: outputs", data.get("outputs", {"reference": {"spp": 256}}))
-    return Design(study["name"], builder, out_f, out_x, ref, preview, exports)
-
-
-def load_design(path: str | Path) -> Design:
-    try:
-        data = tomllib.loads(read_text(path))
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(str(path), f"not valid TOML ({exc})") from None
-    return parse_design(data, str(path))
-
-
-def condition_id(factors: dict[str, Any]) -> str:
-    """Stable id of a condition: the first 12 hex digits of the SHA-256 of its factor values (canonical JSON)."""
-    canon = json.dumps(factors, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canon.encode()).hexdigest()[:12]
-
-
-def conditions(design: Design) -> list[dict[str, Any]]:
-    """Every condition of the full factorial, in file order: {id, factors}."""
-    names = list(design.factors)
-    out = []
-    for levels in product(*(design.factors[n] for n in names)):
-        f = dict(zip(names, levels, strict=True))
-        out.append({"id": condition_id(f), "factors": f})
-    return out
+    @classmethod
+    def of(
+        cls, design: Design, condition: dict[str, Any], out: Path, *, force: bool, cache: str | Path | None
+    ) -> StudyJob:
+        """The job of one condition (an item of :func:`conditions`) of ``design``, in ``out/conditions/<id>``."""
+        return cls(
+            id=condition["id"],
+            builder=design.builder,
+            factors=condition["factors"],
+            fixed=design.fixed,
+            reference=design.outputs.reference,
+            preview=design.outputs.preview,
+            exports=design.outputs.exports,
+            folder=str((out / "conditions" / condition["id"]).resolve()),
+            force=force,
+            cache=None if cache is None else str(cache),
+        )
 
 
 # --------------------------------------------------------------------------- one condition (runs on a worker)
@@ -225,29 +180,43 @@ def _done(folder: Path, scene_hash: str) -> dict[str, Any] | None:
     return rec
 
 
-def run_condition(job: dict[str, Any]) -> dict[str, Any]:
-    """Build, render, preview and export one condition into its folder; returns its record.
+def run_condition(job: StudyJob) -> dict[str, Any]:
+    """Build, render, preview and export one condition into its folder.
 
-    Skips the work (status 'skipped') when the folder already holds the
-    complete outputs of the same scene. Raises on failure (Dask retries it).
+    Parameters
+    ----------
+    job : StudyJob
+        The condition.
+
+    Returns
+    -------
+    dict
+        The condition's record (as ``condition.json`` holds it); status
+        ``'skipped'`` when the folder already held the complete outputs of
+        the same scene (unless ``job.force``).
+
+    Raises
+    ------
+    Exception
+        Whatever the build or a render raised (Dask retries the condition).
     """
     from scene_ir.scenefile import dumps, scene_hash
 
     t0 = time.perf_counter()
-    folder = Path(job["folder"])
+    folder = Path(job.folder)
     folder.mkdir(parents=True, exist_ok=True)
     with (folder / "attempts.log").open("a") as f:  # one line per attempt, for the manifest
         f.write(f"{time.strftime('%Y-%m-%dT%H:%M:%S')}\n")
-    scene = _builder(job["builder"])(**job["fixed"], **job["factors"])
+    scene = builder_function(job.builder)(**job.fixed, **job.factors)
     h = scene_hash(scene)
-    if not job.get("force"):
+    if not job.force:
         rec = _done(folder, h)
         if rec is not None:
             return {**rec, "status": "skipped"}
     files = _render_outputs(job, scene, folder)
     rec = {
-        "id": job["id"],
-        "factors": job["factors"],
+        "id": job.id,
+        "factors": job.factors,
         "scene_sha256": h,
         "status": "done",
         "files": sorted(files["names"]),
@@ -261,31 +230,33 @@ def run_condition(job: dict[str, Any]) -> dict[str, Any]:
     return rec
 
 
-def _render_outputs(job: dict[str, Any], scene: Any, folder: Path) -> dict[str, Any]:
+def _render_outputs(job: StudyJob, scene: Any, folder: Path) -> dict[str, Any]:
     """Reference bundle, preview bundle and exports of one condition (each written atomically)."""
     from scene_ir.bundle import bundle_paths, write_bundle
 
     names: list[str] = ["scene.json"]
     patches: dict[str, Any] = {}
     ref_meta: dict[str, Any] | None = None
-    ref = job["reference"]
+    ref = job.reference
     if ref is not None:
-        from exporters.mitsuba import render_reference
+        from exporters.mitsuba import MAX_SPP, TargetSE, render_reference
 
         paths = bundle_paths(folder / "ref", error_bars=True)
-        opts = {k: v for k, v in ref.items() if k != "max_time_s"}
-        result = render_reference(scene, notice=lambda m: None, max_time_s=ref.get("max_time_s"), **opts)
+        target = None
+        if ref.target_se is not None:
+            target = TargetSE(ref.target_se, max_spp=ref.max_spp or MAX_SPP, max_time_s=ref.max_time_s)
+        result = render_reference(scene, spp=ref.spp, batches=ref.batches, target=target, notice=lambda m: None)
         write_bundle(paths, result, scene, str(folder / "scene.json"))
         names += [p.name for p in paths.values()]
         patches = _patches(result, scene)
         ref_meta = {k: result.meta[k] for k in ("variant", "spp", "batches", "seeds", "wall_s")}
-    if job["preview"]:
+    if job.preview:
         from exporters.preview import render_preview
 
         paths = bundle_paths(folder / "prev", error_bars=False)
-        write_bundle(paths, render_preview(scene, notice=lambda m: None, cache_dir=job.get("cache")), scene)
+        write_bundle(paths, render_preview(scene, notice=lambda m: None, cache_dir=job.cache), scene)
         names += [p.name for p in paths.values()]
-    for ext in job["exports"]:
+    for ext in job.exports:
         import exporters
 
         exporters.export(scene, folder / f"scene.{ext}")
@@ -298,7 +269,17 @@ def _render_outputs(job: dict[str, Any], scene: Any, folder: Path) -> dict[str, 
 
 @dataclass
 class StudyResult:
-    """Records of every condition (manifest rows), the study's wall time (s) and where it ran."""
+    """What a study did.
+
+    Attributes
+    ----------
+    rows : list of dict
+        Every condition's record (the manifest's rows), in design order.
+    wall_s : float
+        The study's wall time (s).
+    scheduler : str
+        Where it ran: the scheduler's address, or ``'local'``.
+    """
 
     rows: list[dict[str, Any]]
     wall_s: float
@@ -306,6 +287,7 @@ class StudyResult:
 
     @property
     def failed(self) -> list[dict[str, Any]]:
+        """The records of the conditions that failed."""
         return [r for r in self.rows if r["status"] == "failed"]
 
 
@@ -315,8 +297,6 @@ def _client(scheduler: str | None) -> tuple[Any, Any]:
         from dask.distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover
         raise SceneError("study", "dask.distributed is not installed; run: pip install 'dask[distributed]'") from None
-    for name in ("distributed", "tornado", "bokeh"):
-        logging.getLogger(name).setLevel(logging.CRITICAL)
     if scheduler:
         try:
             return Client(scheduler, timeout="10s"), None
@@ -327,6 +307,7 @@ def _client(scheduler: str | None) -> tuple[Any, Any]:
 
 
 def _error_line(exc: BaseException) -> str:
+    """The first line of a condition's error (prefixed with its type unless it is a :class:`SceneError`)."""
     text = str(exc).strip().splitlines()
     first = text[0] if text else ""
     return first if isinstance(exc, SceneError) else f"{type(exc).__name__}: {first}"[:300]
@@ -345,7 +326,29 @@ def run_study(
 ) -> StudyResult:
     """Render every condition of ``design`` under ``out`` and write the manifest and the summary.
 
-    ``display`` (a :class:`scene_ir.display.Display`) adds each condition's display image.
+    Parameters
+    ----------
+    design : Design
+        The design (:func:`load_design`).
+    out : str or Path
+        The study folder: ``conditions/<id>/``, ``manifest.*``, ``summary.*``.
+    scheduler : str, optional
+        A Dask scheduler's address; None: a local cluster of one worker process.
+    retries : int
+        How many times a failing condition is tried again before it is reported failed.
+    force : bool
+        Render every condition, even those whose outputs exist for the same scene.
+    cache : str or Path, optional
+        The light-bake cache folder of the previews.
+    display : scene_ir.display.Display, optional
+        Also write each condition's display image (:func:`write_display`).
+    progress : callable, optional
+        Called as ``progress(row, done, total)`` when a condition finishes (see :func:`print_progress`).
+
+    Returns
+    -------
+    StudyResult
+        Every condition's record, the wall time and where it ran.
     """
     from dask.distributed import as_completed
 
@@ -356,14 +359,7 @@ def run_study(
     try:
         futures = {}
         for c in conds:
-            job = {
-                **asdict(design),
-                "id": c["id"],
-                "factors": c["factors"],
-                "folder": str((out / "conditions" / c["id"]).resolve()),
-                "force": force,
-                "cache": None if cache is None else str(cache),
-            }
+            job = StudyJob.of(design, c, out, force=force, cache=cache)
             fut = client.submit(run_condition, job, key=f"condition-{c['id']}", retries=retries, pure=False)
             futures[fut] = c
         rows: dict[str, dict[str, Any]] = {}
@@ -385,6 +381,7 @@ def run_study(
 
 
 def _row(c: dict[str, Any], fut: Any, out: Path) -> dict[str, Any]:
+    """A condition's manifest row from its finished (or failed) future, with the attempts its log counts."""
     folder = out / "conditions" / c["id"]
     try:
         attempts = len((folder / "attempts.log").read_text().splitlines())
@@ -454,7 +451,8 @@ def write_display(out: Path, result: StudyResult, display: Any) -> None:
 # --------------------------------------------------------------------------- manifest and summary
 
 
-def _flat(design: Design, r: dict[str, Any]) -> dict[str, Any]:
+def _flat(r: dict[str, Any]) -> dict[str, Any]:
+    """A condition's record as one manifest.csv row."""
     row: dict[str, Any] = {"id": r["id"], **{f"factor.{k}": v for k, v in r["factors"].items()}}
     for key in ("standard", "comparison", "ratio"):
         p = r.get("patches", {}).get(key, {})
@@ -473,11 +471,21 @@ def _flat(design: Design, r: dict[str, Any]) -> dict[str, Any]:
 
 
 def write_manifest(out: Path, design: Design, result: StudyResult) -> None:
-    """manifest.json (the design, every condition's record, the study's time) and manifest.csv (one row each)."""
-    rows = [_flat(design, r) for r in result.rows]
+    """Write ``manifest.json`` and ``manifest.csv`` (atomically).
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    design : Design
+        The study's design (recorded in manifest.json).
+    result : StudyResult
+        Every condition's record: manifest.json holds them whole, manifest.csv one row each.
+    """
+    rows = [_flat(r) for r in result.rows]
     doc = {
         "study": design.name,
-        "design": asdict(design),
+        "design": design.record(),
         "scheduler": result.scheduler,
         "wall_s": result.wall_s,
         "conditions": result.rows,
@@ -494,39 +502,58 @@ def write_manifest(out: Path, design: Design, result: StudyResult) -> None:
         outs.write(out / "manifest.csv", write_csv)
 
 
-def write_summary(out: Path, design: Design, result: StudyResult) -> None:
-    """summary.csv and summary.png: the standard patch and the standard/comparison ratio (± 2 SE) per condition.
+#: summary.csv's columns after the id and the factors.
+SUMMARY_COLUMNS = ("standard_mean", "standard_se", "comparison_mean", "comparison_se", "ratio_mean", "ratio_se")
 
-    The x axis is ``standard_depth`` when it is a factor (else the first numeric
-    factor); every combination of the other factors is one series.
+
+def write_summary(out: Path, design: Design, result: StudyResult) -> None:
+    """Write ``summary.csv`` and ``summary.png`` (atomically): the standard patch and the ratio (± 2 SE).
+
+    The plot's x axis is ``standard_depth`` when it is a factor (else the
+    first numeric factor); every combination of the other factors is one
+    series. Failed conditions are left out.
+
+    Parameters
+    ----------
+    out : Path
+        The study folder.
+    design : Design
+        The study's design.
+    result : StudyResult
+        Every condition's record.
     """
-    rows = [_flat(design, r) for r in result.rows if r["status"] != "failed"]
-    cols = ["id", *[f"factor.{k}" for k in design.factors]]
-    cols += ["standard_mean", "standard_se", "comparison_mean", "comparison_se", "ratio_mean", "ratio_se"]
-    text = ",".join(cols) + "\n" + "".join(",".join(_csv(r.get(c)) for c in cols) + "\n" for r in rows)
+    rows = [_flat(r) for r in result.rows if r["status"] != "failed"]
+    cols = ["id", *[f"factor.{k}" for k in design.factors], *SUMMARY_COLUMNS]
+
+    def write_csv(p: Path) -> None:
+        with p.open("w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(cols)
+            w.writerows([_csv_value(r.get(c)) for c in cols] for r in rows)
+
     with atomic_outputs() as outs:
-        outs.write(out / "summary.csv", lambda p: p.write_text(text, encoding="utf-8"))
+        outs.write(out / "summary.csv", write_csv)
         outs.write(out / "summary.png", lambda p: _plot_summary(p, design, rows))
 
 
-def _csv(v: Any) -> str:
+def _csv_value(v: Any) -> str:
+    """A summary.csv field: booleans as TOML writes them (true, false), None empty, the rest as ``str`` writes it."""
     if v is None:
         return ""
-    return "true" if v is True else "false" if v is False else str(v)
+    return ("true" if v else "false") if isinstance(v, bool) else str(v)
 
 
 def _plot_summary(path: Path, design: Design, rows: list[dict[str, Any]]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """summary.png: the standard patch (left) and the standard/comparison ratio (right) against the x factor."""
+    from matplotlib.figure import Figure  # a figure of its own: no pyplot state, no backend switch
 
     numeric = [
         k for k, v in design.factors.items() if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
     ]
     xname = "standard_depth" if "standard_depth" in design.factors else (numeric[0] if numeric else None)
     others = [k for k in design.factors if k != xname]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), dpi=100)
+    fig = Figure(figsize=(10, 4), dpi=100)
+    axes = fig.subplots(1, 2)
     series: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         series.setdefault(tuple(r[f"factor.{k}"] for k in others), []).append(r)
@@ -547,14 +574,18 @@ def _plot_summary(path: Path, design: Design, rows: list[dict[str, Any]]) -> Non
     fig.suptitle(f"{design.name}: what a perfect luminance meter reports")
     fig.tight_layout()
     fig.savefig(str(path), format="png")
-    plt.close(fig)
 
 
 def print_progress(row: dict[str, Any], done: int, total: int) -> None:
-    """One line per finished condition on stderr."""
+    """Print one line per finished condition on stderr.
+
+    Parameters
+    ----------
+    row : dict
+        The condition's record.
+    done, total : int
+        Conditions finished so far, and in all.
+    """
     extra = f": {row['error']}" if row["status"] == "failed" else ""
     t = f" in {row['wall_s']:.1f} s" if row.get("wall_s") is not None else ""
     print(f"study: {done}/{total} {row['id']} {row['status']}{t}{extra}", file=sys.stderr, flush=True)
-
-
-__all__ += ["parse_design", "write_manifest", "write_summary", "print_progress", "write_display"]

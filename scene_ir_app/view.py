@@ -23,6 +23,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.ir import Scene
+from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
 
 __all__ = [
@@ -43,6 +45,9 @@ __all__ = [
     "snapshot",
     "snapshot_served",
     "chromium_path",
+    "approximations",
+    "snapshot_result",
+    "SnapshotMeta",
 ]
 
 HERE = Path(__file__).parent / "viewer"
@@ -263,31 +268,32 @@ def serve_in_thread(files: dict[str, bytes | Path], port: int = 0) -> tuple[Thre
     return server, t
 
 
-def approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+def approximations(scene: Scene, bake: Any) -> list[Approximation]:
     """What the viewer shows differently from the path-traced reference: the bake's record, plus the page's."""
     from exporters.gltf import baked_approximations
 
-    out = [a for a in baked_approximations(scene, bake) if a["item"] != "plastic spheres"]
+    out = [a for a in baked_approximations(scene, bake) if a.key != "plastic-coat"]  # the page shows the coat
     out += [
-        {
-            "item": "plastic spheres (viewer)",
-            "approximation": f"Fresnel mirror reflection (the IR's relative index) of cube maps ({CUBE_SIZE}² per "
+        Approximation(
+            "plastic-coat",
+            "plastic spheres (viewer)",
+            f"Fresnel mirror reflection (the IR's relative index) of cube maps ({CUBE_SIZE}² per "
             f"face) rendered from each sphere's centre over the baked room, {BOUNCES} bounces between spheres; "
             "the reflected ray starts on the true sphere and is corrected for parallax with the cube map's "
             "distances; base under the coat from the bake",
-            "error": "a few % per sphere where the reflected scene lies close to the sphere (docs/viewer.md)",
-        },
-        {
-            "item": "pixels",
-            "approximation": "one sample at each pixel centre, no reconstruction filter (the reference uses "
-            "Mitsuba's Gaussian)",
-            "error": "edge pixels differ; region interiors do not",
-        },
+            "a few % per sphere where the reflected scene lies close to the sphere (docs/viewer.md)",
+        ),
+        Approximation(
+            "pixels",
+            "pixels",
+            "one sample at each pixel centre, no reconstruction filter (the reference uses Mitsuba's Gaussian)",
+            "edge pixels differ; region interiors do not",
+        ),
     ]
     return out + _punctual_approximations(scene, bake)
 
 
-def _punctual_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+def _punctual_approximations(scene: Scene, bake: Any) -> list[Approximation]:
     """The record entry for point and directional lights (none when the scene has neither)."""
     from scene_ir.ir import DirectionalLight, PointLight
 
@@ -295,48 +301,122 @@ def _punctual_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
         return []
     k = bake.settings.subdiv
     return [
-        {
-            "item": "point and directional lights (viewer)",
-            "approximation": "their direct light is the bake's: I·cosθ/d² or E·cosθ exact at each vertex with one "
+        Approximation(
+            "punctual-lights",
+            "point and directional lights (viewer)",
+            "their direct light is the bake's: I·cosθ/d² or E·cosθ exact at each vertex with one "
             f"shadow ray there, interpolated linearly over {k}×{k} sub-quads per check; the lights themselves are "
             "invisible (no surface), also in the sphere reflections",
-            "error": "hard shadow edges blurred over one sub-quad; I·cosθ/d² is not linear, so the interpolation "
+            "hard shadow edges blurred over one sub-quad; I·cosθ/d² is not linear, so the interpolation "
             "errs most on walls close to a point light",
-        }
+        )
     ]
 
 
+@dataclass(frozen=True)
+class SnapshotMeta(JsonRecord):
+    """A viewer snapshot's page, browser and frame timings: the sidecar's ``renderer`` … ``network_notes``.
+
+    Attributes
+    ----------
+    three_revision, browser, read_back
+        three.js revision, the Chromium used, and how the frame was read back (float target).
+    width, height
+        Image size, pixels.
+    cube_size, bounces, sphere_rays_per_pixel_at_rest
+        The page's sphere-reflection settings.
+    load_ms, first_frame_ms, frame_ms_median, frame_ms_min, frames_timed, frame_ms_moving_median
+        Page load and frame times (ms); frame 0 (which compiles the shaders) is left out of the statistics.
+    console, network_notes
+        Every console message and page error ({type, text}), and notes on refused requests.
+    extra
+        The caller's fields (the bake's cache state and time), written last.
+    """
+
+    three_revision: str | None
+    browser: str | None
+    read_back: str | None
+    width: int
+    height: int
+    cube_size: int | None
+    bounces: int | None
+    load_ms: float | None
+    first_frame_ms: float | None
+    frame_ms_median: float | None
+    frame_ms_min: float | None
+    frames_timed: int
+    frame_ms_moving_median: float | None
+    sphere_rays_per_pixel_at_rest: int
+    console: list[dict[str, Any]]
+    network_notes: list[Any] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+    renderer: str = "three.js (scene-ir viewer, headless Chromium)"
+
+    @classmethod
+    def of(cls, scene: Scene, rep: dict[str, Any], extra: dict[str, Any]) -> SnapshotMeta:
+        """From :func:`snapshot`'s report of ``scene``'s page, with the caller's ``extra`` fields."""
+        ft = np.asarray(rep["frame_ms"][1:] or rep["frame_ms"], dtype=float)  # frame 0 compiles the shaders
+        moving = rep.get("moving_frame_ms")
+        info = rep.get("info") or {}
+        return cls(
+            three_revision=info.get("three"),
+            browser=chromium_path(),
+            read_back=rep.get("float"),
+            width=scene.camera.width,
+            height=scene.camera.height,
+            cube_size=info.get("cube_size"),
+            bounces=info.get("bounces"),
+            load_ms=info.get("load_ms"),
+            first_frame_ms=rep["frame_ms"][0] if rep["frame_ms"] else None,
+            frame_ms_median=float(np.median(ft)) if len(ft) else None,
+            frame_ms_min=float(ft.min()) if len(ft) else None,
+            frames_timed=len(ft),
+            frame_ms_moving_median=float(np.median(moving[1:] or moving)) if moving else None,
+            sphere_rays_per_pixel_at_rest=(info.get("still_sub") or 1) ** 2,
+            console=rep["console"],
+            network_notes=rep.get("network_notes", []),
+            extra=dict(extra),
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The sidecar's fields, in the sidecar's order (``extra`` last: a key it repeats keeps its place)."""
+        return {
+            "renderer": self.renderer,
+            "three_revision": self.three_revision,
+            "browser": self.browser,
+            "read_back": self.read_back,
+            "width": self.width,
+            "height": self.height,
+            "cube_size": self.cube_size,
+            "bounces": self.bounces,
+            "load_ms": self.load_ms,
+            "first_frame_ms": self.first_frame_ms,
+            "frame_ms_median": self.frame_ms_median,
+            "frame_ms_min": self.frame_ms_min,
+            "frames_timed": self.frames_timed,
+            "frame_ms_moving_median": self.frame_ms_moving_median,
+            "sphere_rays_per_pixel_at_rest": self.sphere_rays_per_pixel_at_rest,
+            "console": self.console,
+            "network_notes": self.network_notes,
+            **self.extra,
+        }
+
+
 def snapshot_result(scene: Scene, bake: Any, rep: dict[str, Any], meta: dict[str, Any]) -> RenderResult:
-    """The snapshot as a :class:`RenderResult` (ids from the IR's ray caster at the same camera)."""
+    """The snapshot as a :class:`RenderResult` (ids from the IR's ray caster at the same camera).
+
+    ``meta``: the caller's fields for the sidecar (:attr:`SnapshotMeta.extra`).
+    """
     from scene_ir.raycast import id_map
     from scene_ir.stats import legend, region_stats
 
     lum = rep["luminance"]
     ids, _ = id_map(scene)
-    ft = np.asarray(rep["frame_ms"][1:] or rep["frame_ms"], dtype=float)  # frame 0 compiles the shaders
-    info = rep.get("info") or {}
-    meta = {
-        "renderer": "three.js (scene-ir viewer, headless Chromium)",
-        "three_revision": info.get("three"),
-        "browser": chromium_path(),
-        "read_back": rep.get("float"),
-        "width": scene.camera.width,
-        "height": scene.camera.height,
-        "cube_size": info.get("cube_size"),
-        "bounces": info.get("bounces"),
-        "load_ms": info.get("load_ms"),
-        "first_frame_ms": rep["frame_ms"][0] if rep["frame_ms"] else None,
-        "frame_ms_median": float(np.median(ft)) if len(ft) else None,
-        "frame_ms_min": float(ft.min()) if len(ft) else None,
-        "frames_timed": len(ft),
-        "frame_ms_moving_median": float(np.median(rep["moving_frame_ms"][1:] or rep["moving_frame_ms"]))
-        if rep.get("moving_frame_ms")
-        else None,
-        "sphere_rays_per_pixel_at_rest": (info.get("still_sub") or 1) ** 2,
-        "console": rep["console"],
-        "network_notes": rep.get("network_notes", []),
-        **meta,
-    }
     return RenderResult(
-        lum, ids, region_stats(scene, ids, lum), legend(scene), meta, approximations=approximations(scene, bake)
+        lum,
+        ids,
+        region_stats(scene, ids, lum),
+        legend(scene),
+        SnapshotMeta.of(scene, rep, meta),
+        approximations=approximations(scene, bake),
     )

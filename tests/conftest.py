@@ -1,4 +1,8 @@
+"""Fixtures shared by the suite (helpers that are not fixtures live in tests/helpers.py)."""
+
 import os
+import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -9,11 +13,29 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from scene_ir import Diffuse, replace, snyder2005  # noqa: E402
+from tests.helpers import FAILURES  # noqa: E402
 from tests.third_party import threejs, usd_dcc  # noqa: E402
 from tests.third_party.trimesh_writer import write_trimesh_glb  # noqa: E402
 
 # Light bakes made by CLI runs in the tests go to a scratch folder, not the user's cache.
 os.environ.setdefault("SCENE_IR_CACHE", str(Path(__import__("tempfile").mkdtemp(prefix="scene-ir-cache-"))))
+
+
+#: Fixtures that start something a marker names: a test that uses one must carry that marker.
+_FIXTURE_MARKERS = {"threejs_out": "browser", "viewer": "browser", "bench": "browser"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Refuse a test that starts Chromium through a fixture without the ``browser`` marker, so that
+    ``make test-fast`` (``-m "not slow and not browser and not dask"``) never starts a browser by accident."""
+    bad = [
+        f"{item.nodeid} (fixture {f!r} needs @pytest.mark.{m})"
+        for item in items
+        for f, m in _FIXTURE_MARKERS.items()
+        if f in getattr(item, "fixturenames", ()) and item.get_closest_marker(m) is None
+    ]
+    if bad:
+        raise pytest.UsageError("tests without the marker their fixtures need:\n  " + "\n  ".join(bad))
 
 
 @pytest.fixture(scope="session")
@@ -28,20 +50,14 @@ def small_room():
     return snyder2005(width=64, height=64, spp=64)
 
 
-def run_cli(*args, cwd=None):
-    """Run the real console entry point in a subprocess; returns CompletedProcess."""
-    import subprocess
-
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return subprocess.run(
-        [sys.executable, "-m", "scene_ir_app.cli", *map(str, args)],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+@pytest.fixture
+def failure_dir(request):
+    """Where this test's render comparison writes its images if it fails (``test-failures/<test id>/``, removed
+    when the test starts, so what is there is always its latest failure). Nothing is written when it passes."""
+    nodeid = request.node.nodeid.removeprefix("tests/").replace(".py::", "__")
+    d = FAILURES / re.sub(r"[^\w.-]+", "_", nodeid).strip("_")
+    shutil.rmtree(d, ignore_errors=True)
+    return d
 
 
 @pytest.fixture(scope="session")

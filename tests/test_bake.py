@@ -15,6 +15,7 @@ from scene_ir import Camera, Diffuse, Rectangle, RenderHints, Scene, SphereLight
 from scene_ir.bake import BakeSettings, bake, bake_key, cached_bake, radiance_image
 from scene_ir.raycast import cell_map
 from scene_ir.stats import interior, mean_se, region_masks
+from tests.helpers import images_on_failure, z_threshold
 
 GRID = ((0.2, 0.8, 0.4, 0.6), (0.9, 0.3, 0.7, 0.1), (0.5, 0.25, 0.75, 0.35), (0.15, 0.65, 0.45, 0.85))
 
@@ -64,21 +65,22 @@ def cell_regions(scene: Scene, name: str):
     ],
     ids=["default", "gather4"],
 )
-def test_bake_matches_mitsuba_per_check_cell(corner, settings, far, near_wall):
+def test_bake_matches_mitsuba_per_check_cell(corner, settings, far, near_wall, failure_dir):
     """Every visible check cell of the floor against the path tracer (+3 SE of the reference)."""
     scene, _, ref = corner
     lum, _ = radiance_image(bake(scene, settings), scene)
     cols = len(GRID[0])
-    seen = 0
-    for c, m in cell_regions(scene, "floor").items():
-        if m.sum() < 4:
-            continue
-        rm, rse = mean_se(ref.batches[:, m].mean(axis=1))
-        bm = float(lum[m].mean())
-        bound = near_wall if c // cols == len(GRID) - 1 else far
-        assert abs(bm - rm) <= bound * rm + 3 * rse, (c, bm, rm, rse)
-        seen += 1
-    assert seen >= 12  # most of the 16 cells are seen
+    cells = {c: m for c, m in cell_regions(scene, "floor").items() if m.sum() >= 4}
+    # Bonferroni over the cells (16 here: z_threshold(16) = 4.52 SE) would be looser than the 3 SE this test has
+    # always used: kept
+    k = min(z_threshold(len(cells)), 3.0)
+    with images_on_failure(failure_dir, ref, lum, "bake"):
+        for c, m in cells.items():
+            rm, rse = mean_se(ref.batches[:, m].mean(axis=1))
+            bm = float(lum[m].mean())
+            bound = near_wall if c // cols == len(GRID) - 1 else far
+            assert abs(bm - rm) <= bound * rm + k * rse, (c, bm, rm, rse)
+        assert len(cells) >= 12  # most of the 16 cells are seen
 
 
 def test_bake_parts_are_kept_apart(corner):
@@ -100,21 +102,29 @@ def test_bake_parts_are_kept_apart(corner):
     assert f.environment[p] == pytest.approx(math.pi * 0.1, rel=0.2)
 
 
-def test_bake_of_the_room_per_region(small_room, small_room_ref):
+@pytest.mark.slow
+def test_bake_of_the_room_per_region(small_room, small_room_ref, failure_dir):
     """The default room at 64²: every wall and both patches within 4% of the path tracer."""
     b = bake(small_room)
     ref = small_room_ref
     lum, ids = radiance_image(b, small_room)
+    regions = {
+        name: reg
+        for name, reg in region_masks(small_room, ids, interior(ids, 2)).items()
+        if (reg.role in ("wall", "standard_patch", "comparison_patch") or name in ("walls", "patches"))
+        and reg.mask.sum() >= 4
+    }
+    # Bonferroni over these regions (12 here: z_threshold(12) = 4.46 SE) would be looser than the 3 SE this
+    # test has always used: kept at 3
+    k = min(z_threshold(len(regions)), 3.0)
     out = {}
-    for name, reg in region_masks(small_room, ids, interior(ids, 2)).items():
-        if reg.role in ("wall", "standard_patch", "comparison_patch") or name in ("walls", "patches"):
-            if reg.mask.sum() < 4:
-                continue
+    with images_on_failure(failure_dir, ref, lum, "bake"):
+        for name, reg in regions.items():
             rm, rse = mean_se(ref.batches[:, reg.mask].mean(axis=1))
             out[name] = (float(lum[reg.mask].mean()) - rm) / rm
-            assert abs(out[name]) <= 0.04 + 3 * rse / rm, (name, out[name], rse / rm)
-    print({k: f"{100 * v:+.2f}%" for k, v in out.items()})
-    assert {"standard", "comparison", "back", "floor", "walls"} <= set(out)
+            assert abs(out[name]) <= 0.04 + k * rse / rm, (name, out[name], rse / rm)
+        print({name: f"{100 * v:+.2f}%" for name, v in out.items()})
+        assert {"standard", "comparison", "back", "floor", "walls"} <= set(out)
 
 
 def test_cache_hit_reuse_and_invalidation(tmp_path):

@@ -8,7 +8,7 @@ import pytest
 
 import exporters.mitsuba as em
 from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, SphereLight, UniformEnvironment
-from tests.conftest import run_cli
+from tests.helpers import run_cli, z_threshold
 
 
 @pytest.fixture(scope="module")
@@ -20,6 +20,8 @@ def bench(tmp_path_factory):
     return d, json.loads((d / "bench.json").read_text()), r
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_bench_outputs_and_structure(bench):
     d, res, r = bench
     for ext in (".csv", ".json", ".png", ".md"):
@@ -46,6 +48,8 @@ def test_bench_outputs_and_structure(bench):
     assert "speed-up" in r.stdout
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 def test_bench_errors_fall_with_spp(bench):
     _, res, _ = bench
     for name in ("published", "llvm_rgb", "llvm_ldsampler"):
@@ -54,7 +58,8 @@ def test_bench_errors_fall_with_spp(bench):
         assert mse[0] > mse[1] > mse[2] > 0, (name, mse)
         assert -1.35 < res["summary"][name]["mse_slope"] < -0.7, (name, res["summary"][name])
         std = [abs(x["standard_bias_pct"]) / max(x["standard_se_pct"], 1e-9) for x in rows]
-        assert max(std) < 5, (name, std)  # unbiased: patch bias within a few SE
+        # unbiased: patch bias within a few SE; 3 configs × 3 rungs: |z| < z_threshold(9) = 4.39 (was 5)
+        assert max(std) < z_threshold(9), (name, std)
     depth = [x for x in res["rows"] if x["config"] == "llvm_depth5"]
     assert min(x["rel_mse"] for x in depth) > 0  # biased: has a floor
 
@@ -98,6 +103,7 @@ def test_target_se_is_met_and_matches_repeats():
     assert 0.35 < ratio < 2.5, (spread, ses)  # the reported SE is the real spread of repeats
 
 
+@pytest.mark.slow
 def test_target_se_stops_near_the_samples_it_needs():
     """A target that needs several rounds: the samples used are (target / achieved)² of what it needed.
 
@@ -123,6 +129,7 @@ def test_target_se_bounds_stop_with_a_clear_error():
         em.render_reference(no_patch, spp=32, target_se=0.01)
 
 
+@pytest.mark.slow
 def test_target_se_cli_records_in_sidecar(tmp_path):
     from scene_ir import save
 

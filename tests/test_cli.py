@@ -10,7 +10,7 @@ import pytest
 from scene_ir import dumps, load, snyder2005
 from scene_ir.images import read_exr, srgb_decode
 from scene_ir.raycast import id_map
-from tests.conftest import run_cli
+from tests.helpers import run_cli, slow_except
 
 
 def files_under(path):
@@ -90,24 +90,26 @@ def bad_json(tmp_path, fn):
     return p
 
 
-@pytest.mark.parametrize(
-    "case",
-    [
-        "missing",
-        "broken",
-        "radius",
-        "unknown_key",
-        "wrong_type",
-        "nan",
-        "bad_spp",
-        "bad_variant",
-        "bad_ext",
-        "unwritable",
-        "no_args",
-        "unknown_command",
-        "bad_depth",
-    ],
-)
+BAD_CASES = [
+    "missing",
+    "broken",
+    "radius",
+    "unknown_key",
+    "wrong_type",
+    "nan",
+    "bad_spp",
+    "bad_variant",
+    "bad_ext",
+    "unwritable",
+    "no_args",
+    "unknown_command",
+    "bad_depth",
+]
+# one subprocess each: `make test-fast` runs these (a file, a value, an option, an output, the parser), `make test` all
+FAST_CASES = {"missing", "broken", "nan", "bad_variant", "bad_ext", "unwritable", "no_args"}
+
+
+@pytest.mark.parametrize("case", slow_except(BAD_CASES, FAST_CASES))
 def test_bad_input_exit_2_one_line_no_output(tmp_path, case):
     out = tmp_path / "out"
     good = bad_json(tmp_path, lambda d: None)
@@ -172,6 +174,7 @@ def test_failure_mid_write_leaves_nothing(tmp_path, monkeypatch):
     assert oct(os.stat(tmp_path / "c.txt").st_mode & 0o777) != oct(0o600)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ext", [".glb", ".gltf", ".usda", ".usdc", ".usdz"])
 def test_export_import_round_trip_cli(rendered, tmp_path, ext):
     from tests.helpers import assert_scene_close

@@ -5,10 +5,13 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 import exporters.mitsuba as em
 from scene_ir import scenefile
-from tests.conftest import run_cli
+from tests.helpers import run_cli
+
+pytestmark = pytest.mark.slow  # OIDN and the shared 512-spp reference: about 4 s
 
 
 def _rel_mse(img, ref):

@@ -9,8 +9,9 @@ import pytest
 
 from exporters import gltf
 from scene_ir.bake import bake
-from tests.conftest import run_cli
-from tests.helpers import issues_text, validate_gltf
+from tests.helpers import issues_text, run_cli, validate_gltf
+
+pytestmark = pytest.mark.slow  # the module's bake of the 64² room takes about 5 s, the CLI's another 6
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,8 @@ from tests.test_scenefile import scenes
 gltf_read = importlib.import_module("exporters.gltf.read")  # the module (the package exports read())
 
 FORMATS = [".glb", ".gltf", ".usda", ".usdc", ".usdz"]
+#: `make test-fast` round-trips one file of each exporter (.glb, .usda); `make test` every format.
+SLOW_FORMATS = {".gltf", ".usdc", ".usdz"}
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +78,7 @@ def test_usd_validation_can_fail():
 
 
 # No shrinking phase: every example runs Node and USD, and shrinking such a test takes minutes.
+@pytest.mark.slow
 @settings(
     max_examples=12,
     deadline=None,
@@ -103,7 +106,7 @@ def test_generated_scenes_validate_and_round_trip(tmp_path_factory, batch):
         assert (r["issues"]["numErrors"], r["issues"]["numWarnings"]) == (0, 0), issues_text(r)
 
 
-@pytest.mark.parametrize("ext", FORMATS)
+@pytest.mark.parametrize("ext", [pytest.param(e, marks=pytest.mark.slow) if e in SLOW_FORMATS else e for e in FORMATS])
 def test_round_trip_within_float32(written, room, ext):
     back = exporters.import_scene(written["room", ext])
     assert_scene_close(back, room)
@@ -111,6 +114,7 @@ def test_round_trip_within_float32(written, room, ext):
     assert len(nos.shapes) == 10
 
 
+@pytest.mark.slow
 def test_gltf_import_uses_content_not_extras(room):
     """Strip every node's extras: geometry, materials, lights come back all the same (only roles are lost)."""
     doc, binary = gltf.to_gltf(room)
@@ -229,6 +233,7 @@ def _gltf_project(doc, pts):
     return ndc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fov_axis", ["x", "y"])
 def test_camera_projects_points_to_the_same_pixels(fov_axis, tmp_path):
     from pxr import Gf, Usd, UsdGeom

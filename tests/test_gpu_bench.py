@@ -4,7 +4,11 @@ import json
 import subprocess
 import sys
 
-from tests.conftest import ROOT
+import pytest
+
+from tests.helpers import ROOT
+
+pytestmark = pytest.mark.slow  # a benchmark run in a subprocess
 
 
 def test_gpu_bench_runs_and_reports_the_machine(tmp_path):

@@ -1,5 +1,6 @@
 """The room three.js wrote, imported, renders like the builder's room: every region within 4 standard errors
-plus what the file's 8-bit sRGB check codes change (measured per pixel from the reference's luminance).
+(the suite's Bonferroni bound, capped at 4) plus what the file's 8-bit sRGB check codes change (measured per
+pixel from the reference's luminance).
 
 64² at 256 spp in 16 batches per render: the smallest size at which every wall, both patches and most spheres
 have pixels, and enough samples for region errors of a few tenths of a percent (about 20 s for both renders).
@@ -8,14 +9,16 @@ have pixels, and enough samples for region errors of a few tenths of a percent (
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from exporters import gltf
 from exporters.mitsuba import render_reference
 from scene_ir import Plastic, replace, snyder2005
 from scene_ir.raycast import cell_map
 from scene_ir.recognize import ImportOptions
+from tests.helpers import assert_regions_agree
 
-Z = 4.0
+pytestmark = [pytest.mark.browser, pytest.mark.slow]  # three.js in Chromium, then two 64² renders at 256 spp
 
 
 def _quantisation_shift(ref_scene, imported, ref) -> dict[str, float]:
@@ -58,7 +61,7 @@ def _same_orientation(imported, room):
     return replace(imported, shapes=tuple(shapes))
 
 
-def test_imported_threejs_room_renders_like_the_builders(threejs_out):
+def test_imported_threejs_room_renders_like_the_builders(threejs_out, failure_dir):
     room = snyder2005(width=64, height=64)
     imported = gltf.read(threejs_out[0]["default"], ImportOptions(environment=0.05, width=64, height=64))
     # MeshStandardMaterial has no ior: the file says 1.5 (glTF's default); the builder's spheres are 1.49/1.000277
@@ -71,18 +74,7 @@ def test_imported_threejs_room_renders_like_the_builders(threejs_out):
     a = render_reference(ior15, spp=256, batches=16, seed=11, notice=lambda m: None)
     b = render_reference(imported, spp=256, batches=16, seed=12, notice=lambda m: None)
     shift = _quantisation_shift(ior15, _same_orientation(imported, room), a)
-    checked = 0
-    for name, ra in a.regions.items():
-        rb = b.regions[name]
-        if not ra.get("pixels") or ra.get("mean") is None:
-            continue
-        sigma = float(np.hypot(ra["se"], rb["se"]))
-        allowed = Z * sigma + abs(shift.get(name, 0.0))
-        diff = rb["mean"] - ra["mean"]
-        print(
-            f"{name:12s} builder {ra['mean']:.5f} ± {ra['se']:.5f}  imported {rb['mean']:.5f} ± {rb['se']:.5f}  "
-            f"z {diff / sigma:+.2f}  quantisation {shift.get(name, 0.0):+.5f}"
-        )
-        assert abs(diff) <= allowed, (name, diff, sigma, shift.get(name))
-        checked += 1
-    assert checked >= 15
+    # Bonferroni over the regions checked (21 here: z_threshold(21) = 4.58) would be looser than the 4.0 this
+    # test has always used: kept at 4.0 (a false-alarm rate of up to 21 × 6.3e-5 = 1.3e-3 instead of 1e-4).
+    zs = assert_regions_agree(a, b, out_dir=failure_dir, at_most=4.0, slack=shift, min_checked=15, label="imported")
+    print({k: f"{v:+.2f}" for k, v in zs.items()})

@@ -9,7 +9,7 @@ import pytest
 from exporters import gltf, usd
 from scene_ir import SceneError
 from scene_ir.sandbox import inside_folder
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 
 
 def one_error_line(r) -> str:

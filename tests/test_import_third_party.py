@@ -16,7 +16,7 @@ from exporters import gltf, import_scene, usd
 from scene_ir.images import srgb_decode
 from scene_ir.recognize import ImportOptions, ImportRefused
 from scene_ir_app.cli import main
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from tests.third_party.common import srgb_codes
 
 BLENDER = Path(__file__).parent / "data" / "blender"
@@ -98,6 +98,7 @@ def assert_same_camera(imp, ref, deg: float = 1e-9):
 # --------------------------------------------------------------------------- three.js
 
 
+@pytest.mark.browser
 def test_threejs_room_imports_to_the_builders_room(threejs_out, room):
     scene, rep = gltf.read(threejs_out[0]["default"], ENV, report=True)
     worst = assert_same_rectangles(scene, room, stored=sphere_codes)
@@ -115,16 +116,19 @@ def test_threejs_room_imports_to_the_builders_room(threejs_out, room):
     )
 
 
+@pytest.mark.browser
 def test_threejs_blocks_of_texels_read_as_one_check(threejs_out, room):
     scene = gltf.read(threejs_out[0]["checks_block"], ENV)
     assert_same_rectangles(scene, room, stored=sphere_codes)
 
 
+@pytest.mark.browser
 def test_threejs_linear_colour_factor(threejs_out):
     scene = gltf.read(threejs_out[0]["linear_color"], ENV)
     assert scene.get("standard").material.reflectance == 0.5
 
 
+@pytest.mark.browser
 def test_without_environment_the_report_says_the_file_had_none(threejs_out):
     scene, rep = gltf.read(threejs_out[0]["default"], report=True)
     assert scene.environment is None
@@ -133,6 +137,7 @@ def test_without_environment_the_report_says_the_file_had_none(threejs_out):
     )
 
 
+@pytest.mark.browser
 @pytest.mark.parametrize(
     "variant, match",
     [
@@ -155,6 +160,7 @@ def test_threejs_bad_variants_are_refused_in_one_line(threejs_out, tmp_path, cap
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.browser
 def test_import_cli_report_and_options(threejs_out, room, tmp_path):
     out = tmp_path / "room.json"
     r = run_cli("import", threejs_out[0]["default"], "-o", out, "--environment", "0.05", "--role", "sphere1=wall")
@@ -173,6 +179,7 @@ def test_import_cli_report_and_options(threejs_out, room, tmp_path):
     assert not (tmp_path / "s.json").exists() and not (tmp_path / "s.import.json").exists()
 
 
+@pytest.mark.browser
 def test_a_missing_camera_can_be_given_on_the_command_line(threejs_out, room, tmp_path, capsys):
     ref = tmp_path / "ref.json"
     ref.write_text(__import__("scene_ir").dumps(room))
@@ -221,6 +228,7 @@ def test_dcc_usd_stage_imports_to_the_builders_room(usd_out, room):
     )
 
 
+@pytest.mark.slow
 def test_dcc_usd_y_up_metres_and_raw_codes_and_distant_light(usd_out, room):
     assert_same_rectangles(usd.read(usd_out["y_up_m"]), room, atol=2e-5, stored=sphere_codes)
     raw = usd.read(usd_out["raw_colorspace"])
@@ -276,6 +284,7 @@ def test_blender_usd_imports_with_point_lights_and_its_world(room):
     assert any("colour temperature 6500 K" in a.approximation for a in rep.approximations)
 
 
+@pytest.mark.slow
 def test_our_own_exports_import_exactly_under_strict(room, tmp_path):
     """scene-ir's own files carry everything exactly: --strict finds nothing to refuse."""
     for ext in (".glb", ".usda"):

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import exporters.mitsuba as em
+import exporters.mitsuba.variant as em_variant
 from scene_ir import Camera, Diffuse, Plastic, Rectangle, Scene, SceneError, Sphere, UniformEnvironment, replace
 from scene_ir.raycast import id_map
 from scene_ir.stats import interior
-
-Z = 4.5  # z-score bound: false alarm rate ~1e-5 per check
+from tests.helpers import assert_regions_agree, images_on_failure, z_threshold
 
 
 def plane_scene(rho=0.6, L=0.5, two_sided=False, flip=False, size=32, checks=None):
@@ -37,7 +37,7 @@ def test_diffuse_plane_under_uniform_environment():
     r = em.render_reference(plane_scene(rho, L), spp=64, batches=8, rfilter="box")
     plane = r.regions["plane"]
     assert plane["pixels"] > 100
-    assert abs(z(plane["mean"], plane["se"], rho * L)) < Z
+    assert abs(z(plane["mean"], plane["se"], rho * L)) < z_threshold(1)
     bg = r.luminance[(r.ids == 0) & interior(r.ids)]
     assert bg.size > 100 and np.allclose(bg, L, rtol=1e-5)
     assert r.luminance.dtype == np.float32 and r.stderr.shape == r.luminance.shape
@@ -49,7 +49,7 @@ def test_one_sided_is_black_from_behind_two_sided_is_not():
     assert back.regions["plane"]["mean"] == 0.0
     both = em.render_reference(plane_scene(0.6, L, two_sided=True, flip=True), spp=64, batches=8, rfilter="box")
     p = both.regions["plane"]
-    assert abs(z(p["mean"], p["se"], 0.3)) < Z
+    assert abs(z(p["mean"], p["se"], 0.3)) < z_threshold(1)
 
 
 def test_check_grid_orientation_and_exact_values():
@@ -66,7 +66,7 @@ def test_check_grid_orientation_and_exact_values():
             x, y = project(s.camera, np.array([rect.cell_center(i, j, 2, 2)]))[0]
             val = r.luminance[int(y), int(x)]
             se = r.stderr[int(y), int(x)]
-            assert abs(val - grid[i][j] * L) < max(Z * se, 1e-6), (i, j, val)
+            assert abs(val - grid[i][j] * L) < max(z_threshold(4) * se, 1e-6), (i, j, val)
 
 
 def test_plastic_sphere_reflects_fresnel_at_normal_incidence():
@@ -128,7 +128,7 @@ def test_batches_are_independent_and_reproducible():
 
 def test_variant_fallback_and_errors(monkeypatch):
     notes = []
-    monkeypatch.setattr(em, "llvm_library", lambda: None)
+    monkeypatch.setattr(em_variant, "llvm_library", lambda: None)
     assert em.choose_variant("auto", notice=notes.append) == "scalar_rgb"
     assert len(notes) == 1 and "scalar_rgb" in notes[0] and "\n" not in notes[0]
     with pytest.raises(SceneError, match="needs libLLVM"):
@@ -140,28 +140,28 @@ def test_variant_fallback_and_errors(monkeypatch):
 
 
 @pytest.mark.skipif(em.llvm_library() is None, reason="no libLLVM >= 16 on this machine")
-def test_llvm_and_scalar_agree():
+def test_llvm_and_scalar_agree(failure_dir):
     """The default (llvm) variant has the same expected image as scalar_rgb."""
     s = plane_scene(rho=0.4, L=0.8, size=16)
     a = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_rgb", rfilter="box")
     b = em.render_reference(s, spp=64, batches=8, variant="scalar_rgb", rfilter="box")
-    pa, pb = a.regions["plane"], b.regions["plane"]
-    assert abs(pa["mean"] - pb["mean"]) < Z * math.hypot(pa["se"], pb["se"])
+    assert_regions_agree(a, b, ["plane"], out_dir=failure_dir / "llvm_vs_scalar", label="scalar", min_checked=1)
     assert em.choose_variant("auto") == "llvm_ad_mono"
     c = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_mono", rfilter="box")
     a1 = em.render_reference(s, spp=64, batches=8, variant="llvm_ad_rgb", rfilter="box")
-    assert np.array_equal(c.batches, a1.batches)  # grey scene: mono is rgb's luminance, bit for bit
+    with images_on_failure(failure_dir / "mono_vs_rgb", a1, c, "mono"):
+        assert np.array_equal(c.batches, a1.batches)  # grey scene: mono is rgb's luminance, bit for bit
 
 
 def test_auto_prefers_a_usable_cuda_device(monkeypatch):
     """``auto`` asks for cuda_ad_mono when Dr.Jit reports a CUDA device, and keeps today's choice otherwise."""
     asked = []
-    monkeypatch.setattr(em, "cuda_usable", lambda: True)
+    monkeypatch.setattr(em_variant, "cuda_usable", lambda: True)
     import mitsuba as mi
 
     monkeypatch.setattr(mi, "set_variant", lambda v: asked.append(v))
     assert em.choose_variant("auto") == "cuda_ad_mono" and asked == ["cuda_ad_mono"]
-    monkeypatch.setattr(em, "cuda_usable", lambda: False)
+    monkeypatch.setattr(em_variant, "cuda_usable", lambda: False)
     expected = "llvm_ad_mono" if em.llvm_library() else "scalar_rgb"
     assert em.choose_variant("auto", notice=lambda m: None) == expected
     monkeypatch.undo()

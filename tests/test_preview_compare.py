@@ -13,7 +13,7 @@ from scene_ir.compare import compare, image_metrics
 from scene_ir.raycast import id_map
 from scene_ir.result import RenderResult
 from scene_ir.stats import interior
-from tests.conftest import run_cli
+from tests.helpers import images_on_failure, run_cli, z_threshold
 
 
 @pytest.fixture(scope="module")
@@ -22,6 +22,7 @@ def room_preview():
     return s, pv.render_preview(s)
 
 
+@pytest.mark.slow
 def test_preview_renders_the_room_with_every_region(room_preview):
     s, p = room_preview
     assert p.luminance.shape == (64, 64) and p.luminance.dtype == np.float32
@@ -88,7 +89,8 @@ def test_uniform_environment_in_linear_float():
         assert err <= 1e-6, (L, err)
 
 
-def test_room_preview_within_a_few_percent_of_the_reference(room_preview):
+@pytest.mark.slow
+def test_room_preview_within_a_few_percent_of_the_reference(room_preview, failure_dir):
     """Interior region means of the 64x64 preview against the path tracer (its default Gaussian filter).
 
     Measured at 64x64 (2-pixel margins leave few pixels per region): walls -1.4%, floor -2.9%,
@@ -98,9 +100,13 @@ def test_room_preview_within_a_few_percent_of_the_reference(room_preview):
     s, p = room_preview
     ref = em.render_reference(s, spp=256, batches=16, notice=lambda m: None)
     res = compare(s, ref, RenderResult(p.luminance), margin=2)
-    for name, bound in (("walls", 6), ("floor", 6), ("back", 6), ("standard", 6), ("comparison", 6), ("spheres", 15)):
-        r = res["regions"][name]
-        assert abs(r["bias_pct"]) < bound + 3 * r["bias_se_pct"], (name, r)
+    bounds = (("walls", 6), ("floor", 6), ("back", 6), ("standard", 6), ("comparison", 6), ("spheres", 15))
+    # six regions: Bonferroni gives z_threshold(6) = 4.31 SE, looser than the 3 SE this test has always used: kept
+    k = min(z_threshold(len(bounds)), 3.0)
+    with images_on_failure(failure_dir, ref, p, "preview"):
+        for name, bound in bounds:
+            r = res["regions"][name]
+            assert abs(r["bias_pct"]) < bound + k * r["bias_se_pct"], (name, r)
 
 
 def test_compare_known_bias_and_noise():
@@ -114,12 +120,15 @@ def test_compare_known_bias_and_noise():
     ref = RenderResult(batches.mean(axis=0), batches=batches)
     res = compare(s, ref, RenderResult(truth * 1.05), margin=1)
     w = res["regions"]["walls"]
-    assert w["bias_pct"] == pytest.approx(5.0, abs=4 * w["bias_se_pct"])
-    n = w["pixels"]
-    assert w["ref_se"] == pytest.approx(sigma / math.sqrt(n * B), rel=0.5)
     same = compare(s, ref, RenderResult(truth), margin=1)
     zs = [r["z"] for r in same["regions"].values() if r.get("z") is not None and r["kind"] == "object"]
-    assert np.abs(zs).max() < 4.5 and abs(np.mean(zs)) < 1.5  # unbiased test: z ~ N(0, 1)
+    # z-checks: the walls' bias and the 15 regions' z: z_threshold(16) = 4.52 would be looser than the 4 SE and
+    # 4.5 this test has always used: both kept
+    z = z_threshold(1 + len(zs))
+    assert w["bias_pct"] == pytest.approx(5.0, abs=min(z, 4.0) * w["bias_se_pct"])
+    n = w["pixels"]
+    assert w["ref_se"] == pytest.approx(sigma / math.sqrt(n * B), rel=0.5)
+    assert np.abs(zs).max() < min(z, 4.5) and abs(np.mean(zs)) < 1.5  # unbiased test: z ~ N(0, 1)
     m = image_metrics(truth, truth * 1.03, ids > 0)
     assert m["within_2pct"] == 0.0 and m["within_5pct"] == 1.0
     assert m["rel_mse"] == pytest.approx(0.03**2, rel=1e-9)
@@ -127,6 +136,7 @@ def test_compare_known_bias_and_noise():
         compare(s, ref, RenderResult(truth[:40]))
 
 
+@pytest.mark.slow
 def test_cli_preview_and_compare(tmp_path):
     r = run_cli("snyder2005", "-o", tmp_path / "s.json", "--width", "32", "--height", "32")
     assert r.returncode == 0, r.stderr
@@ -157,6 +167,7 @@ def test_cli_preview_and_compare(tmp_path):
     assert not list(tmp_path.glob("bad*"))
 
 
+@pytest.mark.slow
 def test_cli_preview_bake_cache(tmp_path):
     """The second preview of a scene reuses the bake (also at another size); any change of the scene misses."""
     cache = tmp_path / "cache"
@@ -199,18 +210,22 @@ def test_compare_finds_the_worst_check_cell():
     test = truth.copy()
     test[(ids == floor) & (cells == target)] *= 1.08
     res = compare(s, ref, RenderResult(test), margin=1)["cells"]
+    exact = compare(s, ref, RenderResult(truth), margin=1)["cells"]
+    # z-checks: the bright cell's bias and the worst of the exact image's 177 cells: z_threshold(178) = 5.00
+    # would be looser than the 4 SE and 5 this test has always used: both kept
+    z = z_threshold(1 + exact["count"])
     worst = res["worst"][0]
     cols = s.get("floor").material.grid.shape[1]
     assert (worst["object"], worst["row"], worst["col"]) == ("floor", target // cols, target % cols)
-    assert worst["bias_pct"] == pytest.approx(8.0, abs=4 * worst["bias_se_pct"])
+    assert worst["bias_pct"] == pytest.approx(8.0, abs=min(z, 4.0) * worst["bias_se_pct"])
     assert worst["z"] > 10
     assert abs(res["worst"][1]["bias_pct"]) < 3  # the next worst is noise
     assert res["count"] > 50 and res["within_3pct"] == pytest.approx(1 - 1 / res["count"])
-    exact = compare(s, ref, RenderResult(truth), margin=1)["cells"]
-    assert exact["within_3pct"] == 1.0 and abs(exact["worst"][0]["z"]) < 5
+    assert exact["within_3pct"] == 1.0 and abs(exact["worst"][0]["z"]) < min(z, 5.0)
 
 
-def test_room_with_point_and_directional_lights_bundles_and_compares(tmp_path):
+@pytest.mark.slow
+def test_room_with_point_and_directional_lights_bundles_and_compares(tmp_path, failure_dir):
     """The default room plus a point light and a directional light: both tiers render, the bundles' sidecars
     list the lights with 0 pixels, compare runs, and the walls agree within the bake's few percent."""
     from scene_ir import DirectionalLight, PointLight, replace
@@ -234,4 +249,6 @@ def test_room_with_point_and_directional_lights_bundles_and_compares(tmp_path):
     res = compare(s, read_bundle(tmp_path / "ref.exr"), read_bundle(tmp_path / "prev.exr"), margin=2)
     assert res["regions"]["bulb"] == {"kind": "object", "role": "light", "pixels": 0}
     w = res["regions"]["walls"]
-    assert abs(w["bias_pct"]) < 6 + 3 * w["bias_se_pct"], w
+    # one check: z_threshold(1) = 3.89 SE would be looser than the 3 SE this test has always used: kept
+    with images_on_failure(failure_dir, ref, prev, "preview"):
+        assert abs(w["bias_pct"]) < 6 + min(z_threshold(1), 3.0) * w["bias_se_pct"], w

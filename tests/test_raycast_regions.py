@@ -8,6 +8,7 @@ import pytest
 from scene_ir import Camera, Diffuse, Rectangle, Scene, replace, snyder2005
 from scene_ir.raycast import camera_rays, id_map, project
 from scene_ir.stats import interior, legend, pixel_stats, region_stats
+from tests.helpers import z_threshold
 
 
 @pytest.mark.parametrize("size", [64, 127, 512])
@@ -76,11 +77,14 @@ def test_region_stats_known_answer():
     st = region_stats(scene, ids, batches)
     se_a = sigma / math.sqrt(80) / math.sqrt(B)
     assert st["a"]["pixels"] == 80 and st["b"]["pixels"] == 120
-    assert abs(st["a"]["mean"] - 0.2) < 4 * se_a
+    # two z-checks (a, patches): Bonferroni gives z_threshold(2) = 4.06, looser than the 4 this test has always
+    # used: kept at 4
+    k = min(z_threshold(2), 4.0)
+    assert abs(st["a"]["mean"] - 0.2) < k * se_a
     assert st["a"]["se"] == pytest.approx(se_a, rel=0.15)
     assert st["hidden"]["pixels"] == 0 and st["hidden"]["mean"] is None
     assert st["walls"]["pixels"] == 80 and st["patches"]["pixels"] == 120
-    assert st["patches"]["mean"] == pytest.approx(0.7, abs=4 * sigma / math.sqrt(120 * B))
+    assert st["patches"]["mean"] == pytest.approx(0.7, abs=k * sigma / math.sqrt(120 * B))
     mean, se = pixel_stats(batches)
     assert np.median(se) == pytest.approx(sigma / math.sqrt(B), rel=0.05)
     assert np.isnan(pixel_stats(batches[:1])[1]).all()

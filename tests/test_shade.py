@@ -17,6 +17,7 @@ from scene_ir.bake import bake
 from scene_ir.raycast import camera_rays, intersect
 from scene_ir.shade import diffuse_fresnel, fresnel, shade
 from scene_ir.stats import interior, mean_se
+from tests.helpers import images_on_failure, z_threshold
 
 L_ENV = 0.8
 
@@ -71,17 +72,21 @@ def test_preview_shows_the_reflection_at_sample_pixels():
     np.testing.assert_allclose(p.luminance[inner], expect[inner], rtol=1e-5)
 
 
-def test_grey_base_under_the_coat_matches_the_path_tracer():
+def test_grey_base_under_the_coat_matches_the_path_tracer(failure_dir):
     """Rings of constant incidence angle: the preview's reflection + base against Mitsuba's plastic (within 1.5%)."""
     s = ball(0.5)
     ids, pts, dirs, cos = pixel_geometry(s)
     lum = shade(bake(s), s, ids.reshape(-1), pts, dirs).reshape(ids.shape)
     ref = em.render_reference(s, spp=256, batches=16, notice=lambda m: None)
     keep = interior(ids, 2) & (ids == 1)
-    for lo, hi in ((0.9, 1.0), (0.5, 0.7), (0.3, 0.5)):
-        m = keep & (cos > lo) & (cos <= hi)
-        rm, rse = mean_se(ref.batches[:, m].mean(axis=1))
-        assert abs(lum[m].mean() - rm) <= 0.015 * rm + 3 * rse, (lo, hi, lum[m].mean(), rm, rse)
+    rings = ((0.9, 1.0), (0.5, 0.7), (0.3, 0.5))
+    # three rings: Bonferroni gives z_threshold(3) = 4.15 SE, looser than the 3 SE this test has always used: kept
+    k = min(z_threshold(len(rings)), 3.0)
+    with images_on_failure(failure_dir, ref, lum, "preview_shade"):
+        for lo, hi in rings:
+            m = keep & (cos > lo) & (cos <= hi)
+            rm, rse = mean_se(ref.batches[:, m].mean(axis=1))
+            assert abs(lum[m].mean() - rm) <= 0.015 * rm + k * rse, (lo, hi, lum[m].mean(), rm, rse)
 
 
 def test_point_and_directional_lights_are_not_seen_in_a_mirror():

@@ -20,7 +20,7 @@ import pytest
 from scene_ir import SceneError
 from scene_ir.display import cd_of_drive, drive_values, parse_display, to_cd
 from scene_ir_app.study import conditions, load_design, parse_design, run_study
-from tests.conftest import ROOT, run_cli
+from tests.helpers import ROOT, run_cli, slow_except
 
 DESIGN = """
 [study]
@@ -52,6 +52,7 @@ def manifest(out: Path) -> list[dict]:
     return json.loads((out / "manifest.json").read_text())["conditions"]
 
 
+@pytest.mark.dask
 def test_local_study_manifest_summary_and_rerun(tmp_path):
     d = design_file(tmp_path)
     r = run_cli("study", d, "-o", tmp_path / "out")
@@ -96,6 +97,22 @@ def test_condition_ids_are_stable_and_distinct(tmp_path):
     assert [c["id"] for c in a] == [c["id"] for c in b] and len({c["id"] for c in a}) == 4
 
 
+def test_condition_ids_are_pinned():
+    """The id scheme (12 hex digits of the canonical-JSON SHA-256) must not drift: resumed studies rely on it."""
+    from scene_ir_app.study import condition_id
+
+    assert condition_id({"standard_depth": -3.5, "spheres": True}) == "94edfd53bd63"
+    assert condition_id({"spheres": False, "standard_depth": -8.0}) == "4718775ce5d5"
+
+
+def test_unknown_study_key_is_an_error(tmp_path):
+    d = design_file(tmp_path)
+    d.write_text(d.read_text().replace('name = "depth-series"', 'name = "depth-series"\ncolour = "red"'))
+    with pytest.raises(SceneError, match=r"study\.colour: unknown key \(known: name, builder\)"):
+        load_design(d)
+
+
+@pytest.mark.dask
 def test_study_on_a_two_worker_cluster(tmp_path):
     from dask.distributed import LocalCluster
 
@@ -109,6 +126,7 @@ def test_study_on_a_two_worker_cluster(tmp_path):
     assert [r["status"] for r in res.rows] == ["done"] * 4
 
 
+@pytest.mark.dask
 def test_killed_worker_loses_and_duplicates_nothing(tmp_path):
     """SIGKILL the worker rendering a condition: Dask re-runs it elsewhere; each condition is done once."""
     from dask.distributed import Client, LocalCluster
@@ -155,6 +173,7 @@ def test_killed_worker_loses_and_duplicates_nothing(tmp_path):
     assert [r["status"] for r in again.rows] == ["skipped"] * 4
 
 
+@pytest.mark.dask
 def test_interrupted_run_resumes_without_rendering_again(tmp_path):
     # 2048 spp per condition (about 2 s each here): slow enough that the signal lands mid-study
     d = design_file(tmp_path, depths="-3.5, -6.0, -8.5", spp=2048, preview="false", exports="")
@@ -187,6 +206,7 @@ def test_interrupted_run_resumes_without_rendering_again(tmp_path):
     assert sum(row["status"] == "done" for row in rows.values()) == 6 - len(finished)
 
 
+@pytest.mark.dask
 def test_failing_condition_is_retried_then_reported(tmp_path):
     d = design_file(tmp_path, depths="-12.0, -8.5", preview="false", exports="")
     r = run_cli("study", d, "-o", tmp_path / "out", "--retries", "2")
@@ -202,19 +222,20 @@ def test_failing_condition_is_retried_then_reported(tmp_path):
     assert "failed" in (tmp_path / "out" / "manifest.csv").read_text()
 
 
-@pytest.mark.parametrize(
-    "edit, key",
-    [
-        (("standard_depth = [", "standard_deppth = ["), "factors.standard_deppth"),
-        (("spheres = [true, false]", 'spheres = ["yes"]'), "factors.spheres[0]"),
-        (("spheres = [true, false]", "spheres = []"), "factors.spheres"),
-        (('builder = "snyder2005"', 'builder = "cornell"'), "study.builder"),
-        (("width = 32", 'width = "wide"'), "fixed.width"),
-        (("preview = true", "preview = 3"), "outputs.preview"),
-        (('exports = ["glb"]', 'exports = ["fbx"]'), "outputs.exports"),
-        (("[study]", "[studdy]"), "studdy"),
-    ],
-)
+BAD_DESIGNS = [
+    (("standard_depth = [", "standard_deppth = ["), "factors.standard_deppth"),
+    (("spheres = [true, false]", 'spheres = ["yes"]'), "factors.spheres[0]"),
+    (("spheres = [true, false]", "spheres = []"), "factors.spheres"),
+    (('builder = "snyder2005"', 'builder = "cornell"'), "study.builder"),
+    (("width = 32", 'width = "wide"'), "fixed.width"),
+    (("preview = true", "preview = 3"), "outputs.preview"),
+    (('exports = ["glb"]', 'exports = ["fbx"]'), "outputs.exports"),
+    (("[study]", "[studdy]"), "studdy"),
+]
+
+
+# one `study` subprocess each (about 0.8 s): `make test-fast` runs an unknown key and a wrong type, `make test` all
+@pytest.mark.parametrize("edit, key", slow_except(BAD_DESIGNS, {BAD_DESIGNS[0], BAD_DESIGNS[4]}, unpack=True))
 def test_bad_design_one_line_naming_the_key(tmp_path, edit, key):
     d = design_file(tmp_path)
     d.write_text(d.read_text().replace(*edit))
@@ -260,6 +281,7 @@ def test_display_lut_round_trip_and_clipping():
     assert to_cd(d, np.array([0.0]), 10.0)[0] == d.black_cd_m2
 
 
+@pytest.mark.dask
 def test_display_images_and_bad_display_file(tmp_path):
     d = design_file(tmp_path, preview="false", exports="")
     disp = tmp_path / "display.json"

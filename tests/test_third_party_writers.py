@@ -108,6 +108,7 @@ def _assert_rect_geometry(doc, binary, rect):
 # --------------------------------------------------------------------------- three.js
 
 
+@pytest.mark.browser
 def test_threejs_run_report(threejs_out):
     _, rep = threejs_out
     assert rep["three"] == "187"
@@ -116,18 +117,21 @@ def test_threejs_run_report(threejs_out):
     assert len(rep["jobs"]) == len(threejs.VARIANTS) + 1
 
 
+@pytest.mark.browser
 def test_gltf_files_are_validator_clean(gltf_reports):
     for name, r in gltf_reports.items():
         i = r["issues"]
         assert (i["numErrors"], i["numWarnings"]) == (0, 0), (name, issues_text(r))
 
 
+@pytest.mark.browser
 def test_threejs_checks_land_on_their_cells(threejs_out, room):
     paths, _ = threejs_out
     _assert_checks_in_place(*read_glb(paths["default"]), room)
     _assert_checks_in_place(*read_glb(paths["checks_block"]), room, k=4)
 
 
+@pytest.mark.browser
 def test_threejs_texture_encoding(threejs_out):
     """DataTexture (flipY false) -> PNG row 0 = grid row 0; TEXCOORD_0 = PlaneGeometry's uv, v = 0 on the −v edge."""
     doc, binary = read_glb(threejs_out[0]["default"])
@@ -143,6 +147,7 @@ def test_threejs_texture_encoding(threejs_out):
     assert sorted(doc["extensionsUsed"]) == ["KHR_lights_punctual", "KHR_materials_emissive_strength"]
 
 
+@pytest.mark.browser
 def test_threejs_objects(threejs_out, room):
     doc, binary = read_glb(threejs_out[0]["default"])
     names = [n["name"] for n in doc["nodes"]]
@@ -171,6 +176,7 @@ def test_threejs_objects(threejs_out, room):
     np.testing.assert_allclose(-w[:3, 2], room.camera.basis()[2], atol=1e-12)
 
 
+@pytest.mark.browser
 def test_threejs_materials(threejs_out, room):
     doc, _ = read_glb(threejs_out[0]["default"])
     mats = {doc["nodes"][_mesh_node(doc, o.name)]["mesh"]: o for o in room.objects}
@@ -191,6 +197,7 @@ def test_threejs_materials(threejs_out, room):
     assert mat["pbrMetallicRoughness"]["baseColorFactor"] == [0.5, 0.5, 0.5, 1]  # linear, not sRGB-encoded
 
 
+@pytest.mark.browser
 def test_threejs_variants(threejs_out, room):
     paths, _ = threejs_out
     assert "cameras" not in read_glb(paths["no_camera"])[0]

@@ -27,8 +27,7 @@ from scene_ir import scenefile
 from scene_ir.bake import cached_bake
 from scene_ir.compare import compare
 from scene_ir_app import view
-from tests.conftest import ROOT, run_cli
-from tests.helpers import issues_text, validate_gltf
+from tests.helpers import ROOT, images_on_failure, issues_text, run_cli, validate_gltf, z_threshold
 
 
 def _need_browser() -> None:
@@ -55,6 +54,7 @@ def _get(port: int, path: str) -> tuple[int, bytes]:
 # --------------------------------------------------------------------------- the page in Chromium
 
 
+@pytest.mark.browser
 def test_page_loads_clean_and_reads_back_float(viewer, small_room):
     _, _, rep = viewer
     assert rep["error"] is None, rep
@@ -67,24 +67,33 @@ def test_page_loads_clean_and_reads_back_float(viewer, small_room):
     assert len(rep["moving_frame_ms"]) == 5 and rep["info"]["still_sub"] == 3
 
 
-def test_viewer_matches_the_path_tracer_per_region(viewer, small_room, small_room_ref):
+@pytest.mark.browser
+def test_viewer_matches_the_path_tracer_per_region(viewer, small_room, small_room_ref, failure_dir):
     """Walls and patches within 4% + 3 SE (the bake's own tolerance at 64²), the spheres as a group within 15%."""
     b, _, rep = viewer
     result = view.snapshot_result(small_room, b, rep, {})
     regions = compare(small_room, small_room_ref, result)["regions"]
-    seen = {}
-    for name, r in regions.items():
-        if r.get("bias_pct") is None or r["pixels"] < 4:
-            continue
-        if r["role"] in ("wall", "standard_patch", "comparison_patch") or name in ("walls", "patches"):
-            seen[name] = r["bias_pct"]
-            assert abs(r["bias_pct"]) <= 4.0 + 3 * r["bias_se_pct"], (name, r)
-    assert {"standard", "comparison", "back", "floor", "walls"} <= set(seen)
-    spheres = regions["spheres"]
-    assert abs(spheres["bias_pct"]) <= 15.0, spheres  # plain three.js: -77 to -99% (black discs)
+    checked = {
+        name: r
+        for name, r in regions.items()
+        if r.get("bias_pct") is not None
+        and r["pixels"] >= 4
+        and (r["role"] in ("wall", "standard_patch", "comparison_patch") or name in ("walls", "patches"))
+    }
+    # Bonferroni over these regions (12 here: z_threshold(12) = 4.46 SE) would be looser than the 3 SE this
+    # test has always used: kept at 3
+    k = min(z_threshold(len(checked)), 3.0)
+    seen = {name: r["bias_pct"] for name, r in checked.items()}
+    with images_on_failure(failure_dir, small_room_ref, result, "viewer"):
+        for name, r in checked.items():
+            assert abs(r["bias_pct"]) <= 4.0 + k * r["bias_se_pct"], (name, r)
+        assert {"standard", "comparison", "back", "floor", "walls"} <= set(seen)
+        spheres = regions["spheres"]
+        assert abs(spheres["bias_pct"]) <= 15.0, spheres  # plain three.js: -77 to -99% (black discs)
     print({k: f"{v:+.2f}%" for k, v in seen.items()}, "spheres", f"{spheres['bias_pct']:+.1f}%")
 
 
+@pytest.mark.browser
 def test_hover_readout_and_flip(viewer, small_room_ref):
     _, _, rep = viewer
     p = rep["probe"]
@@ -98,6 +107,7 @@ def test_hover_readout_and_flip(viewer, small_room_ref):
     assert (p["mode_after_f"], p["mode_after_ff"]) == ("reference", "live")
 
 
+@pytest.mark.browser
 def test_orbit_moves_the_view_and_r_restores_the_ir_camera_exactly(viewer):
     _, _, rep = viewer
     p = rep["probe"]
@@ -105,6 +115,7 @@ def test_orbit_moves_the_view_and_r_restores_the_ir_camera_exactly(viewer):
     assert p["after_reset"] == {"max_abs_diff": 0, "at_pose": True}, p
 
 
+@pytest.mark.browser
 def test_page_without_webgl2_says_so(small_room):
     _need_browser()
     b, _ = cached_bake(small_room, os.environ["SCENE_IR_CACHE"])
@@ -115,6 +126,7 @@ def test_page_without_webgl2_says_so(small_room):
     assert "WebGL2 is not available" in rep["message"]
 
 
+@pytest.mark.browser
 def test_static_site_works_from_a_plain_web_server(tmp_path, viewer, small_room):
     """`scene-ir site` writes a folder that Python's own static server serves: the same frame, exactly."""
     scene_file = tmp_path / "room.json"
@@ -138,6 +150,7 @@ def test_static_site_works_from_a_plain_web_server(tmp_path, viewer, small_room)
     np.testing.assert_array_equal(rep["luminance"], viewer[2]["luminance"])
 
 
+@pytest.mark.browser
 def test_snapshot_bundle_through_the_cli_and_compare(tmp_path, small_room, small_room_ref):
     _need_browser()
     from scene_ir.bundle import bundle_paths, write_bundle
@@ -158,6 +171,7 @@ def test_snapshot_bundle_through_the_cli_and_compare(tmp_path, small_room, small
     assert abs(regions["walls"]["bias_pct"]) < 4.0
 
 
+@pytest.mark.browser
 def test_viewer_glb_is_valid(viewer):
     _, files, _ = viewer
     p = Path(os.environ["SCENE_IR_CACHE"]) / "viewer-scene.glb"
@@ -210,6 +224,7 @@ def _start_view(*args):
     )
 
 
+@pytest.mark.slow  # bakes the room in the served process: about 6 s
 def test_view_command_serves_prints_url_and_stops_on_ctrl_c(tmp_path, small_room):
     scene_file = tmp_path / "room.json"
     scenefile.save(small_room, scene_file)
@@ -231,6 +246,7 @@ def test_view_command_serves_prints_url_and_stops_on_ctrl_c(tmp_path, small_room
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "viewer stopped"
 
 
+@pytest.mark.slow  # `view` bakes the room (about 5 s) before it finds the port taken
 def test_port_in_use_and_broken_scene_exit_2(tmp_path, small_room):
     scene_file = tmp_path / "room.json"
     scenefile.save(small_room, scene_file)
@@ -248,6 +264,7 @@ def test_port_in_use_and_broken_scene_exit_2(tmp_path, small_room):
     assert r.returncode == 2 and not (tmp_path / "site").exists()
 
 
+@pytest.mark.slow  # `site` bakes the room (about 5 s) before it looks at the folder
 def test_site_refuses_a_folder_that_is_not_a_site(tmp_path, small_room):
     scene_file = tmp_path / "room.json"
     scenefile.save(small_room, scene_file)

@@ -12,6 +12,7 @@ import numpy as np
 
 from scene_ir.frame import extent
 from scene_ir.ir import Plastic, Rectangle, Scene
+from scene_ir.records import Approximation
 from scene_ir.shade import plastic_base_factor
 from scene_ir.tol import tol
 
@@ -70,51 +71,57 @@ def sheet_offset(scene: Scene) -> float:
     return tol.baked_sheet_offset * extent(scene)[1]
 
 
-def baked_approximations(scene: Scene, bake: Any) -> list[dict[str, str]]:
+def baked_approximations(scene: Scene, bake: Any) -> list[Approximation]:
     """What a baked export shows, and how it differs from the path-traced reference."""
     st = bake.settings
     out = [
-        {
-            "item": "lighting (baked)",
-            "approximation": "linear outgoing radiance per vertex (COLOR_0) from the scene-ir light bake, drawn unlit "
+        Approximation(
+            "baked-lighting",
+            "lighting (baked)",
+            "linear outgoing radiance per vertex (COLOR_0) from the scene-ir light bake, drawn unlit "
             f"(KHR_materials_unlit): direct light with soft shadows ({st.light_samples} points per light), the "
             f"environment where it reaches and diffuse interreflection (radiosity, {st.gather_per_check}x"
             f"{st.gather_per_check} patches per check, final gather at the vertices of cells whose patches "
             f"differ by more than {st.refine:.0%}); {st.subdiv}x{st.subdiv} sub-quads per check",
-            "error": "within about 0.5% on most walls of the default room, 1-2.5% low where light is mostly "
+            "within about 0.5% on most walls of the default room, 1-2.5% low where light is mostly "
             "interreflected, shadow edges blurred over one sub-quad (docs/bench)",
-        },
-        {
-            "item": "units",
-            "approximation": "vertex colours are scene radiance (the room's luminance scale), linear, clamped to "
+        ),
+        Approximation(
+            "units",
+            "units",
+            "vertex colours are scene radiance (the room's luminance scale), linear, clamped to "
             "[0, 1] as glTF requires; the exact float32 radiance is the _RADIANCE vertex attribute",
-            "error": "surfaces brighter than 1 (the lamps, walls right next to them) show as white",
-        },
-        {
-            "item": "one-sided surfaces",
-            "approximation": "their black back faces are left out (back faces culled)",
-            "error": "seen from behind they vanish instead of showing black",
-        },
-        {
-            "item": "two-sided surfaces",
-            "approximation": f"front and back are separate sheets, each moved {sheet_offset(scene):.3g} (scene units) "
+            "surfaces brighter than 1 (the lamps, walls right next to them) show as white",
+        ),
+        Approximation(
+            "one-sided",
+            "one-sided surfaces",
+            "their black back faces are left out (back faces culled)",
+            "seen from behind they vanish instead of showing black",
+        ),
+        Approximation(
+            "two-sided",
+            "two-sided surfaces",
+            f"front and back are separate sheets, each moved {sheet_offset(scene):.3g} (scene units) "
             "along its own normal, so that viewers with or without back-face culling see the right side",
-            "error": "those surfaces sit that far off their place (1e-4 of the scene's size); a path tracer that "
+            "those surfaces sit that far off their place (1e-4 of the scene's size); a path tracer that "
             "ignores culling (Cycles) no longer z-fights the two sheets",
-        },
-        {
-            "item": "roles, render hints, image size",
-            "approximation": "kept in extras.scene_ir; this file cannot be imported back (import the plain export)",
-            "error": "not used by viewers",
-        },
+        ),
+        Approximation(
+            "metadata",
+            "roles, render hints, image size",
+            "kept in extras.scene_ir; this file cannot be imported back (import the plain export)",
+            "not used by viewers",
+        ),
     ]
     if any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
         out.append(
-            {
-                "item": "plastic spheres",
-                "approximation": "only the diffuse base is baked: the coat's mirror reflection depends on the view",
-                "error": "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
-            }
+            Approximation(
+                "plastic-coat",
+                "plastic spheres",
+                "only the diffuse base is baked: the coat's mirror reflection depends on the view",
+                "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
+            )
         )
     return out
 
@@ -138,14 +145,14 @@ def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
         "quantity": "outgoing radiance, linear, scene units: exact in the _RADIANCE attribute, "
         "clamped to [0, 1] in COLOR_0",
     }
-    meta["approximations"] = baked_approximations(scene, bake)
+    meta["approximations"] = [a.to_json() for a in baked_approximations(scene, bake)]
     doc = json.loads(g.to_json())
     for mesh, name, acc in b.custom_attributes:  # application-specific attributes (leading underscore)
         doc["meshes"][mesh]["primitives"][0]["attributes"][name] = acc
     return doc, g.binary_blob() or b""
 
 
-def write_baked(scene: Scene, path: str | Path, bake: Any) -> list[dict[str, str]]:
+def write_baked(scene: Scene, path: str | Path, bake: Any) -> list[Approximation]:
     """Write the baked ``.glb`` / ``.gltf`` atomically; returns its approximations record."""
     from scene_ir.outputs import atomic_outputs
 
@@ -154,4 +161,4 @@ def write_baked(scene: Scene, path: str | Path, bake: Any) -> list[dict[str, str
     data = encode_glb(doc, binary) if path.suffix.lower() == ".glb" else encode_gltf(doc, binary)
     with atomic_outputs() as outs:
         outs.write(path, lambda p: p.write_bytes(data))
-    return doc["extras"]["scene_ir"]["approximations"]
+    return baked_approximations(scene, bake)

@@ -365,15 +365,9 @@ def source_of(doc: dict[str, Any], binary: bytes, source: str = "glTF", base_dir
     )
 
 
-def from_gltf(
-    doc: dict[str, Any],
-    binary: bytes,
-    source: str = "glTF",
-    options: ImportOptions | None = None,
-    base_dir: Path | None = None,
-) -> Scene:
-    """Rebuild the IR from a glTF document (see :func:`import_gltf` for the report)."""
-    return import_gltf(doc, binary, source, options, base_dir)[0]
+def from_gltf(doc: dict[str, Any], binary: bytes, source: str = "glTF", **kw: Any) -> Scene:
+    """Rebuild the IR from a glTF document: :func:`import_gltf` without the report."""
+    return import_gltf(doc, binary, source, **kw)[0]
 
 
 def import_gltf(

@@ -39,6 +39,7 @@ from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
 from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range
+from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
 
 from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, SPHERE_SEGMENTS, UINT32, _col_major, _gltf
@@ -47,117 +48,128 @@ from .container import encode_glb, encode_gltf
 __all__ = ["approximations", "to_gltf", "to_gltf_document", "write"]
 
 
-def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[dict[str, str]]:
+def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[Approximation]:
     """What the glTF file cannot hold exactly, and what was done instead."""
-    out: list[dict[str, str]] = []
+    out: list[Approximation] = []
     if any(
         isinstance(s, Rectangle) and not s.material.is_uniform for s in scene.shapes if isinstance(s.material, Diffuse)
     ):
         out.append(
-            {
-                "item": "check grids",
-                "approximation": "linear reflectances as float32 COLOR_0 (one quad per check)",
-                "error": "float32 rounding, relative error < 6e-8",
-            }
+            Approximation(
+                "check-grids",
+                "check grids",
+                "linear reflectances as float32 COLOR_0 (one quad per check)",
+                "float32 rounding, relative error < 6e-8",
+            )
         )
     if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
         err = sphere_tessellation_error(*segments)
         out.append(
-            {
-                "item": "spheres",
-                "approximation": f"UV sphere mesh, {segments[0]}x{segments[1]} segments; "
+            Approximation(
+                "sphere-tessellation",
+                "spheres",
+                f"UV sphere mesh, {segments[0]}x{segments[1]} segments; "
                 "centre and radius exact in node translation/scale",
-                "error": f"surface up to {err:.3%} of the radius inside the true sphere",
-            }
+                f"surface up to {err:.3%} of the radius inside the true sphere",
+            )
         )
     out += _light_approximations(scene)
     if scene.environment is not None:
         out.append(
-            {
-                "item": "environment",
-                "approximation": "glTF has no ambient or environment light: uniform radiance "
+            Approximation(
+                "environment",
+                "environment",
+                "glTF has no ambient or environment light: uniform radiance "
                 f"{scene.environment.radiance} kept in extras.scene_ir.environment only",
-                "error": "viewers show no ambient light",
-            }
+                "viewers show no ambient light",
+            )
         )
     if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
         out.append(
-            {
-                "item": "plastic",
-                "approximation": "metallic 0, roughness 0, KHR_materials_ior = int_ior/ext_ior; ext_ior in extras",
-                "error": "viewers' dielectric model (GGX at roughness 0) instead of Mitsuba's plastic",
-            }
+            Approximation(
+                "plastic",
+                "plastic",
+                "metallic 0, roughness 0, KHR_materials_ior = int_ior/ext_ior; ext_ior in extras",
+                "viewers' dielectric model (GGX at roughness 0) instead of Mitsuba's plastic",
+            )
         )
     if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
         out.append(
-            {
-                "item": "one-sided surfaces",
-                "approximation": "doubleSided false: back faces are culled",
-                "error": "seen from behind they vanish in rasterizers instead of showing black; path tracers that "
+            Approximation(
+                "one-sided",
+                "one-sided surfaces",
+                "doubleSided false: back faces are culled",
+                "seen from behind they vanish in rasterizers instead of showing black; path tracers that "
                 "ignore doubleSided (Blender Cycles) shade the back like the front, e.g. the back of the standard "
                 "patch white instead of black",
-            }
+            )
         )
     out.append(
-        {
-            "item": "diffuse surfaces",
-            "approximation": "metallic 0, roughness 1, KHR_materials_specular specularFactor 0",
-            "error": "viewers without that extension add about 4% specular",
-        }
+        Approximation(
+            "diffuse",
+            "diffuse surfaces",
+            "metallic 0, roughness 1, KHR_materials_specular specularFactor 0",
+            "viewers without that extension add about 4% specular",
+        )
     )
     out.append(
-        {
-            "item": "roles, render hints, image size, camera target distance",
-            "approximation": "kept in extras.scene_ir",
-            "error": "not used by viewers",
-        }
+        Approximation(
+            "metadata",
+            "roles, render hints, image size, camera target distance",
+            "kept in extras.scene_ir",
+            "not used by viewers",
+        )
     )
     return out
 
 
-def _light_approximations(scene: Scene) -> list[dict[str, str]]:
+def _light_approximations(scene: Scene) -> list[Approximation]:
     """Record entries for the scene's lights, one per kind present, and the units they are written in."""
-    out: list[dict[str, str]] = []
+    out: list[Approximation] = []
     no_shadows = "viewers cast no shadows unless enabled, so lights hidden behind walls may light through them"
     if any(isinstance(lt, SphereLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "sphere lights",
-                "approximation": "emissive sphere (emissiveStrength = radiance, nits) plus "
+            Approximation(
+                "sphere-lights",
+                "sphere lights",
+                "emissive sphere (emissiveStrength = radiance, nits) plus "
                 "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
-                "error": f"exact at distances where the whole sphere is visible; {no_shadows}",
-            }
+                f"exact at distances where the whole sphere is visible; {no_shadows}",
+            )
         )
     if any(isinstance(lt, PointLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "point lights",
-                "approximation": "KHR_lights_punctual point light, intensity = the IR's intensity (candela), node "
+            Approximation(
+                "point-lights",
+                "point lights",
+                "KHR_lights_punctual point light, intensity = the IR's intensity (candela), node "
                 "translation = position, no mesh (nothing sees it, as in the IR)",
-                "error": f"values exact; {no_shadows}",
-            }
+                f"values exact; {no_shadows}",
+            )
         )
     if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "directional lights",
-                "approximation": "KHR_lights_punctual directional light, intensity = the IR's irradiance (lux); "
+            Approximation(
+                "directional-lights",
+                "directional lights",
+                "KHR_lights_punctual directional light, intensity = the IR's irradiance (lux); "
                 "the node's rotation quaternion maps its local -Z onto the unit direction; no mesh",
-                "error": f"direction to float64 rounding (~1e-16); {no_shadows}",
-            }
+                f"direction to float64 rounding (~1e-16); {no_shadows}",
+            )
         )
     if scene.lights:
         out.append(
-            {
-                "item": "light units",
-                "approximation": "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
+            Approximation(
+                "light-units",
+                "light units",
+                "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
                 "point-light intensity in candela (pi*r^2*L for sphere lights), directional-light intensity in lux; "
                 "no 683 lm/W conversion is implied",
-                "error": "a reader that converts candela or lux to watts (Blender's glTF importer in its default "
+                "a reader that converts candela or lux to watts (Blender's glTF importer in its default "
                 "'Standard' lighting mode) makes the punctual lights about 683x dimmer than the emissive spheres; "
                 "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
                 "lights and path-trace the emissive spheres",
-            }
+            )
         )
     return out
 
@@ -371,7 +383,7 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
         "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
         "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela; "
         "directional-light intensity in lux",
-        "approximations": approximations(scene, segments),
+        "approximations": [a.to_json() for a in approximations(scene, segments)],
     }
 
 
@@ -397,7 +409,7 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
     return json.loads(g.to_json()), g.binary_blob() or b""
 
 
-def write(scene: Scene, path: str | Path) -> list[dict[str, str]]:
+def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.glb`` or ``.gltf`` (by extension) atomically; returns the approximations record."""
     from scene_ir.outputs import atomic_outputs
 
@@ -406,4 +418,4 @@ def write(scene: Scene, path: str | Path) -> list[dict[str, str]]:
     data = encode_glb(doc, binary) if path.suffix.lower() == ".glb" else encode_gltf(doc, binary)
     with atomic_outputs() as outs:
         outs.write(path, lambda p: p.write_bytes(data))
-    return doc["extras"]["scene_ir"]["approximations"]
+    return approximations(scene)

@@ -419,11 +419,9 @@ def source_of(stage: Any, source: str = "usd", folder: Path | None = None) -> So
     )
 
 
-def from_usd(
-    stage: Any, source: str = "usd", options: ImportOptions | None = None, folder: Path | None = None
-) -> Scene:
-    """Rebuild the IR from a stage (see :func:`import_usd` for the report)."""
-    return import_usd(stage, source, options, folder)[0]
+def from_usd(stage: Any, source: str = "usd", **kw: Any) -> Scene:
+    """Rebuild the IR from a stage: :func:`import_usd` without the report."""
+    return import_usd(stage, source, **kw)[0]
 
 
 def import_usd(

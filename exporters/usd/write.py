@@ -55,6 +55,7 @@ from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
 from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range
+from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
 
 from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
@@ -62,98 +63,107 @@ from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
 __all__ = ["approximations", "to_usd", "validate", "write"]
 
 
-def approximations(scene: Scene) -> list[dict[str, str]]:
+def approximations(scene: Scene) -> list[Approximation]:
     """What the USD stage cannot hold exactly, and what was done instead."""
     out = [
-        {
-            "item": "check grids and colours",
-            "approximation": "per-face displayColor (float32)",
-            "error": "float32 rounding, relative error < 6e-8",
-        },
-        {
-            "item": "camera field of view",
-            "approximation": f"focalLength {FOCAL_LENGTH} and apertures (float32)",
-            "error": "float32 rounding of the apertures",
-        },
-        {
-            "item": "roles, render hints, image size, camera target distance",
-            "approximation": "prim and layer customData",
-            "error": "not used by USD renderers",
-        },
+        Approximation(
+            "check-grids",
+            "check grids and colours",
+            "per-face displayColor (float32)",
+            "float32 rounding, relative error < 6e-8",
+        ),
+        Approximation(
+            "camera",
+            "camera field of view",
+            f"focalLength {FOCAL_LENGTH} and apertures (float32)",
+            "float32 rounding of the apertures",
+        ),
+        Approximation(
+            "metadata",
+            "roles, render hints, image size, camera target distance",
+            "prim and layer customData",
+            "not used by USD renderers",
+        ),
     ]
     out += _light_approximations(scene)
     if any(isinstance(s, Sphere) for s in scene.shapes):
         out.append(
-            {
-                "item": "spheres",
-                "approximation": f"UV sphere mesh, {SPHERE_SEGMENTS[0]}x{SPHERE_SEGMENTS[1]} segments, instead of "
+            Approximation(
+                "sphere-tessellation",
+                "spheres",
+                f"UV sphere mesh, {SPHERE_SEGMENTS[0]}x{SPHERE_SEGMENTS[1]} segments, instead of "
                 "UsdGeom.Sphere (whose material binding Blender drops); centre and radius exact in the double "
                 "translate and scale ops",
-                "error": f"surface up to {sphere_tessellation_error(*SPHERE_SEGMENTS):.3%} of the radius inside the "
-                "true sphere",
-            }
+                f"surface up to {sphere_tessellation_error(*SPHERE_SEGMENTS):.3%} of the radius inside the true sphere",
+            )
         )
     if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
         out.append(
-            {
-                "item": "plastic",
-                "approximation": "UsdPreviewSurface roughness 0, ior = int_ior/ext_ior; ext_ior in customData",
-                "error": "renderer's dielectric model instead of Mitsuba's plastic",
-            }
+            Approximation(
+                "plastic",
+                "plastic",
+                "UsdPreviewSurface roughness 0, ior = int_ior/ext_ior; ext_ior in customData",
+                "renderer's dielectric model instead of Mitsuba's plastic",
+            )
         )
     if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
         out.append(
-            {
-                "item": "one-sided surfaces",
-                "approximation": "doubleSided false (back faces culled)",
-                "error": "seen from behind they vanish instead of showing black",
-            }
+            Approximation(
+                "one-sided",
+                "one-sided surfaces",
+                "doubleSided false (back faces culled)",
+                "seen from behind they vanish instead of showing black",
+            )
         )
     out.append(
-        {
-            "item": "diffuse surfaces",
-            "approximation": "UsdPreviewSurface metallic workflow, metallic 0, ior 1 (no specular reflection at "
+        Approximation(
+            "diffuse",
+            "diffuse surfaces",
+            "UsdPreviewSurface metallic workflow, metallic 0, ior 1 (no specular reflection at "
             "any angle), specularColor 0, roughness 1",
-            "error": "none in renderers that follow UsdPreviewSurface; not checked here in Blender (its importer "
+            "none in renderers that follow UsdPreviewSurface; not checked here in Blender (its importer "
             "takes ior 1 as Principled IOR 1, which has no specular)",
-        }
+        )
     )
     return out
 
 
-def _light_approximations(scene: Scene) -> list[dict[str, str]]:
+def _light_approximations(scene: Scene) -> list[Approximation]:
     """Record entries for point and directional lights (none when the scene has neither)."""
-    out: list[dict[str, str]] = []
+    out: list[Approximation] = []
     if any(isinstance(lt, SphereLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "sphere lights",
-                "approximation": "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
+            Approximation(
+                "sphere-lights",
+                "sphere lights",
+                "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
                 "specular, emissiveColor = radiance, float32; the exact value in customData), not UsdLux lights",
-                "error": "path tracers that light with emissive geometry read them as the IR's opaque emitting "
+                "path tracers that light with emissive geometry read them as the IR's opaque emitting "
                 "spheres (Blender 5.0 Cycles: walls +0.4% against the Mitsuba reference); rasterizers that light "
                 "only with UsdLux lights (Storm) show no light from them",
-            }
+            )
         )
     if any(isinstance(lt, PointLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "point lights",
-                "approximation": "UsdLux.SphereLight with treatAsPoint, radius 0, normalize on, intensity = 4 x the "
+            Approximation(
+                "point-lights",
+                "point lights",
+                "UsdLux.SphereLight with treatAsPoint, radius 0, normalize on, intensity = 4 x the "
                 "IR's intensity (a normalized sphere light's intensity per steradian is intensity/4), exposure 0",
-                "error": "values exact (intensity float32); renderers that ignore normalize or treatAsPoint show "
+                "values exact (intensity float32); renderers that ignore normalize or treatAsPoint show "
                 "no light or a light of another strength",
-            }
+            )
         )
     if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
         out.append(
-            {
-                "item": "directional lights",
-                "approximation": "UsdLux.DistantLight, angle 0, normalize on, intensity = the IR's irradiance; a "
+            Approximation(
+                "directional-lights",
+                "directional lights",
+                "UsdLux.DistantLight, angle 0, normalize on, intensity = the IR's irradiance; a "
                 "double orient op maps its local -Z onto the direction",
-                "error": "direction to float64 rounding; intensity float32; renderers that need a non-zero angle "
+                "direction to float64 rounding; intensity float32; renderers that need a non-zero angle "
                 "widen it (soft shadows)",
-            }
+            )
         )
     return out
 
@@ -376,10 +386,8 @@ def _layer_data(stage: Any, scene: Scene) -> None:
     approx = approximations(scene)
     stage.GetRootLayer().customLayerData = {
         "scene_ir:meta": json.dumps(meta),
-        "scene_ir:approximations": json.dumps(approx),
-        "scene_ir:approximations_text": Vt.StringArray(
-            [f"{a['item']}: {a['approximation']} ({a['error']})" for a in approx]
-        ),
+        "scene_ir:approximations": json.dumps([a.to_json() for a in approx]),
+        "scene_ir:approximations_text": Vt.StringArray([a.line() for a in approx]),
     }
 
 
@@ -415,7 +423,7 @@ def validate(stage: Any) -> list[str]:
     ]
 
 
-def write(scene: Scene, path: str | Path) -> list[dict[str, str]]:
+def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.usda``, ``.usdc`` or ``.usdz`` (by extension) atomically; returns the approximations record."""
     from scene_ir.outputs import atomic_outputs
 

@@ -85,6 +85,13 @@ def _specular(m: SourceMaterial) -> tuple[float, float]:
     return m.specular, m.ior
 
 
+def _plastic(base: float, ior: float, exact: dict[str, float], notes: list[str]) -> Surface:
+    """A smooth coat of relative index ``ior`` (the medium outside: scene-ir's own ext_ior, else 1)."""
+    ext = float(exact.get("ext_ior", 1.0))
+    desc = f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})"
+    return Surface("plastic", factor=base, int_ior=ior * ext, ext_ior=ext, desc=desc, notes=notes)
+
+
 def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
     """The IR surface for material ``m``, or :class:`Refused` (see the module docstring)."""
     notes: list[str] = []
@@ -109,16 +116,7 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
             notes,
         )
     if "plastic" in exact and m.roughness <= 0.0 and m.metallic <= 0.0:  # scene-ir's own plastic, any ior
-        ext = float(exact.get("ext_ior", 1.0))
-        ior = m.ior if m.specular_color is None else ior
-        return Surface(
-            "plastic",
-            factor=base,
-            int_ior=ior * ext,
-            ext_ior=ext,
-            desc=f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})",
-            notes=notes,
-        )
+        return _plastic(base, m.ior if m.specular_color is None else ior, exact, notes)
     if weight == 0.0:
         return Surface("diffuse", factor=base, desc="Lambertian (no specular layer)", notes=notes)
     _refuse_or_note(
@@ -143,17 +141,9 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
             f"ior {ior:g}); read as Lambertian"
         )
         return Surface("diffuse", factor=base, desc="Lambertian (rough specular dropped)", notes=notes)
-    ext = float(exact.get("ext_ior", 1.0))
     if base > 0.0 and "plastic" not in exact:
         notes.append(
             f"{who}: smooth coat over base {base:.4g}: the file's model mixes the layers without the "
             "internal reflections of scene-ir's plastic"
         )
-    return Surface(
-        "plastic",
-        factor=base,
-        int_ior=ior * ext,
-        ext_ior=ext,
-        desc=f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})",
-        notes=notes,
-    )
+    return _plastic(base, ior, exact, notes)

@@ -1,5 +1,8 @@
 """The import report: one line per source node or prim (what it became, or why it was refused) and the
-approximations made, printed by ``scene-ir import`` and written beside the scene as JSON."""
+approximations made, printed by ``scene-ir import`` and written beside the scene as JSON.
+
+The approximations are the core's :class:`scene_ir.records.Approximation` (``item``: the node or prim, no
+``error``: the words give the size of the change), as :class:`ImportApproximation`."""
 
 from __future__ import annotations
 
@@ -7,8 +10,12 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ..errors import SceneError
+from ..records import Approximation
 
-__all__ = ["ImportRefused", "ImportReport", "ReportLine"]
+__all__ = ["Approximation", "ImportApproximation", "ImportRefused", "ImportReport", "ReportLine", "IMPORT_KEY"]
+
+#: The key of an import approximation unless the recognizer names a narrower one.
+IMPORT_KEY = "import"
 
 Status = Literal["ok", "merged", "refused", "ignored", "info"]
 
@@ -30,17 +37,20 @@ class ReportLine:
 
 
 @dataclass(frozen=True)
-class Approximation:
-    """What the import changed about ``source``, in words that give the size of the change."""
+class ImportApproximation(Approximation):
+    """What the import changed about a source node or prim (``item``), in words that give the size of the change.
 
-    source: str
-    approximation: str
+    ``to_json()`` is ``{item, approximation}`` (no ``error``).
+    """
+
+    @property
+    def source(self) -> str:
+        """The node or prim (``item``), e.g. ``node 'floor'``."""
+        return self.item
 
     def text(self) -> str:
-        return f"approximation: {self.source}: {self.approximation}"
-
-    def to_json(self) -> dict[str, str]:
-        return {"item": self.source, "approximation": self.approximation}
+        """The line ``scene-ir import`` prints."""
+        return f"approximation: {self.item}: {self.approximation}"
 
 
 @dataclass
@@ -49,7 +59,7 @@ class ImportReport:
 
     source: str
     lines: list[ReportLine] = field(default_factory=list)
-    approximations: list[Approximation] = field(default_factory=list)
+    approximations: list[ImportApproximation] = field(default_factory=list)
 
     def add(self, source: str, result: str, status: Status = "ok") -> None:
         self.lines.append(ReportLine(source, result, status))
@@ -57,8 +67,9 @@ class ImportReport:
     def refuse(self, source: str, reason: str) -> None:
         self.add(source, reason, "refused")
 
-    def approx(self, source: str, what: str) -> None:
-        self.approximations.append(Approximation(source, what))
+    def approx(self, source: str, what: str, key: str = IMPORT_KEY) -> None:
+        """Record that ``source`` was approximated: ``what`` says how and how much."""
+        self.approximations.append(ImportApproximation(key, source, what))
 
     @property
     def refusals(self) -> list[ReportLine]:

@@ -258,13 +258,10 @@ def _merge(lt: SourceLight, name: str, radius: float, L: float, rep: ImportRepor
 
 def _light(lt: SourceLight, names: _Names, rep: ImportReport, scale: float):
     """An IR light for a file light that no emissive sphere took over."""
-    if lt.refusal:
-        rep.refuse(lt.label, lt.refusal)
+    value = _light_value(lt, scale, rep)
+    if value is None:
         return None
-    for n in lt.notes:
-        rep.approx(lt.label, n)
     try:
-        value = lt.value * grey(lt.colour, "colour") * scale
         name = names(lt.name)
         role = lt.role or "light"
         if lt.kind == "point":
@@ -276,11 +273,26 @@ def _light(lt: SourceLight, names: _Names, rep: ImportReport, scale: float):
         else:
             obj = SphereLight(name=name, role=role, center=_v(lt.position), radius=lt.radius, radiance=value)
             desc = f"sphere light '{name}' (radius {lt.radius:.6g}, radiance {value:.6g})"
-    except (Refused, SceneError) as exc:
+    except SceneError as exc:
         rep.refuse(lt.label, str(exc))
         return None
     rep.add(lt.label, desc)
     return obj
+
+
+def _light_value(lt: SourceLight, scale: float, rep: ImportReport) -> float | None:
+    """A file light's value in the IR's units (grey colour × value × ``scale``), its notes recorded; None and a
+    refusal when it cannot be read."""
+    if lt.refusal:
+        rep.refuse(lt.label, lt.refusal)
+        return None
+    for n in lt.notes:
+        rep.approx(lt.label, n)
+    try:
+        return lt.value * grey(lt.colour, "colour") * scale
+    except Refused as exc:
+        rep.refuse(lt.label, str(exc))
+        return None
 
 
 def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
@@ -300,15 +312,8 @@ def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
     for extra in envs[1:]:
         rep.refuse(extra.label, "a second environment (scene-ir has one uniform environment)")
     lt = envs[0]
-    if lt.refusal:
-        rep.refuse(lt.label, lt.refusal)
-        return None
-    for n in lt.notes:
-        rep.approx(lt.label, n)
-    try:
-        value = lt.value * grey(lt.colour, "colour") * opts.light_scale
-    except Refused as exc:
-        rep.refuse(lt.label, str(exc))
+    value = _light_value(lt, opts.light_scale, rep)
+    if value is None:
         return None
     rep.add(lt.label, f"uniform environment (radiance {value:.6g})")
     return UniformEnvironment(radiance=value)

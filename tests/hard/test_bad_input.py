@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from scene_ir import SceneError, dumps, loads, snyder2005
-from tests.conftest import run_cli
+from tests.helpers import run_cli, slow_except
 
 GOOD = json.loads(dumps(snyder2005(width=8, height=8, spp=4)))
 
@@ -52,9 +52,12 @@ COMMANDS = {
 PAIRS = [
     (c, b) for c in COMMANDS for b in BAD if c == "validate" or b in ("nan", "zero_area", "duplicate", "truncated")
 ]
+# One subprocess each (about 0.5 s): `make test-fast` runs every command once (with the NaN scene), `make test`
+# the whole matrix (the other 31 pairs are marked slow).
+FAST_PAIRS = {(c, b) for c, b in PAIRS if b == "nan"}
 
 
-@pytest.mark.parametrize("command,bad", PAIRS)
+@pytest.mark.parametrize("command,bad", slow_except(PAIRS, FAST_PAIRS, unpack=True))
 def test_every_command_rejects_bad_scenes(tmp_path, command, bad):
     """Guards against tracebacks, exit codes other than 2, and half-written outputs."""
     f = tmp_path / "bad.json"
@@ -68,22 +71,24 @@ def test_every_command_rejects_bad_scenes(tmp_path, command, bad):
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
 
 
-@pytest.mark.parametrize(
-    "args",
-    [
-        ("import", "missing.glb", "-o", "x.json"),
-        ("import", "bad.usdc", "-o", "x.json"),
-        ("import", "bad.glb", "-o", "x.json"),
-        ("compare", "missing.exr", "missing.exr", "--scene", "good.json", "-o", "c"),
-        ("compare", "bad.glb", "bad.glb", "--scene", "good.json", "-o", "c"),
-        ("bench", "--quick", "-o", "b", "--ladder", "x,y"),
-        ("bench", "--quick", "-o", "b", "--ladder", "2"),
-        ("render", "good.json", "-o", "sub/file.txt/ref"),
-        ("export", "good.json", "-o", "/proc/nope/x.glb"),
-        ("snyder2005", "-o", "s.json", "--width", "0"),
-        ("render", "good.json", "-o", "r", "--target-se", "abc"),
-    ],
-)
+OTHER_BAD = [
+    ("import", "missing.glb", "-o", "x.json"),
+    ("import", "bad.usdc", "-o", "x.json"),
+    ("import", "bad.glb", "-o", "x.json"),
+    ("compare", "missing.exr", "missing.exr", "--scene", "good.json", "-o", "c"),
+    ("compare", "bad.glb", "bad.glb", "--scene", "good.json", "-o", "c"),
+    ("bench", "--quick", "-o", "b", "--ladder", "x,y"),
+    ("bench", "--quick", "-o", "b", "--ladder", "2"),
+    ("render", "good.json", "-o", "sub/file.txt/ref"),
+    ("export", "good.json", "-o", "/proc/nope/x.glb"),
+    ("snyder2005", "-o", "s.json", "--width", "0"),
+    ("render", "good.json", "-o", "r", "--target-se", "abc"),
+]
+# `make test-fast`: the first case of each command
+FAST_OTHER = {next(a for a in OTHER_BAD if a[0] == c) for c in dict.fromkeys(a[0] for a in OTHER_BAD)}
+
+
+@pytest.mark.parametrize("args", slow_except(OTHER_BAD, FAST_OTHER))
 def test_other_bad_input(tmp_path, args):
     (tmp_path / "good.json").write_text(json.dumps(GOOD))
     (tmp_path / "bad.usdc").write_bytes(b"PXR-USDC garbage")

@@ -8,6 +8,7 @@ from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
 from scene_ir.raycast import clip_range, id_map
 from scene_ir.stats import interior
+from tests.helpers import z_threshold
 
 GAPS = [1e-2, 1e-3, 1e-4, 1e-5]
 
@@ -43,7 +44,7 @@ def test_path_traced_patch_stays_right(gap, record):
     z = (mean - 1.0) / max(se, 1e-9)
     wall_px = r.luminance[(r.ids == 1) & inner]
     record(gap=gap, patch_mean=mean, patch_se=se, z=z, wall_mean=float(wall_px.mean()))
-    assert abs(z) < 4.5 and abs(mean - 1) < 0.01
+    assert abs(z) < z_threshold(1) and abs(mean - 1) < 0.01
     assert wall_px.mean() < 0.5 + 0.01  # contact shadow kept: never brighter than the unshadowed wall
 
 

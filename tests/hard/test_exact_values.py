@@ -8,6 +8,8 @@ from scene_ir.frame import transform
 from scene_ir.images import srgb_decode, srgb_encode, to_srgb8
 
 FORMATS = [".glb", ".gltf", ".usda", ".usdc", ".usdz"]
+#: `make test-fast` round-trips one file of each exporter (.glb, .usda); `make test` every format.
+SLOW_FORMATS = {".gltf", ".usdc", ".usdz"}
 
 
 def _zeros(scene):
@@ -17,7 +19,7 @@ def _zeros(scene):
                 yield f, o.name, x
 
 
-@pytest.mark.parametrize("ext", FORMATS)
+@pytest.mark.parametrize("ext", [pytest.param(e, marks=pytest.mark.slow) if e in SLOW_FORMATS else e for e in FORMATS])
 def test_exact_zeros_and_reflectances_after_round_trip(room, tmp_path, ext):
     """Guards against -4e-8 where the IR says 0, and against reflectances drifting off their 8-bit codes."""
     p = tmp_path / f"r{ext}"
@@ -35,6 +37,7 @@ def test_exact_zeros_and_reflectances_after_round_trip(room, tmp_path, ext):
         assert np.abs(got - o.material.grid).max() < 6e-8
 
 
+@pytest.mark.slow
 def test_gap_survives_in_files(room, tmp_path):
     """The comparison patch's 0.01 gap in front of the partition, in each format's own numbers."""
     for ext in FORMATS:

@@ -3,9 +3,12 @@
 import math
 
 import numpy as np
+import pytest
 
 import exporters.mitsuba as em
 from scene_ir import snyder2005
+
+pytestmark = pytest.mark.slow  # thousands of 1-spp renders and a 1024-spp ladder: about 6 s
 
 
 def test_standard_error_falls_as_inverse_sqrt_spp(record):

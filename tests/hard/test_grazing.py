@@ -10,6 +10,7 @@ from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
 from scene_ir.raycast import id_map
 from scene_ir.stats import interior
+from tests.helpers import z_threshold
 
 
 @pytest.mark.parametrize("angle", [60.0, 80.0, 85.0, 88.0])
@@ -36,6 +37,6 @@ def test_grazing_patch(angle, record):
     prev_px = float(p.luminance[inner].mean())
     record(angle=angle, pixels=int(inner.sum()), mitsuba=ref_px, mitsuba_se=ref_se, preview=prev_px, expected=0.3)
     assert inner.sum() >= 4
-    assert abs(ref_px - 0.3) < 4.5 * ref_se + 1e-4, (ref_px, ref_se)
+    assert abs(ref_px - 0.3) < z_threshold(1) * ref_se + 1e-4, (ref_px, ref_se)
     assert prev_px == pytest.approx(0.3, rel=0.01)
     assert np.array_equal(p.ids[inner], ids[inner])

@@ -9,6 +9,7 @@ import exporters.mitsuba as em
 from exporters import preview as pv
 from scene_ir import Camera, Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment
 from scene_ir.raycast import camera_rays
+from tests.helpers import images_on_failure, z_threshold
 
 
 def plane_and_light(r, height, L, size=24):
@@ -29,7 +30,7 @@ def expected(s):
 
 
 @pytest.mark.parametrize("gap", [1.0, 0.1, 0.01, 0.001])
-def test_sphere_light_close_to_surface(gap, record):
+def test_sphere_light_close_to_surface(gap, record, failure_dir):
     """Guards against losing irradiance when a light nearly touches a surface (centre at (1+gap)·r)."""
     r = 0.5
     s = plane_and_light(r, (1 + gap) * r, 2.0)
@@ -39,8 +40,10 @@ def test_sphere_light_close_to_surface(gap, record):
     c = slice(4, 20)
     e, m, p = exp[c, c].mean(), ref.luminance[c, c].mean(), prev.luminance[c, c].mean()
     record(gap=gap, expected=float(e), mitsuba=float(m), preview=float(p))
-    assert m == pytest.approx(e, rel=5e-3)
-    assert p == pytest.approx(e, rel=1e-2)
+    with images_on_failure(failure_dir / "mitsuba", exp, ref, "mitsuba"):
+        assert m == pytest.approx(e, rel=5e-3)
+    with images_on_failure(failure_dir / "preview", exp, prev, "preview"):
+        assert p == pytest.approx(e, rel=1e-2)
 
 
 def test_shrinking_light_converges_to_point_limit(record):
@@ -92,5 +95,5 @@ def test_white_furnace(record):
     prev = pv.render_preview(s)
     w, p = ref.regions["walls"], prev.regions["walls"]
     record(mitsuba=w["mean"], mitsuba_se=w["se"], preview=p["mean"], expected=0.7)
-    assert abs(w["mean"] - 0.7) < 4.5 * w["se"] + 1e-6
+    assert abs(w["mean"] - 0.7) < z_threshold(1) * w["se"] + 1e-6
     assert p["mean"] == pytest.approx(0.7, rel=0.01)

@@ -3,8 +3,9 @@
 Every tier against the analytic answer: a white Lambertian plane (ρ = 1) shows radiance ρ·E/π with
 E = I·cosθ/d² under a point light and E = E₀·cosθ under a directional light. Mitsuba is checked with a
 z-test of a region mean against that answer (box filter, so the answer is averaged over each pixel's
-area: 8×8 sub-pixel rays); the preview and the bake evaluate the formula itself, so they are checked
-to float rounding. Renders are 32²–48².
+area: 8×8 sub-pixel rays) at the suite's significance level (one check per test: |z| < z_threshold(1)
+= 3.89); the preview and the bake evaluate the formula itself, so they are checked to float rounding.
+Renders are 32²–48².
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from scene_ir.frame import render_frame, transform
 from scene_ir.raycast import camera_rays, has_surface, id_map
 from scene_ir.result import RenderResult
 from scene_ir.stats import interior, mean_se, region_stats
-from tests.helpers import issues_text, validate_gltf
+from tests.helpers import images_on_failure, issues_text, validate_gltf, z_threshold
 
 SIZE = 32
 #: float32 rounding of Mitsuba's accumulation: the floor of a region's standard error in a noise-free image.
@@ -100,7 +101,7 @@ def z_of(batches, mask, truth):
 
 
 @pytest.mark.parametrize("kind", ["point", "directional", "both"])
-def test_irradiance_on_a_plane_in_every_tier(kind, record):
+def test_irradiance_on_a_plane_in_every_tier(kind, record, failure_dir):
     """Guards against a wrong unit or falloff: I·cosθ/d² (point), E·cosθ (directional), ρ = 1."""
     lights = {"point": (POINT,), "directional": (SUN,), "both": (POINT, SUN)}[kind]
     s = plane_scene(lights)
@@ -118,8 +119,10 @@ def test_irradiance_on_a_plane_in_every_tier(kind, record):
     record(
         kind=kind, exact=float(exact_px[keep].mean()), mitsuba=m, se=se, z=z, preview_rel=prev_err, bake_rel=bake_err
     )
-    assert abs(z) < 4, (m, se, exact_px[keep].mean())
-    assert prev_err < 1e-6  # float32 output of a float64 formula
+    with images_on_failure(failure_dir / "mitsuba", exact_px, ref, "mitsuba"):
+        assert abs(z) < z_threshold(1), (m, se, exact_px[keep].mean())
+    with images_on_failure(failure_dir / "preview", exact_c, prev, "preview"):
+        assert prev_err < 1e-6  # float32 output of a float64 formula
     assert bake_err < 1e-12
     assert ref.regions["bulb" if kind != "directional" else "sun"]["pixels"] == 0
 
@@ -131,13 +134,14 @@ def test_mitsuba_scalar_rgb_takes_the_same_spectra():
     ref = em.render_reference(s, spp=32, batches=4, variant="scalar_rgb", rfilter="box", notice=lambda m: None)
     keep = np.ones((16, 16), bool)
     z, m, se = z_of(ref.batches, keep, float(exact.mean()))
-    assert ref.meta["variant"] == "scalar_rgb" and abs(z) < 4, (m, se, exact.mean())
+    assert ref.meta["variant"] == "scalar_rgb" and abs(z) < z_threshold(1), (m, se, exact.mean())
     em.choose_variant("auto", notice=lambda m: None)
 
 
 def test_splitpath_every_lamp_includes_delta_lights():
     """The bench's Python integrator with ``all_lights`` samples point and directional lights too (the latter
-    is an infinite emitter but not an environment): the plane's mean within 4 SE of the analytic value."""
+    is an infinite emitter but not an environment): the plane's mean within z_threshold(1) = 3.89 SE of the
+    analytic value."""
     import mitsuba as mi
 
     from scene_ir_app.integrators import register
@@ -150,7 +154,7 @@ def test_splitpath_every_lamp_includes_delta_lights():
     sc = em.load(d)
     imgs = np.stack([np.asarray(mi.render(sc, spp=16, seed=100 + k))[..., 0] for k in range(4)])
     z, m, se = z_of(imgs, np.ones((16, 16), bool), float(box_expected(s).mean()))
-    assert abs(z) < 4, (m, se)
+    assert abs(z) < z_threshold(1), (m, se)
 
 
 # --------------------------------------------------------------------------- hard shadows
@@ -192,7 +196,7 @@ def shadow_masks(s, light, margin):
 
 
 @pytest.mark.parametrize("light", [LAMP, BEAM], ids=["point", "directional"])
-def test_light_behind_a_wall_casts_a_hard_shadow(light, record):
+def test_light_behind_a_wall_casts_a_hard_shadow(light, record, failure_dir):
     """Guards against light through occluders: the shadow's core is 0 in Mitsuba, the preview and the bake,
     and Mitsuba's plane (every pixel, shadow edges included) matches the analytic box-filtered image."""
     s = shadow_scene(light)
@@ -214,7 +218,8 @@ def test_light_behind_a_wall_casts_a_hard_shadow(light, record):
         assert core_max <= 1e-9 * lit_level, (tier, core_max)
     assert np.abs(prev.luminance[lit] / exact[lit] - 1).max() < 1e-6
     assert out["bake"][1] == pytest.approx(lit_level, rel=0.02)  # linear between vertices
-    assert abs(z) < 4, (m, se)
+    with images_on_failure(failure_dir, box_expected(s, shadow=shadow_of(light)), ref, "mitsuba"):
+        assert abs(z) < z_threshold(1), (m, se)
     # the bake's vertices: visibility 0 or 1 from one shadow ray at each probe, matching the shadow's square
     front = b.faces_of(1)[0]
     vis = front.visibility[light.name]
@@ -229,7 +234,7 @@ def test_light_behind_a_wall_casts_a_hard_shadow(light, record):
     assert np.array_equal(want > 0, vis > 0)
 
 
-def test_light_between_surfaces_reaches_a_wall_only_by_interreflection(record):
+def test_light_between_surfaces_reaches_a_wall_only_by_interreflection(record, failure_dir):
     """The bake's first bounce from a directional light: a wall it cannot light directly, against Mitsuba."""
     floor = Rectangle(
         name="floor",
@@ -261,9 +266,14 @@ def test_light_between_surfaces_reaches_a_wall_only_by_interreflection(record):
         floor_bias_pct=res["floor"]["bias_pct"],
         bake_back_bias=bake_bias,
     )
-    assert res["floor"]["bias_pct"] == pytest.approx(0.0, abs=0.5 + 4 * res["floor"]["bias_se_pct"])
-    assert abs(res["back"]["bias_pct"]) < 5 + 3 * res["back"]["bias_se_pct"]
-    assert abs(bake_bias) < 0.05
+    # two checks (floor, back): Bonferroni gives z_threshold(2) = 4.06, looser than the 4 and 3 SE these bounds
+    # have always used, so they stay
+    z2 = z_threshold(2)
+    with images_on_failure(failure_dir / "preview", ref, prev, "preview"):
+        assert res["floor"]["bias_pct"] == pytest.approx(0.0, abs=0.5 + min(z2, 4) * res["floor"]["bias_se_pct"])
+        assert abs(res["back"]["bias_pct"]) < 5 + min(z2, 3) * res["back"]["bias_se_pct"]
+    with images_on_failure(failure_dir / "bake", ref, baked, "bake"):
+        assert abs(bake_bias) < 0.05
     assert ref.regions["back"]["mean"] > 0.05  # the wall is lit, by the floor alone
 
 
@@ -378,7 +388,7 @@ def test_usd_writes_normalized_point_and_distant_lights(tmp_path):
 # --------------------------------------------------------------------------- re-framing
 
 
-def test_reframing_keeps_the_light(record):
+def test_reframing_keeps_the_light(record, failure_dir):
     """Moved by o and scaled by s: point intensity × s², position moved; directional unchanged; same image."""
     s = both_scene()
     off, k = (3.0, -2.0, 5.0), 0.25
@@ -398,7 +408,9 @@ def test_reframing_keeps_the_light(record):
     z = (m1 - m0) / math.hypot(se0, se1, F32_FLOOR * m0)
     record(preview_rel=prev_err, mitsuba=[m0, se0, m1, se1], z=z, frame=r1.meta["frame"])
     assert prev_err < 1e-5
-    assert r1.meta["frame"] is not None and abs(z) < 4
+    assert r1.meta["frame"] is not None
+    with images_on_failure(failure_dir, r0, r1, "reframed"):
+        assert abs(z) < z_threshold(1), (m0, se0, m1, se1)
 
 
 # --------------------------------------------------------------------------- explicit dispatch
@@ -419,6 +431,7 @@ def test_unknown_objects_are_refused_not_taken_for_spheres():
 # --------------------------------------------------------------------------- the browser viewer
 
 
+@pytest.mark.browser
 def test_viewer_draws_the_point_lights_light_and_shadow(record):
     """The three.js viewer (headless Chromium) draws the bake: the lamp's light on the plane and its shadow."""
     from scene_ir_app import view

@@ -1,0 +1,225 @@
+"""The physically based reference render: linear luminance in independent batches, with per-pixel and
+per-region standard errors, at a fixed spp or grown to a target standard error."""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.frame import render_frame, transform
+from scene_ir.ir import Scene
+from scene_ir.raycast import id_map
+from scene_ir.result import RenderResult
+from scene_ir.stats import PATCH_ROLES, Batches, legend, patch_rel_se, pixel_stats, region_stats
+
+from .limits import warn_limits
+from .meta import ReferenceMeta
+from .options import MAX_SPP, MIN_TARGET_BATCHES, MitsubaOptions, TargetSE
+from .session import MitsubaSession
+from .variant import resolve_variant
+
+__all__ = ["render_reference", "SEED_SCHEME"]
+
+#: How the sidecar's ``seeds`` were made (:func:`scene_ir.stats.batch_seed`).
+SEED_SCHEME = "batch b: (seed * 100003 + b) mod 2^32; --target-se round r slot j is batch r * batches + j"
+
+
+def _stderr(msg: str) -> None:
+    """The default notice: a message on the ``exporters`` logger (the CLI prints it; a library user decides)."""
+    logging.getLogger("exporters.mitsuba").warning(msg)
+
+
+def render_reference(
+    scene: Scene,
+    *,
+    spp: int | None = None,
+    seed: int | None = None,
+    batches: int = 16,
+    options: MitsubaOptions | None = None,
+    target: TargetSE | None = None,
+    progress: bool = False,
+    notice: Callable[[str], None] | None = None,
+    variant: str | None = None,
+    threads: int | None = None,
+    sampler: str | None = None,
+    rfilter: str | None = None,
+    target_se: float | None = None,
+    max_spp: int | None = None,
+    max_time_s: float | None = None,
+) -> RenderResult:
+    """Path-trace ``scene`` with Mitsuba 3 and attach Monte Carlo error bars.
+
+    The ``spp`` samples per pixel are split into ``batches`` independent
+    renders of ``ceil(spp / batches)`` samples, seeded by
+    :func:`scene_ir.stats.batch_seed`; the spread of the batches gives the
+    per-pixel and per-region standard errors.
+
+    With a ``target`` (:class:`TargetSE`), ``spp`` is not used: ``batches``
+    (at least 4) equal batches grow in rounds, sized from the measured error,
+    until the relative standard error of every patch region's mean luminance
+    (roles ``standard_patch`` and ``comparison_patch``) is at or below it (see
+    :func:`_render_to_target`); reaching its ``max_spp`` or ``max_time_s``
+    first raises :class:`SceneError`.
+
+    Parameters
+    ----------
+    options
+        How to render (:class:`MitsubaOptions`, default the reference's); the
+        sidecar records the resolved copy.
+    variant, threads, sampler, rfilter
+        Shorthands that override those fields of ``options``.
+    target_se, max_spp, max_time_s
+        Shorthand for ``target=TargetSE(target_se, max_spp, max_time_s)``.
+    notice
+        Hears one-line notices (default: printed on stderr).
+
+    Returns a :class:`scene_ir.result.RenderResult` with ``stderr`` and ``batches``; its ``meta`` is a
+    :class:`~exporters.mitsuba.meta.ReferenceMeta`.
+    """
+    notice = notice or _stderr
+    spp = scene.render.spp if spp is None else spp
+    seed = scene.render.seed if seed is None else seed
+    if spp < 1:
+        raise SceneError("render", f"spp must be >= 1 (got {spp})")
+    if batches < 1:
+        raise SceneError("render", f"batches must be >= 1 (got {batches})")
+    if target is None and target_se is not None:
+        target = TargetSE(target_se, max_spp=max_spp or MAX_SPP, max_time_s=max_time_s)
+    batches = min(batches, spp)
+    per_batch = -(-spp // batches)
+    opts = (options or MitsubaOptions()).overridden(variant=variant, threads=threads, sampler=sampler, rfilter=rfilter)
+    opts = opts.overridden(variant=resolve_variant(opts.variant, notice))
+    frame = render_frame(scene)
+    # A scene far from the origin, or very small or large, is rendered re-framed
+    # (same image; see scene_ir.frame): Mitsuba's float32 ray offsets would
+    # otherwise swallow small gaps.
+    rscene = transform(scene, *frame) if frame else scene
+    warn_limits(scene, rscene, batches, notice)
+    t0 = time.perf_counter()
+    with MitsubaSession.of_scene(rscene, opts, spp=per_batch) as session:
+        t_load = time.perf_counter() - t0
+        out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress)
+    run = {
+        "spp_requested": spp,
+        "seed": seed,
+        "frame": frame,
+        "target": target,
+        "achieved_patch_rel_se": achieved,
+        "target_rounds_spp_per_batch": rounds,
+        "load_s": t_load,
+    }
+    return _result(scene, session, out, run, t0)
+
+
+def _result(scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: float) -> RenderResult:
+    """The render result of finished batches: mean, per-pixel SE, regions and the sidecar record."""
+    imgs = out.stack()
+    mean, se = pixel_stats(imgs)
+    ids, _ = id_map(scene)
+    meta = ReferenceMeta(
+        versions=session.versions,
+        options=session.options,
+        spp=out.spp_per_batch * len(imgs),
+        batches=len(imgs),
+        spp_per_batch=out.spp_per_batch,
+        seeds=out.seeds,
+        seed_scheme=SEED_SCHEME,
+        width=scene.camera.width,
+        height=scene.camera.height,
+        batch_s=out.times_s,
+        wall_s=time.perf_counter() - t0,
+        **run,
+    )
+    return RenderResult(
+        luminance=mean.astype(np.float32),
+        stderr=se.astype(np.float32),
+        batches=imgs,
+        ids=ids,
+        regions=region_stats(scene, ids, imgs),
+        legend=legend(scene),
+        meta=meta,
+    )
+
+
+def _render_loop(
+    scene: Scene,
+    session: MitsubaSession,
+    seed: int,
+    per_batch: int,
+    batches: int,
+    target: TargetSE | None,
+    progress: bool,
+) -> tuple[Batches, list[int] | None, float | None]:
+    """``batches`` batches of ``per_batch`` samples, or (``target``) adaptive rounds; with a progress bar on request."""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=None if target else batches * per_batch, unit="spp", desc="mitsuba", file=sys.stderr, leave=False
+        )
+    tick = (lambda b: bar.update(b.spp_per_batch)) if bar else None
+    try:
+        if target is None:
+            return session.batches(seed, per_batch, batches, on_batch=tick), None, None
+        return _render_to_target(scene, session, seed, max(batches, MIN_TARGET_BATCHES), target, tick)
+    finally:
+        if bar:
+            bar.close()
+
+
+def _render_to_target(
+    scene: Scene,
+    session: MitsubaSession,
+    seed: int,
+    slots: int,
+    target: TargetSE,
+    on_batch: Callable[[Batches], None] | None,
+) -> tuple[Batches, list[int], float]:
+    """``--target-se``: grow ``slots`` equal-weight batches in rounds until every patch's relative SE ≤ target.
+
+    Round 0 gives each slot ``target.pilot_spp`` samples. After each round the
+    samples every slot still needs are predicted from the measured error
+    (SE ∝ 1/√spp), with 10% to spare and at least half again what the slot has,
+    and the next round adds them to every slot (a sample-weighted mean, so the
+    slots stay independent and of equal weight). Slot b of round r is batch
+    r·slots + b of the seed scheme. Returns (the slots, spp added per round, the achieved SE).
+    """
+    ids, _ = id_map(scene)
+    if not any(obj.role in PATCH_ROLES and (ids == k).any() for k, obj in enumerate(scene.objects, start=1)):
+        raise SceneError("render --target-se", "the scene shows no standard_patch or comparison_patch region")
+    t0 = time.perf_counter()
+    acc: Batches | None = None
+    rounds: list[int] = []
+    add, achieved = target.pilot_spp, math.inf
+    max_time = target.max_time_s
+    while True:
+        done = 0 if acc is None else acc.spp_per_batch * slots
+        over_spp = done + add * slots > target.max_spp
+        if over_spp or (max_time is not None and rounds and time.perf_counter() - t0 > max_time):
+            bound = f"{target.max_spp} spp" if over_spp else f"{max_time:g} s"
+            raise SceneError(
+                "render --target-se",
+                f"target {target.target:g} not reached within {bound} (relative SE {achieved:.3g} after {done} spp)",
+            )
+        new = session.batches(seed, add, slots, first=len(rounds) * slots, on_batch=on_batch)
+        acc = new if acc is None else _merge(acc, new)
+        rounds.append(add)
+        achieved = patch_rel_se(scene, ids, acc.stack())
+        if achieved <= target.target:
+            return acc, rounds, achieved
+        n = acc.spp_per_batch
+        add = max(math.ceil(1.1 * n * (achieved / target.target) ** 2) - n, math.ceil(n / 2))
+
+
+def _merge(a: Batches, b: Batches) -> Batches:
+    """Slot-wise sample-weighted mean of two rounds (the slots keep equal sample counts)."""
+    na, nb = a.spp_per_batch, b.spp_per_batch
+    imgs = [(x * na + y * nb) / (na + nb) for x, y in zip(a.images, b.images, strict=True)]
+    return Batches(na + nb, imgs, a.seeds + b.seeds, a.times_s + b.times_s)

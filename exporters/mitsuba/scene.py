@@ -1,0 +1,264 @@
+"""IR -> Mitsuba scene dict (plain data), and loading that dict into Mitsuba.
+
+:func:`to_mitsuba_dict` is a pure function of the IR and the options: it
+imports no renderer and returns the dict ``mitsuba.load_dict`` takes, with
+plain data where Mitsuba wants its own objects:
+
+* a ``to_world`` is ``{"matrix": 4×4 nested lists}`` or ``{"look_at": {"origin", "target", "up"}}``;
+* a ``bitmap`` texture's ``bitmap`` is a numpy array (rows, cols) or (rows, cols, 1): one channel ``Y``.
+
+:func:`load` (and :func:`to_live`, used by the XML writer) turn those into
+``mi.ScalarTransform4f`` and ``mi.Bitmap`` of the active variant.
+
+Lights: a sphere light is an emitting ``sphere`` (``area`` emitter, black
+diffuse BSDF); a point light is Mitsuba's ``point`` emitter (``position``,
+``intensity``: radiant intensity, W/sr up to the scene's scale); a directional
+light is Mitsuba's ``directional`` emitter (``direction``, ``irradiance``).
+Neither of the last two has a surface, as in the IR.
+
+Check grids reach Mitsuba exactly: the (rows, cols) array itself, as a
+``bitmap`` texture with nearest filtering and ``raw`` (no gamma), mapped with
+the rectangle's uv — never an upsampled image. Mitsuba stores it as float32,
+its working precision.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from scene_ir.errors import SceneError
+from scene_ir.frame import extent as scene_extent
+from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+
+from .options import MitsubaOptions
+from .variant import import_mitsuba
+
+__all__ = ["NEAR_CLIP", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
+
+#: Near clip of the perspective sensor (scene units).
+NEAR_CLIP = 1e-3
+
+Light = SphereLight | PointLight | DirectionalLight
+
+
+def to_mitsuba_dict(
+    scene: Scene,
+    options: MitsubaOptions | None = None,
+    *,
+    spp: int | None = None,
+    textures: dict[str, str] | None = None,
+    **overrides: Any,
+) -> dict[str, Any]:
+    """The Mitsuba scene dict for ``scene``, as plain data (see the module docstring).
+
+    Parameters
+    ----------
+    scene
+        The scene.
+    options
+        How to render (:class:`MitsubaOptions`; default: the reference's
+        defaults). ``variant`` and ``threads`` do not enter the dict.
+    spp
+        Samples per pixel of the sampler (default: the scene's render hint).
+    textures
+        Rectangle name -> file path for check grids (used by
+        :func:`exporters.mitsuba.write_xml`); absent names get in-memory arrays.
+    **overrides
+        Fields of :class:`MitsubaOptions` to change, e.g. ``rfilter="box"``,
+        ``light_weights="power"``, ``integrator="prb"``.
+    """
+    opts = (options or MitsubaOptions()).overridden(**overrides)
+    cam = scene.camera
+    hints = scene.render
+    d: dict[str, Any] = {
+        "type": "scene",
+        "integrator": {
+            "type": opts.integrator,
+            "max_depth": int(hints.max_depth if opts.max_depth is None else opts.max_depth),
+            "rr_depth": int(opts.rr_depth),
+            **dict(opts.integrator_props),
+        },
+        "sensor": {
+            "type": "perspective",
+            "fov": float(cam.fov_deg),
+            "fov_axis": cam.fov_axis,
+            "near_clip": NEAR_CLIP,
+            "to_world": {
+                "look_at": {
+                    "origin": [float(x) for x in cam.origin],
+                    "target": [float(x) for x in cam.target],
+                    "up": [float(x) for x in cam.up],
+                }
+            },
+            "film": {
+                "type": "hdrfilm",
+                "width": int(cam.width),
+                "height": int(cam.height),
+                "pixel_format": "luminance",
+                "component_format": "float32",
+                "rfilter": {"type": opts.rfilter},
+            },
+            "sampler": {"type": opts.sampler, "sample_count": int(hints.spp if spp is None else spp)},
+        },
+    }
+    if scene.environment is not None:
+        d["environment"] = {
+            "type": "constant",
+            "radiance": {"type": "rgb", "value": float(scene.environment.radiance)},
+            # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
+            "sampling_weight": float(opts.env_sampling_weight)
+            if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
+            else 1.0,
+        }
+    textures = textures or {}
+    for obj in scene.shapes:
+        d[obj.name] = _shape_entry(obj, None, textures.get(obj.name))
+    powers = [lamp_power(scene, lt) for lt in scene.lights]
+    top = max(powers, default=0.0)
+    for light, power in zip(scene.lights, powers, strict=True):
+        d[light.name] = _light_entry(light, power / top if opts.light_weights == "power" and top > 0 else None)
+    return d
+
+
+def _rect_to_world(r: Rectangle) -> list[list[float]]:
+    """4×4 matrix taking Mitsuba's rectangle ([−1, 1]² in z=0, normal +z) onto c ± u ± v."""
+    m = np.eye(4)
+    m[:3, 0] = r.u
+    m[:3, 1] = r.v
+    m[:3, 2] = r.normal
+    m[:3, 3] = r.center
+    return m.tolist()
+
+
+def _bsdf(mat: Diffuse | Plastic, texture: str | None) -> dict[str, Any]:
+    if isinstance(mat, Plastic):
+        return {
+            "type": "plastic",
+            "diffuse_reflectance": {"type": "rgb", "value": float(mat.diffuse_reflectance)},
+            "int_ior": float(mat.int_ior),
+            "ext_ior": float(mat.ext_ior),
+        }
+    if mat.is_uniform:
+        refl: Any = {"type": "rgb", "value": float(mat.reflectance)}
+    else:
+        refl = {"type": "bitmap", "filter_type": "nearest", "wrap_mode": "clamp", "raw": True}
+        if texture is not None:
+            refl["filename"] = texture
+        else:
+            # Bitmap row 0 maps to uv v in [0, 1/rows): the rectangle's −v edge,
+            # which is where the IR puts grid row 0. No flip needed.
+            refl["bitmap"] = np.ascontiguousarray(mat.grid, dtype=np.float32)
+    d = {"type": "diffuse", "reflectance": refl}
+    return {"type": "twosided", "bsdf": d} if mat.two_sided else d
+
+
+def _shape_entry(obj: Rectangle | Sphere, _unused: None = None, texture: str | None = None) -> dict[str, Any]:
+    """The Mitsuba shape of a rectangle or sphere, with its BSDF.
+
+    ``texture``: file of the check grid (None: the array itself). The second
+    argument is unused; it keeps the old ``(obj, mi, texture)`` calls working.
+    """
+    if isinstance(obj, Rectangle):
+        entry: dict[str, Any] = {"type": "rectangle", "to_world": {"matrix": _rect_to_world(obj)}}
+    elif isinstance(obj, Sphere):
+        entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
+    else:
+        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+    entry["bsdf"] = _bsdf(obj.material, texture)
+    return entry
+
+
+def _light_entry(light: Light, weight: float | None) -> dict[str, Any]:
+    """The Mitsuba object of one light: an emitting black sphere, a ``point`` or a ``directional`` emitter.
+
+    ``weight``: emitter-sampling weight (None: Mitsuba's default 1).
+    """
+    if isinstance(light, SphereLight):
+        emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
+        out = {
+            "type": "sphere",
+            "center": [float(x) for x in light.center],
+            "radius": float(light.radius),
+            "emitter": emitter,
+            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
+        }
+    elif isinstance(light, PointLight):
+        emitter = out = {
+            "type": "point",
+            "position": [float(x) for x in light.position],
+            "intensity": {"type": "rgb", "value": float(light.intensity)},
+        }
+    elif isinstance(light, DirectionalLight):
+        emitter = out = {
+            "type": "directional",
+            "direction": [float(x) for x in light.unit_direction],
+            "irradiance": {"type": "rgb", "value": float(light.irradiance)},
+        }
+    else:
+        raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    if weight is not None:
+        emitter["sampling_weight"] = float(weight)
+    return out
+
+
+def lamp_power(scene: Scene, light: Light) -> float:
+    """Radiant power of a light in the scene's units (radiance × area × sr).
+
+    Sphere light 4π·πr²L; point light 4π·I; directional light E·πR², R the radius of the sphere around
+    the scene's surfaces and camera (what Mitsuba's ``directional`` emitter spreads its power over).
+    """
+    if isinstance(light, SphereLight):
+        return 4.0 * math.pi * light.intensity
+    if isinstance(light, PointLight):
+        return 4.0 * math.pi * light.intensity
+    if isinstance(light, DirectionalLight):
+        _, diag, _ = scene_extent(scene)
+        return light.irradiance * math.pi * (diag / 2.0) ** 2
+    raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+
+
+def _live_transform(value: dict[str, Any], mi: Any) -> Any:
+    if "look_at" in value:
+        return mi.ScalarTransform4f().look_at(**value["look_at"])
+    return mi.ScalarTransform4f(np.asarray(value["matrix"], dtype=np.float64))
+
+
+def to_live(d: dict[str, Any], mi: Any) -> dict[str, Any]:
+    """A copy of a plain scene dict with Mitsuba's own transforms and bitmaps, in the active variant.
+
+    Values that are already Mitsuba objects pass through unchanged.
+    """
+    out: dict[str, Any] = {}
+    for key, value in d.items():
+        if key == "to_world" and isinstance(value, dict):
+            out[key] = _live_transform(value, mi)
+        elif key == "bitmap" and isinstance(value, np.ndarray):
+            out[key] = mi.Bitmap(np.ascontiguousarray(value))
+        elif isinstance(value, dict):
+            out[key] = to_live(value, mi)
+        else:
+            out[key] = value
+    return out
+
+
+def load(d: dict[str, Any]) -> Any:
+    """``mitsuba.load_dict`` of a plain scene dict (:func:`to_live`) in the active variant, without shape merging
+    and with a check of the scene's bounds.
+
+    Mitsuba 3.9.1 merges shapes that share an identical BSDF when it loads a
+    scene (``optimize=True``), and the merged shape reports an invalid bounding
+    box. When the scene's box then comes from the other shapes only, the
+    constant environment's bounding sphere is too small, its shadow rays are
+    too short, and environment light passes through walls (measured: a closed
+    box under radiance 100 showed 0.67 inside instead of 0; tests/hard).
+    """
+    mi, _ = import_mitsuba()
+    if mi.variant() is None:
+        raise SceneError("mitsuba", "no variant is active: call choose_variant() first, or render through a session")
+    scene = mi.load_dict(to_live(d, mi), optimize=False)
+    if scene.shapes() and not scene.bbox().valid():
+        raise SceneError("mitsuba", "the loaded scene has an invalid bounding box")
+    return scene

@@ -1,0 +1,148 @@
+"""Typed records of what renders and exports report: approximations, region statistics, the ids legend.
+
+Each record is a frozen dataclass built in one place and written to files only
+through its ``to_json()``, which gives exactly the dict the files have always
+held (sidecars, glTF ``extras``, USD ``customLayerData``, the import report).
+``from_json`` reads that dict back.
+
+Code filters and computes on attributes (``a.key``, ``r.mean``), never on
+display text. A record also reads like its JSON dict (``r["mean"]``,
+``**meta``, ``"se" in r``: :class:`JsonRecord` is a read-only
+:class:`~collections.abc.Mapping` over ``to_json()``), so code that still
+reads the dicts works unchanged; it cannot be passed to ``json.dumps`` as is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["JsonRecord", "Approximation", "RegionStat", "LegendEntry", "records_json"]
+
+
+class JsonRecord(Mapping[str, Any]):
+    """A record that is written as ``to_json()`` and reads like that dict (read-only)."""
+
+    __slots__ = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """The record as it is written to files (JSON-ready)."""
+        raise NotImplementedError
+
+    def __getitem__(self, key: str) -> Any:
+        return self.to_json()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.to_json())
+
+    def __len__(self) -> int:
+        return len(self.to_json())
+
+
+@dataclass(frozen=True)
+class Approximation(JsonRecord):
+    """What a renderer, exporter or importer does differently from the IR, and how large the error is.
+
+    Attributes
+    ----------
+    key
+        Short stable identifier (e.g. ``"sphere-tessellation"``) to filter on; never written to files.
+    item
+        What is approximated (display text), e.g. ``"spheres"`` or ``"node 'floor'"``.
+    approximation
+        What is done instead (display text).
+    error
+        How large the error is (display text); None where ``approximation`` says it (the import report).
+    """
+
+    key: str
+    item: str
+    approximation: str
+    error: str | None = None
+
+    def to_json(self) -> dict[str, str]:
+        """``{item, approximation, error}`` (``error`` left out when None)."""
+        out = {"item": self.item, "approximation": self.approximation}
+        if self.error is not None:
+            out["error"] = self.error
+        return out
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any], key: str = "") -> Approximation:
+        """Read :meth:`to_json`'s dict back; files do not hold the key, so it is ``key`` (default empty)."""
+        return cls(key, str(data["item"]), str(data["approximation"]), data.get("error"))
+
+    def line(self) -> str:
+        """One line for people: ``item: approximation (error)``."""
+        return f"{self.item}: {self.approximation}" + (f" ({self.error})" if self.error is not None else "")
+
+
+@dataclass(frozen=True)
+class RegionStat(JsonRecord):
+    """Mean luminance ± standard error of one region (:func:`scene_ir.stats.region_stats`).
+
+    Attributes
+    ----------
+    kind
+        ``'object'`` (one object's pixels) or ``'group'`` (the union of a group: walls, spheres, patches, lights).
+    role
+        The object's role (None for a group).
+    pixels
+        How many pixels the region has.
+    mean
+        Mean luminance over those pixels; None for a region no pixel shows.
+    se
+        Standard error of ``mean`` from the spread of the batch means; None with fewer than two batches or no
+        pixels.
+    """
+
+    kind: str
+    role: str | None
+    pixels: int
+    mean: float | None = None
+    se: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """``{kind, role, pixels, mean, se}``."""
+        return {"kind": self.kind, "role": self.role, "pixels": self.pixels, "mean": self.mean, "se": self.se}
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> RegionStat:
+        """Read :meth:`to_json`'s dict back (a sidecar's ``regions`` entry)."""
+        return cls(data["kind"], data.get("role"), int(data["pixels"]), data.get("mean"), data.get("se"))
+
+
+@dataclass(frozen=True)
+class LegendEntry(JsonRecord):
+    """What one object id of an id map shows (:func:`scene_ir.stats.legend`); id 0 is the background.
+
+    Attributes
+    ----------
+    name
+        The object's name (``'background'`` for id 0).
+    role
+        The object's role, or None.
+    type
+        The object's IR type (``'rectangle'``, ``'sphere'``, …), None for the background.
+    """
+
+    name: str
+    role: str | None
+    type: str | None
+
+    def to_json(self) -> dict[str, Any]:
+        """``{name, role, type}``."""
+        return {"name": self.name, "role": self.role, "type": self.type}
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> LegendEntry:
+        """Read :meth:`to_json`'s dict back (a sidecar's ``ids_legend`` entry)."""
+        return cls(str(data["name"]), data.get("role"), data.get("type"))
+
+
+def records_json(records: dict[str, Any] | list[Any]) -> Any:
+    """``to_json()`` of every record of a list or of a name -> record dict (other values pass unchanged)."""
+    if isinstance(records, dict):
+        return {k: v.to_json() if isinstance(v, JsonRecord) else v for k, v in records.items()}
+    return [v.to_json() if isinstance(v, JsonRecord) else v for v in records]

@@ -1,0 +1,150 @@
+"""``scene-ir bench`` and ``study``: speed against error, and study designs on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from scene_ir.bundle import prefix_of
+from scene_ir.errors import SceneError
+from scene_ir.ir import replace
+from scene_ir.outputs import check_writable
+from scene_ir.scenefile import load
+
+from .cli_args import (
+    default_cache_dir,
+    nonneg_int,
+    positive_int,
+    say,
+)
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from scene_ir.snyder2005 import snyder2005
+
+    size = args.size or (64 if args.quick else 256)
+    if args.scene:
+        scene = load(args.scene)
+        cam = scene.camera
+        scene = replace(scene, camera=replace(cam, width=size, height=max(1, round(size * cam.height / cam.width))))
+    else:
+        scene = snyder2005(width=size, height=size)
+    ladder = None
+    if args.ladder:
+        try:
+            ladder = [int(x) for x in args.ladder.split(",")]
+        except ValueError:
+            raise SceneError("--ladder", f"expected comma-separated whole numbers (got {args.ladder!r})") from None
+        if not ladder or min(ladder) < 4:
+            raise SceneError("--ladder", "every rung needs at least 4 spp (4 batches)")
+    prefix = prefix_of(args.output)
+    for ext in (".csv", ".json", ".png", ".md"):
+        check_writable(Path(f"{prefix}{ext}"))
+    from scene_ir_app.bench import CONFIGS, run_bench
+
+    configs = None
+    if args.configs:
+        by_name = {c.name: c for c in CONFIGS}
+        names = [n.strip() for n in args.configs.split(",") if n.strip()]
+        unknown = [n for n in names if n not in by_name]
+        if unknown or not names:
+            raise SceneError(
+                "--configs",
+                f"unknown configuration {unknown[0] if unknown else '(none)'!r}; choose from {', '.join(by_name)}",
+            )
+        configs = [by_name[n] for n in names]
+    t0 = time.perf_counter()
+    res = run_bench(
+        scene,
+        prefix,
+        quick=args.quick,
+        ref_spp=args.ref_spp,
+        ladder=ladder,
+        configs=configs,
+        progress=lambda m: say(f"bench: {m} ({time.perf_counter() - t0:.0f} s)"),
+    )
+    from scene_ir_app.bench import markdown
+
+    print(markdown(res).split("\n\n", 3)[-1])
+    print(f"wrote {prefix}.csv {prefix}.json {prefix}.png {prefix}.md in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from scene_ir.display import load_display
+    from scene_ir_app.study import load_design, print_progress, quiet_third_party_loggers, run_study
+
+    quiet_third_party_loggers()  # process state, set by the application (Dask's loggers would chatter)
+
+    design = load_design(args.design)
+    display = load_display(args.display) if args.display else None
+    out = Path(args.output)
+    check_writable(out / "manifest.json")
+    t0 = time.perf_counter()
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=None, unit="condition", desc=design.name, file=sys.stderr)
+
+    def progress(row: dict[str, Any], done: int, total: int) -> None:
+        if bar is None:
+            print_progress(row, done, total)
+        else:
+            bar.total = total
+            bar.update(1)
+
+    try:
+        result = run_study(
+            design,
+            out,
+            scheduler=args.scheduler,
+            retries=args.retries,
+            force=args.force,
+            cache=default_cache_dir(),
+            display=display,
+            progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    counts = {s: sum(r["status"] == s for r in result.rows) for s in ("done", "skipped", "failed")}
+    print(
+        f"study {design.name}: {len(result.rows)} conditions on {result.scheduler} in {time.perf_counter() - t0:.1f} s "
+        f"({counts['done']} rendered, {counts['skipped']} already done, {counts['failed']} failed)"
+    )
+    print(f"wrote {out / 'manifest.csv'} {out / 'manifest.json'} {out / 'summary.csv'} {out / 'summary.png'}")
+    if result.failed:
+        names = ", ".join(f"{r['id']} ({r['error']})" for r in result.failed)
+        say(f"error: study: {len(result.failed)} of {len(result.rows)} conditions failed: {names}")
+        return 1
+    return 0
+
+
+def add_bench(sub) -> None:
+    """The ``bench`` subcommand."""
+    s = sub.add_parser("bench", help="speed against error: Mitsuba configurations and the preview")
+    s.add_argument("--scene", help="scene file (default: the Snyder 2005 room)")
+    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.csv/.json/.png/.md")
+    s.add_argument("--quick", action="store_true", help="64x64, ladder 16/64/256, reference 4096 spp")
+    s.add_argument("--size", type=positive_int, help="image width = height (default 256; 64 with --quick)")
+    s.add_argument("--ref-spp", type=positive_int, help="spp of the cached converged reference")
+    s.add_argument("--ladder", help="comma-separated spp ladder, e.g. 16,64,256,1024")
+    s.add_argument("--configs", help="comma-separated configuration names (default: all; see docs/bench)")
+    s.set_defaults(func=cmd_bench)
+
+
+def add_study(sub) -> None:
+    """The ``study`` subcommand."""
+    s = sub.add_parser("study", help="render every condition of a design (TOML) with Dask, resumably")
+    s.add_argument("design", help="design file (.toml): [study] [factors] [fixed] [outputs]")
+    s.add_argument("-o", "--output", required=True, help="study folder (manifest, summary, conditions/<id>/)")
+    s.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    s.add_argument("--resume", action="store_true", help="skip finished conditions (also the default)")
+    s.add_argument("--force", action="store_true", help="render every condition again")
+    s.add_argument("--retries", type=nonneg_int, default=2, help="retries of a failing condition (default 2)")
+    s.add_argument("--display", help="display file (.json): peak white, black, bit depth, gamma or LUT")
+    s.set_defaults(func=cmd_study)
