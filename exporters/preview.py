@@ -32,6 +32,7 @@ import math
 import os
 import time
 from dataclasses import dataclass
+from importlib.metadata import version as _version
 from pathlib import Path
 from typing import Any
 
@@ -366,9 +367,8 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     lum = shade(b, ps.ir, ids.reshape(-1), points, dirs, REFLECTION_BOUNCES).reshape(ids.shape).astype(np.float32)
     t3 = time.perf_counter()
     cam = ps.ir.camera
-    pr = _pyrender()
     meta = PreviewMeta(
-        pyrender_version=getattr(pr, "__version__", "0.1.45"),
+        pyrender_version=_version("pyrender"),
         opengl_platform=os.environ.get("PYOPENGL_PLATFORM"),
         width=cam.width,
         height=cam.height,

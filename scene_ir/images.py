@@ -85,20 +85,10 @@ def read_exr_channels(path: Path | str) -> dict[str, np.ndarray]:
 
 def read_exr(path: Path | str, channel: str = "Y") -> np.ndarray:
     """Read one channel of an EXR as float32 (H, W)."""
-    exr = _openexr()
-    p = Path(path)
-    if not p.is_file():
-        raise SceneError(str(p), "no such file")
-    try:
-        with exr.File(str(p)) as f:
-            chans = f.channels()
-            if channel not in chans:
-                raise SceneError(str(p), f"has no {channel!r} channel (has {', '.join(chans)})")
-            return np.asarray(chans[channel].pixels, dtype=np.float32)
-    except SceneError:
-        raise
-    except Exception as exc:
-        raise SceneError(str(p), f"not a readable EXR file ({exc})") from None
+    chans = read_exr_channels(path)
+    if channel not in chans:
+        raise SceneError(str(path), f"has no {channel!r} channel (has {', '.join(chans)})")
+    return chans[channel]
 
 
 def write_png(path: Path | str, luminance: np.ndarray) -> None:

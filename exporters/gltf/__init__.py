@@ -1,23 +1,10 @@
-"""glTF 2.0 (``.glb`` / ``.gltf``): IR -> document, document -> IR.
+"""glTF 2.0 (``.glb`` / ``.gltf``), as trimesh's ``exchange/`` splits a format by job:
 
-Exactness:
-
-* Rectangles are unit squares ([−1, 1]² in z = 0) placed by a node ``matrix``
-  whose columns are u, v, normalize(u × v) and the centre: JSON numbers, so
-  the IR's float64 geometry is kept exactly.
-* Check reflectances are per-vertex ``COLOR_0`` (linear float32, one quad per
-  check) — glTF's base-colour textures are 8-bit sRGB and could not hold
-  k/255 linear values exactly. Uniform reflectances are ``baseColorFactor``
-  (float64 JSON).
-* Spheres and sphere lights share one unit UV-sphere mesh, placed by node
-  ``translation`` (centre) and ``scale`` (radius): exact values, tessellated
-  surface (the error is recorded).
-
-The document, its buffers, accessors and the GLB container are pygltflib
-objects (:func:`to_gltf_document` is the pure IR -> ``pygltflib.GLTF2``
-step). What glTF cannot express goes to ``extras.scene_ir`` and is listed in the
-document's approximations record (``extras.scene_ir.approximations``),
-which the CLI prints.
+* :mod:`.write`: IR -> document (:func:`to_gltf_document`, pure) and the file write; its docstring says what
+  is exact and what the approximations record lists;
+* :mod:`.baked`: the core light bake as unlit vertex radiance, for any glTF viewer;
+* :mod:`.container`: GLB / self-contained ``.gltf`` bytes and decoding them (buffers beside the file only);
+* :mod:`.read`: the thin reader under :mod:`scene_ir.recognize`.
 """
 
 from .baked import baked_approximations, sheet_offset, to_gltf_baked, write_baked

@@ -223,10 +223,10 @@ class DenoisedConfig:
 
 
 @dataclass(frozen=True)
-class PreviewConfig:
-    """The pyrender preview (deterministic): cold (bake computed) and warm (bake from the cache)."""
+class _Deterministic:
+    """A tier that is not a Monte Carlo estimate (biased, one image): its name and a note."""
 
-    kind: ClassVar[str] = "preview"
+    kind: ClassVar[str] = "deterministic"
     name: str
     note: str = ""
     biased: ClassVar[bool] = True
@@ -234,6 +234,13 @@ class PreviewConfig:
     def to_json(self) -> dict[str, Any]:
         """Kind, name and note."""
         return {"kind": self.kind, "name": self.name, "note": self.note}
+
+
+@dataclass(frozen=True)
+class PreviewConfig(_Deterministic):
+    """The pyrender preview (deterministic): cold (bake computed) and warm (bake from the cache)."""
+
+    kind: ClassVar[str] = "preview"
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
         """In this process and as a whole CLI process (interpreter start, imports, bake or cache, draw, files)."""
@@ -265,17 +272,10 @@ class PreviewConfig:
 
 
 @dataclass(frozen=True)
-class ViewerConfig:
+class ViewerConfig(_Deterministic):
     """The browser viewer: its frame read back in float; time is the median frame (the bake is a one-off)."""
 
     kind: ClassVar[str] = "viewer"
-    name: str
-    note: str = ""
-    biased: ClassVar[bool] = True
-
-    def to_json(self) -> dict[str, Any]:
-        """Kind, name and note."""
-        return {"kind": self.kind, "name": self.name, "note": self.note}
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
         """Thirty frames in headless Chromium; frame 0 (shader compilation) is the JIT time."""
