@@ -16,7 +16,7 @@ from exporters import gltf, import_scene, usd
 from scene_ir.images import srgb_decode
 from scene_ir.recognize import ImportOptions, ImportRefused
 from scene_ir_app.cli import main
-from tests.helpers import run_cli
+from tests.helpers import assert_scene_close, run_cli
 from tests.third_party.common import srgb_codes
 
 BLENDER = Path(__file__).parent / "data" / "blender"
@@ -291,5 +291,6 @@ def test_our_own_exports_import_exactly_under_strict(room, tmp_path):
         p = tmp_path / f"r{ext}"
         (gltf if ext == ".glb" else usd).write(room, p)
         scene, rep = import_scene(p, ImportOptions(strict=True), report=True)
-        assert rep.approximations == [] and scene.shapes == room.shapes[: len(scene.shapes)] or True
+        assert rep.approximations == []  # (--strict would have refused any)
         assert [o.name for o in scene.objects] == [o.name for o in room.objects]
+        assert_scene_close(scene, room)

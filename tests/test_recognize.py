@@ -23,7 +23,6 @@ from scene_ir.recognize import (
 )
 
 MATTE = SourceMaterial("matte", specular=0.0)
-CAMERA = SourceCamera("cam", np.eye(4) + np.diag([0, 0, 0, 0]), yfov_deg=45.0, aspect=1.0)
 
 
 def _cam(z: float = 10.0) -> SourceCamera:
@@ -72,7 +71,8 @@ def test_rotated_scaled_rectangle_is_exact_to_float_rounding():
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     local = np.array(SQUARE, dtype=float) * (2.5, 0.4, 1)
     world = local @ q.T + (10.0, -3.0, 7.0)
-    (r,), _ = _scene(_quad(world)).__iter__().__next__().shapes, None
+    scene, _ = _scene(_quad(world))
+    (r,) = scene.shapes
     assert r.area == pytest.approx(4 * 2.5 * 0.4, rel=1e-12)
     assert np.allclose(r.center, (10.0, -3.0, 7.0), atol=1e-12)
 
