@@ -104,12 +104,24 @@ def sidecar(result: RenderResult, scene: Scene, paths: dict[str, Path], scene_fi
 
 
 def write_bundle(
-    paths: dict[str, Path], result: RenderResult, scene: Scene, scene_file: str | None = None
+    paths: dict[str, Path],
+    result: RenderResult,
+    scene: Scene,
+    scene_file: str | None = None,
+    *,
+    extra: dict[str, Any] | None = None,
+    extra_files: dict[Path, Any] | None = None,
 ) -> dict[str, Any]:
-    """Write ``result`` to the files of :func:`bundle_paths` atomically; returns the sidecar written."""
-    meta = sidecar(result, scene, paths, scene_file)
+    """Write ``result`` to the files of :func:`bundle_paths` atomically; returns the sidecar written.
+
+    ``extra``: further sidecar keys; ``extra_files``: path -> writer (called with a temporary path), written in
+    the same all-or-nothing step (e.g. ``render --comparison-response``).
+    """
+    meta = {**sidecar(result, scene, paths, scene_file), **(extra or {})}
     text = json.dumps(meta, indent=1) + "\n"
     with atomic_outputs() as outs:
+        for path, writer in (extra_files or {}).items():
+            outs.write(path, writer)
         if "se" in paths:
             outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
         if "batches" in paths:

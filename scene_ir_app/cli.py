@@ -18,7 +18,7 @@ from scene_ir import __version__
 from scene_ir.errors import SceneError
 from scene_ir.scenefile import to_data
 
-from . import cmd_bench, cmd_render, cmd_scene, cmd_view, import_cmd
+from . import cmd_bench, cmd_comparison, cmd_render, cmd_scene, cmd_view, import_cmd
 from .cli_args import EXIT_BAD_INPUT, Parser, nonneg_float, positive_int, say
 
 __all__ = ["main", "build_parser", "to_data"]
@@ -40,6 +40,7 @@ def build_parser() -> Parser:
         cmd_view.add_view,
         cmd_view.add_site,
         cmd_render.add_compare,
+        cmd_comparison.add_comparison,
         cmd_bench.add_study,
     ):
         add(sub)

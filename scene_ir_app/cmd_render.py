@@ -24,13 +24,21 @@ from .cli_args import (
     resized,
     say,
 )
+from .cmd_comparison import response_files, response_paths
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     scene = apply_overrides(load(args.scene), args)
     if args.denoise and (args.target_se is not None or args.rfilter != "gaussian"):
         raise SceneError("--denoise", "renders a fixed --spp with its own (box) filter: drop --target-se/--rfilter")
+    if args.comparison_response and (args.denoise or args.target_se is not None):
+        raise SceneError("--comparison-response", "renders a fixed --spp: drop --denoise/--target-se")
     paths = bundle_paths(args.output, error_bars=not args.denoise)
+    if args.comparison_response:
+        from scene_ir.response import comparison_patch
+
+        comparison_patch(scene)  # one-line error now, before a long render
+        response_paths(args.output)
     from exporters.mitsuba import MAX_SPP, MitsubaOptions, TargetSE, choose_variant, render_denoised, render_reference
 
     quiet = (lambda m: None) if args.quiet else None
@@ -38,7 +46,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     variant = choose_variant(args.variant, notice=quiet or say)
     options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
     progress = sys.stderr.isatty() and not args.quiet
-    if args.denoise:
+    extra: tuple[dict, dict] = ({}, {})
+    if args.comparison_response:
+        from exporters.mitsuba.response import render_response
+
+        result, response = render_response(scene, batches=args.batches, options=options, notice=quiet)
+        extra = response_files(args.output, response)
+    elif args.denoise:
         result = render_denoised(scene, batches=args.batches, options=options, progress=progress, notice=quiet)
     else:
         target = None
@@ -47,14 +61,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         result = render_reference(
             scene, batches=args.batches, options=options, target=target, progress=progress, notice=quiet
         )
-    write_bundle(paths, result, scene, args.scene)
+    write_bundle(paths, result, scene, args.scene, extra=extra[0], extra_files=extra[1])
     m = result.meta
     print(
         f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
         f"in {m['batches']} batches, {m['wall_s']:.1f} s"
         + (f" (denoised with OIDN in {m['denoise_s']:.2f} s: biased, no standard errors)" if m.get("denoised") else "")
     )
-    print("wrote " + " ".join(str(p) for p in paths.values()))
+    print("wrote " + " ".join(str(p) for p in [*paths.values(), *extra[1]]))
     print("\n".join(region_table(result.regions, PATCH_ROLES)))
     if m.get("target_se") is not None:
         print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
@@ -144,6 +158,12 @@ def add_render(sub) -> None:
         "no .se.exr",
     )
     s.add_argument("--max-time", type=number, help="bound for --target-se, seconds")
+    s.add_argument(
+        "--comparison-response",
+        action="store_true",
+        help="also write PREFIX.response.exr/.response.batches.exr: the light split by reflections off the "
+        "comparison patch, for `scene-ir comparison PREFIX --albedo A` (our Python/Dr.Jit path tracer)",
+    )
     s.set_defaults(func=cmd_render)
 
 

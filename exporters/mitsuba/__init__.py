@@ -12,7 +12,8 @@
   independent batches and returns the image, a per-pixel standard error and
   per-region statistics; :func:`render_denoised` (:mod:`.denoise`) is the
   biased denoised tier; their results' ``meta`` is a :class:`ReferenceMeta` or :class:`DenoisedMeta`
-  (:mod:`.meta`), the sidecar's fields.
+  (:mod:`.meta`), the sidecar's fields. :func:`render_response` (:mod:`.response`) is the reference
+  split by reflections off the comparison patch (``render --comparison-response``).
 * :func:`choose_variant` (:mod:`.variant`) activates a variant for the whole
   process: the application calls it once. Library functions render in the
   variant their options name and put the previous one back.
@@ -40,6 +41,7 @@ from .options import (
     TargetSE,
 )
 from .reference import SEED_SCHEME, render_reference
+from .response import Response, render_response
 from .scene import NEAR_CLIP, lamp_power, load, to_live, to_mitsuba_dict
 from .scene import _shape_entry as _shape_entry  # private, for tests
 from .session import MitsubaSession
@@ -73,6 +75,8 @@ __all__ = [
     "write",
     "load",
     "render_reference",
+    "render_response",
+    "Response",
     "ReferenceMeta",
     "DenoisedMeta",
     "render_denoised",

@@ -258,6 +258,10 @@ def load(d: dict[str, Any]) -> Any:
     mi, _ = import_mitsuba()
     if mi.variant() is None:
         raise SceneError("mitsuba", "no variant is active: call choose_variant() first, or render through a session")
+    if d.get("integrator", {}).get("type") == "comparisonpath":
+        from .comparison import register  # imports Dr.Jit and Mitsuba: only when a dict names it
+
+        register()
     scene = mi.load_dict(to_live(d, mi), optimize=False)
     if scene.shapes() and not scene.bbox().valid():
         raise SceneError("mitsuba", "the loaded scene has an invalid bounding box")
