@@ -13,8 +13,17 @@ import numpy as np
 
 from .errors import SceneError
 from .ir import Camera, Rectangle
+from .tol import tol
 
-__all__ = ["unit_sphere", "sphere_tessellation_error", "grid_quads", "rect_matrix", "camera_matrix", "grid_from_cells"]
+__all__ = [
+    "snapped",
+    "unit_sphere",
+    "sphere_tessellation_error",
+    "grid_quads",
+    "rect_matrix",
+    "camera_matrix",
+    "grid_from_cells",
+]
 
 
 def unit_sphere(n_lon: int, n_lat: int) -> tuple[np.ndarray, np.ndarray]:
@@ -84,3 +93,8 @@ def grid_from_cells(points: np.ndarray, centres: np.ndarray, values: np.ndarray,
     if np.isnan(grid).any():
         raise SceneError(where, "check grid has cells without faces")
     return grid
+
+
+def snapped(a) -> tuple[float, float, float]:
+    """A 3-vector as floats, with float noise around zero (|x| < ``tol.snap_zero``) cleared to 0."""
+    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]

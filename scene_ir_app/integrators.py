@@ -26,17 +26,12 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
+from exporters.mitsuba.pathsteps import mis, nee_one, scatter
+
 __all__ = ["register", "splitpath_class"]
 
 #: Variant -> its SplitPath class, filled by :func:`register` (one registration per variant).
 _REGISTERED: dict[str, type] = {}
-
-
-def mis(a: Any, b: Any) -> Any:
-    """Power-heuristic weight of a sample of density ``a`` against a strategy of density ``b``."""
-    a2, b2 = dr.square(a), dr.square(b)
-    w = a2 / (a2 + b2)
-    return dr.select(dr.isfinite(w), w, 0)
 
 
 class SplitPathMethods:
@@ -59,13 +54,7 @@ class SplitPathMethods:
         """One emitter sample at ``si`` (or one per lamp), MIS-weighted against BSDF sampling."""
         if self.all_lights:
             return self._nee_all(scene, sampler, si, bsdf, active)
-        ctx = mi.BSDFContext()
-        active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-        ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
-        active_em &= ds.pdf != 0.0
-        value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
-        w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
-        return dr.select(active_em, w * value * em_weight, 0.0)
+        return nee_one(scene, sampler, si, bsdf, active)
 
     def _lamps(self, scene: Any) -> list:
         """Every emitter but the environment: area, point and directional lights (the last is infinite
@@ -118,20 +107,10 @@ class SplitPathMethods:
             active &= si.is_valid() & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             L += beta * self._nee(scene, sampler, si, bsdf, active)
-            bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
-            beta *= weight
-            eta *= bs.eta
-            ray = si.spawn_ray(si.to_world(bs.wo))
             si_prev = si
-            pdf_prev = bs.pdf
-            delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
-            depth += 1
-            b_max = dr.max(mi.unpolarized_spectrum(beta))
-            active &= b_max != 0
-            rr_prob = dr.minimum(b_max * eta**2, 0.95)
-            rr = depth >= self.rr_depth
-            beta[rr] *= dr.rcp(rr_prob)
-            active &= ~rr | (sampler.next_1d() < rr_prob)
+            ray, beta, eta, pdf_prev, delta_prev, depth, active = scatter(
+                sampler, si, bsdf, active, beta, eta, depth, self.rr_depth
+            )
         return L
 
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> Any:

@@ -27,6 +27,8 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
+from .pathsteps import mis, nee_one, scatter
+
 __all__ = ["INTEGRATOR", "CHANNELS", "register"]
 
 #: The integrator's plugin name.
@@ -35,13 +37,6 @@ INTEGRATOR = "comparisonpath"
 CHANNELS = ("C0", "C1", "C2", "C3")
 
 _REGISTERED: dict[str, type] = {}
-
-
-def mis(a: Any, b: Any) -> Any:
-    """Power-heuristic weight of a sample of density ``a`` against a strategy of density ``b``."""
-    a2, b2 = dr.square(a), dr.square(b)
-    w = a2 / (a2 + b2)
-    return dr.select(dr.isfinite(w), w, 0)
 
 
 def lum(s: Any) -> Any:
@@ -83,19 +78,8 @@ class ComparisonPathMethods:
             raise ValueError(f"comparisonpath: the scene has no shape {self.patch!r}")
         return mi.ShapePtr(shapes[0])
 
-    def _nee(self, scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
-        """One emitter sample at ``si``, MIS-weighted against BSDF sampling."""
-        ctx = mi.BSDFContext()
-        active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-        ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
-        active_em &= ds.pdf != 0.0
-        value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
-        w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))
-        return dr.select(active_em, w * value * em_weight, 0.0)
-
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> Any:
-        ctx = mi.BSDFContext()
         patch = self._patch_ptr(scene)
         ray = mi.Ray3f(ray)
         active = mi.Bool(active)
@@ -117,21 +101,11 @@ class ComparisonPathMethods:
             active &= si.is_valid() & (depth + 1 < self.max_depth)
             k += dr.select(active & (si.shape == patch), 1, 0)
             bsdf = si.bsdf(ray)
-            c = add_binned(c, k, lum(beta * self._nee(scene, sampler, si, bsdf, active)))
-            bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
-            beta *= weight
-            eta *= bs.eta
-            ray = si.spawn_ray(si.to_world(bs.wo))
+            c = add_binned(c, k, lum(beta * nee_one(scene, sampler, si, bsdf, active)))
             si_prev = si
-            pdf_prev = bs.pdf
-            delta_prev = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
-            depth += 1
-            b_max = dr.max(mi.unpolarized_spectrum(beta))
-            active &= b_max != 0
-            rr_prob = dr.minimum(b_max * eta**2, 0.95)
-            rr = depth >= self.rr_depth
-            beta[rr] *= dr.rcp(rr_prob)
-            active &= ~rr | (sampler.next_1d() < rr_prob)
+            ray, beta, eta, pdf_prev, delta_prev, depth, active = scatter(
+                sampler, si, bsdf, active, beta, eta, depth, self.rr_depth
+            )
         total = c[0] + c[1] + c[2] + c[3]
         return mi.Spectrum(total), valid, [c[0], c[1], c[2], c[3]]
 

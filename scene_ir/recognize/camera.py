@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
+from ..geometry import snapped as _v
 from ..ir import Camera, Scene
-from ..tol import tol
 from .report import ImportReport
 from .source import ImportOptions, SourceCamera, SourceScene
 
@@ -20,10 +20,6 @@ NO_CAMERA = (
 
 #: Image width (pixels) when neither the file nor the command line gives one.
 DEFAULT_WIDTH = 512
-
-
-def _v(a) -> tuple[float, float, float]:
-    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
 
 
 def _size(cam: SourceCamera, opts: ImportOptions, meta: dict, rep: ImportReport) -> tuple[int, int]:

@@ -8,6 +8,7 @@ import re
 import numpy as np
 
 from ..errors import SceneError
+from ..geometry import snapped as _v
 from ..images import srgb_decode
 from ..ir import (
     ROLES,
@@ -49,10 +50,6 @@ class _Names:
             out, k = f"{clean}_{k}", k + 1
         self.used.add(out)
         return out
-
-
-def _v(a) -> tuple[float, float, float]:
-    return tuple(0.0 if abs(float(x)) < tol.snap_zero else float(x) for x in a)  # type: ignore[return-value]
 
 
 def _sphere_note(fit: SphereFit) -> str:
