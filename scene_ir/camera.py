@@ -15,7 +15,32 @@ from pydantic import Field, model_validator
 from .irbase import IRModel, Vec3, _cross, _norm
 from .tol import tol
 
-__all__ = ["Camera", "RenderHints"]
+__all__ = ["Camera", "RenderHints", "StereoRig", "EYES"]
+
+#: The eyes of a stereo rig, in the order they are rendered and written.
+EYES = ("left", "right")
+
+
+class StereoRig(IRModel):
+    """Two parallel pinhole eyes with off-axis frusta, sharing one zero-disparity (screen) plane.
+
+    ``interocular``: distance between the eyes, scene units; they sit at ∓interocular/2 along the
+    camera's right axis (left eye at −). ``screen_distance``: distance from the eyes to the plane of
+    zero disparity, along the view direction, scene units. Each eye's image window is shifted
+    (:attr:`Camera.shift_x`) so that the screen plane falls on the same pixels in both eyes.
+    """
+
+    _kind: ClassVar[str] = "stereo rig"
+    interocular: float = Field(description="scene units")
+    screen_distance: float = Field(description="scene units, from the eyes along the view direction")
+
+    @model_validator(mode="after")
+    def _check(self) -> StereoRig:
+        for f in ("interocular", "screen_distance"):
+            self._finite(f, getattr(self, f))
+            if getattr(self, f) <= 0.0:
+                raise self._fail(f"{f} must be > 0 (got {getattr(self, f)})")
+        return self
 
 
 class Camera(IRModel):
@@ -24,6 +49,14 @@ class Camera(IRModel):
     ``fov_deg`` is the full field of view in degrees, measured along the
     image's horizontal (``fov_axis='x'``) or vertical (``'y'``) axis.
     Image size is ``width`` × ``height`` pixels; pixels are square.
+
+    ``shift_x`` shifts the image window (an off-axis frustum) along the camera's right axis, as a
+    fraction of the image width: the ray through pixel column c (centre c + 0.5) passes through
+    x = (2(c + 0.5)/width − 1 + 2·shift_x)·tan(fov_x/2) on the plane at unit distance, so positive
+    values move the window right. It is Mitsuba's ``principal_point_offset_x``.
+
+    ``stereo``: an optional :class:`StereoRig`; :meth:`eye` gives each eye's camera. A camera with a
+    rig describes the pair; its own origin is the midpoint between the eyes.
     """
 
     _kind: ClassVar[str] = "camera"
@@ -34,12 +67,14 @@ class Camera(IRModel):
     fov_axis: Literal["x", "y"] = "x"
     width: int = Field(description="pixels")
     height: int = Field(description="pixels")
+    shift_x: float = Field(0.0, description="image window shift along the right axis, fraction of the width")
+    stereo: StereoRig | None = None
 
     MAX_PIXELS: ClassVar[int] = 16384
 
     @model_validator(mode="after")
     def _check(self) -> Camera:
-        for f in ("origin", "target", "up", "fov_deg"):
+        for f in ("origin", "target", "up", "fov_deg", "shift_x"):
             self._finite(f, getattr(self, f))
         if not 0.0 < self.fov_deg < 180.0:
             raise self._fail(f"fov_deg must lie in (0, 180) (got {self.fov_deg})")
@@ -70,6 +105,33 @@ class Camera(IRModel):
         if self.fov_axis == "y":
             return self.fov_deg
         return math.degrees(2 * math.atan(math.tan(math.radians(self.fov_deg) / 2) * self.height / self.width))
+
+    def eye(self, eye: str) -> Camera:
+        """The camera of one eye (``'left'`` or ``'right'``) of this camera's stereo rig, without a rig.
+
+        The eye sits at ∓interocular/2 along the right axis (left at −), looks along the same direction,
+        and its window is shifted by ±interocular / (4 · screen_distance · tan(fov_x/2)) of the width
+        (left +), so that a point on the screen plane has zero disparity and a point at distance d
+        has the disparity (right minus left, pixels) e·(1/Z − 1/d)·(W/2)/tan(fov_x/2).
+        """
+        if self.stereo is None:
+            raise self._fail("has no stereo rig: no eyes to give")
+        if eye not in EYES:
+            raise self._fail(f"eye must be one of {EYES} (got {eye!r})")
+        sign = -1.0 if eye == "left" else 1.0
+        right, _, _ = self.basis()
+        half = 0.5 * self.stereo.interocular
+        offset = sign * half * right
+        tx = math.tan(math.radians(self.fov_x_deg) / 2)
+        shift = -sign * half / (2.0 * self.stereo.screen_distance * tx)
+        data = {name: getattr(self, name) for name in type(self).model_fields}
+        data.update(
+            origin=tuple(float(x) for x in np.add(self.origin, offset)),
+            target=tuple(float(x) for x in np.add(self.target, offset)),
+            shift_x=self.shift_x + shift,
+            stereo=None,
+        )
+        return Camera(**data)
 
     def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Orthonormal (right, up, forward) vectors in world space (float64)."""

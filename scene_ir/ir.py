@@ -30,7 +30,7 @@ from typing import Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from .camera import Camera, RenderHints
+from .camera import EYES, Camera, RenderHints, StereoRig
 from .irbase import (
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -55,6 +55,7 @@ __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
     "ROLES",
+    "EYES",
     "Camera",
     "Diffuse",
     "DirectionalLight",
@@ -64,11 +65,13 @@ __all__ = [
     "Plastic",
     "PointLight",
     "Rectangle",
+    "ReflectedLighting",
     "RenderHints",
     "Role",
     "Scene",
     "Sphere",
     "SphereLight",
+    "StereoRig",
     "UniformEnvironment",
     "Vec3",
     "format_validation_error",
@@ -267,6 +270,39 @@ Shape = Annotated[Rectangle | Sphere, Field(discriminator="type")]
 # --------------------------------------------------------------------------- scene
 
 
+class ReflectedLighting(IRModel):
+    """A named alternative light set that some objects show instead of the scene's own lighting.
+
+    A light path whose first surface seen from the eye is one of ``objects`` (shape names) continues
+    in the *reflected scene*: the same shapes, lit by ``lights`` and ``environment`` instead of the
+    scene's lights and environment. Every other path is unchanged. So those objects (typically the
+    specular spheres of a cue-conflict condition) reflect a lighting that nothing else in the image
+    shows. ``lights`` are lights as anywhere else (a sphere light is an emitting, occluding sphere in
+    the reflected scene only); ``environment`` None means the reflected scene has none.
+    """
+
+    _kind: ClassVar[str] = "reflected lighting"
+    name: Name
+    objects: tuple[Name, ...]
+    lights: tuple[Light, ...] = ()
+    environment: UniformEnvironment | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> ReflectedLighting:
+        if not self.objects:
+            raise self._fail("objects is empty: name the shapes that show this lighting")
+        seen: set[str] = set()
+        for i, light in enumerate(self.lights):
+            if light.name in seen:
+                raise self._fail(f"lights[{i}] {light.label}: name is used twice")
+            seen.add(light.name)
+        return self
+
+    @property
+    def label(self) -> str:
+        return f"reflected lighting '{self.name}'"
+
+
 class Scene(IRModel):
     """A complete stimulus scene. Object names are unique across shapes and lights."""
 
@@ -279,6 +315,7 @@ class Scene(IRModel):
     environment: UniformEnvironment | None = None
     camera: Camera
     render: RenderHints = RenderHints()
+    reflected_lighting: ReflectedLighting | None = None
 
     @model_validator(mode="after")
     def _check(self) -> Scene:
@@ -288,6 +325,17 @@ class Scene(IRModel):
             if obj.name in seen:
                 raise self._fail(f"{place} {obj.label}: name is used twice (also by {seen[obj.name]})")
             seen[obj.name] = obj.label
+        alt = self.reflected_lighting
+        if alt is not None:
+            shapes = {s.name for s in self.shapes}
+            for i, name in enumerate(alt.objects):
+                if name not in shapes:
+                    raise self._fail(f"reflected_lighting.objects[{i}]: no shape is called {name!r}")
+            for i, light in enumerate(alt.lights):
+                if light.name in seen:
+                    raise self._fail(
+                        f"reflected_lighting.lights[{i}] {light.label}: name is used twice (also by {seen[light.name]})"
+                    )
         return self
 
     @property

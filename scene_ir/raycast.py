@@ -53,13 +53,14 @@ def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
 
     Returns ``(origin, directions)``: origin (3,), directions (H, W, 3) unit
     vectors. Row 0 is the top of the image, column 0 the left; the field of
-    view spans pixel edges (Mitsuba's and OpenGL's convention).
+    view spans pixel edges (Mitsuba's and OpenGL's convention), and the window
+    is shifted by ``camera.shift_x`` of its width (an off-axis eye).
     """
     right, up, fwd = camera.basis()
     w, h = camera.width, camera.height
     tx = np.tan(np.radians(camera.fov_x_deg) / 2)
     ty = np.tan(np.radians(camera.fov_y_deg) / 2)
-    x = (2 * (np.arange(w) + 0.5) / w - 1) * tx
+    x = (2 * (np.arange(w) + 0.5) / w - 1 + 2 * camera.shift_x) * tx
     y = (1 - 2 * (np.arange(h) + 0.5) / h) * ty
     d = fwd[None, None, :] + x[None, :, None] * right[None, None, :] + y[:, None, None] * up[None, None, :]
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
@@ -73,7 +74,7 @@ def project(camera: Camera, points: np.ndarray) -> np.ndarray:
     z = p @ fwd
     tx = np.tan(np.radians(camera.fov_x_deg) / 2)
     ty = np.tan(np.radians(camera.fov_y_deg) / 2)
-    xn = (p @ right) / (z * tx)
+    xn = (p @ right) / (z * tx) - 2 * camera.shift_x
     yn = (p @ up) / (z * ty)
     return np.stack([(xn + 1) / 2 * camera.width, (1 - yn) / 2 * camera.height], axis=-1)
 

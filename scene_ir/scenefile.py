@@ -35,8 +35,15 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 
 
 def to_data(scene: Scene) -> dict[str, Any]:
-    """The scene as plain JSON-ready data (dicts, lists, floats, ints, strings)."""
-    return scene.model_dump(mode="json", exclude_none=True)
+    """The scene as plain JSON-ready data (dicts, lists, floats, ints, strings).
+
+    Optional parts left unset (None, and a camera ``shift_x`` of 0) are left out, so a scene without
+    them has the file and the content hash it had before they existed.
+    """
+    data = scene.model_dump(mode="json", exclude_none=True)
+    if data["camera"].get("shift_x") == 0.0:
+        del data["camera"]["shift_x"]
+    return data
 
 
 def dumps(scene: Scene, indent: int | None = 1) -> str:

@@ -122,8 +122,12 @@ def test_batches_are_independent_and_reproducible():
     s = plane_scene(size=16)
     a = em.render_reference(s, spp=8, batches=2, seed=3)
     b = em.render_reference(s, spp=8, batches=2, seed=3)
-    assert np.array_equal(a.batches, b.batches)
-    assert not np.array_equal(a.batches[0], a.batches[1])
+    # The same seeds give the same samples. Mitsuba's llvm film adds the Gaussian filter's splats with
+    # atomic float adds in whatever order its threads run, so a repeat agrees to float32 rounding, not to
+    # the bit (measured on 2 cores: 1 in 3 repeats differed, by under 1e-6 relative).
+    assert np.allclose(a.batches, b.batches, rtol=1e-5, atol=0)
+    spread = np.abs(a.batches[0] - a.batches[1]).max()
+    assert spread > 1e-3 * np.abs(a.batches).max()  # independent batches differ by far more than that
 
 
 def test_variant_fallback_and_errors(monkeypatch):

@@ -27,7 +27,7 @@ from ..tol import tol
 from .checks import grey, grid_from_colours, grid_from_texture, rect_frame
 from .materials import Surface, classify
 from .report import ImportReport
-from .shapes import Refused, SphereFit, fit_sphere, planar_parts, rectangle_of, weld
+from .shapes import Refused, SphereFit, fit_sphere, planar_parts, rectangle_of, unnoised, weld
 from .source import ImportOptions, SourceLight, SourceMesh, SourceScene
 
 __all__ = ["recognize"]
@@ -71,7 +71,7 @@ def _fit(mesh: SourceMesh) -> tuple[SphereFit, np.ndarray, float, bool]:
     m = mesh.matrix
     if m is not None and mesh.local is not None:
         lin = m[:3, :3]
-        scale = float(np.cbrt(abs(np.linalg.det(lin))))
+        scale = unnoised(float(np.cbrt(abs(np.linalg.det(lin)))))
         if scale > 0 and np.abs(lin.T @ lin - scale**2 * np.eye(3)).max() <= tol.import_sphere_vertex * scale**2:
             f = fit_sphere(mesh.local, mesh.triangles)
             if abs(f.radius - 1.0) <= tol.import_sphere_vertex and np.linalg.norm(f.center) <= tol.import_sphere_vertex:

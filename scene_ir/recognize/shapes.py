@@ -142,6 +142,17 @@ def rectangle_of(pos: np.ndarray, tri: np.ndarray, part: np.ndarray, area: np.nd
     return RectFit(corners=c, normal=n, triangles=part)
 
 
+def unnoised(x: float) -> float:
+    """``x`` with the solver's last-bits noise removed: its 12-digit rounding when that is within 8 ulp.
+
+    The least-squares solve of an exact sphere returns its radius or centre to a few ulp, and which few
+    depends on the CPU's BLAS (0.5 came back as 0.49999999999999994 on one machine and 0.5 on another).
+    A value that is a short decimal up to that noise is read as that decimal; any other value is kept.
+    """
+    short = float(f"{x:.12g}")
+    return short if abs(short - x) <= 8 * np.spacing(abs(x)) else float(x)
+
+
 def fit_sphere(pos: np.ndarray, tri: np.ndarray) -> SphereFit:
     """Least-squares sphere through a closed, outward-facing tessellation, with its errors; or :class:`Refused`."""
     _, p = weld(pos)
@@ -151,8 +162,8 @@ def fit_sphere(pos: np.ndarray, tri: np.ndarray) -> SphereFit:
     q = p - m
     A = np.c_[2 * q, np.ones(len(q))]
     sol, *_ = np.linalg.lstsq(A, (q**2).sum(axis=1), rcond=None)
-    center = sol[:3] + m
-    radius = float(np.sqrt(max(sol[3] + sol[:3] @ sol[:3], 0.0)))
+    center = np.array([unnoised(x) for x in sol[:3] + m])
+    radius = unnoised(float(np.sqrt(max(sol[3] + sol[:3] @ sol[:3], 0.0))))
     if not radius > 0:
         raise Refused("has no sphere through its vertices")
     dev = float(np.abs(np.linalg.norm(p - center, axis=1) - radius).max()) / radius
