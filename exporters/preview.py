@@ -17,6 +17,10 @@ behind still blocks the view). Everything else is computed per pixel on the IR:
 * **Spheres.** Plastic coats show their mirror reflection of the room, the
   lamps and the environment, weighted by the Fresnel reflectance for the IR's
   index, traced per pixel on the IR (two bounces), plus the diffuse base.
+* **Reflected lighting.** The objects of ``scene.reflected_lighting`` (a cue
+  conflict's spheres) are shaded in the reflected scene from its own bake, so
+  their reflections show the alternative lighting; the rest of the image is the
+  scene's own (:func:`scene_ir.shade.shade`).
 * **Output.** Linear float32, with no 8-bit step, no gamma and no exposure
   bracketing.
 
@@ -43,12 +47,23 @@ from scene_ir.bake import bake as bake_light
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix, unit_sphere
-from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from scene_ir.ir import (
+    DirectionalLight,
+    Plastic,
+    PointLight,
+    Rectangle,
+    Scene,
+    Sphere,
+    SphereLight,
+    not_supported,
+    replace,
+)
 from scene_ir.raycast import SURFACES, camera_rays, clip_range, has_surface
 from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
 from scene_ir.stats import legend, region_stats
+from scene_ir.views import reflected_scene
 
 __all__ = [
     "to_pyrender",
@@ -103,6 +118,16 @@ def approximations(scene: Scene) -> list[Approximation]:
                 "the IR's index, plus the base ρ(1 − F_dr)(1 − F)/((1 − F_dr,int) η²) · E/π with the baked irradiance",
                 "per-pixel Fresnel without pixel-area averaging (about 1% at mid radius); beyond two bounces "
                 "a sphere shows only its base",
+            )
+        )
+    if scene.reflected_lighting is not None:
+        out.append(
+            Approximation(
+                "reflected-lighting",
+                f"{scene.reflected_lighting.label}",
+                f"the pixels of {', '.join(scene.reflected_lighting.objects)} are shaded in the reflected scene "
+                "(its lights, its own light bake), the rest in the scene's own",
+                "as for the shading above, in each scene",
             )
         )
     if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
@@ -359,12 +384,14 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     ps = to_pyrender(scene)
     depth = _depth_notice(ps.ir, notice)
     tb = time.perf_counter()
-    b, hit = _bake_for(ps.ir, cache_dir)
+    b, hit = _bake_for(replace(ps.ir, reflected_lighting=None), cache_dir)
+    alt = None if ps.ir.reflected_lighting is None else _bake_for(reflected_scene(ps.ir), cache_dir)[0]
     t1 = time.perf_counter()
     ids = _raster_ids(ps)
     t2 = time.perf_counter()
     points, dirs = _hit_points(ps.ir, ids)
-    lum = shade(b, ps.ir, ids.reshape(-1), points, dirs, REFLECTION_BOUNCES).reshape(ids.shape).astype(np.float32)
+    lum = shade(b, ps.ir, ids.reshape(-1), points, dirs, REFLECTION_BOUNCES, reflected=alt)
+    lum = lum.reshape(ids.shape).astype(np.float32)
     t3 = time.perf_counter()
     cam = ps.ir.camera
     meta = PreviewMeta(

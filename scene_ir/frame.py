@@ -41,6 +41,8 @@ def _points(scene: Scene) -> np.ndarray:
     """
     pts = [np.asarray(scene.camera.origin, dtype=np.float64)[None]]
     pts += [o.corners for o in scene.objects if has_surface(o)]  # has_surface refuses unknown types
+    if scene.reflected_lighting is not None:  # the reflected scene's lamps are surfaces too
+        pts += [lt.corners for lt in scene.reflected_lighting.lights if has_surface(lt)]
     return np.concatenate(pts)
 
 
@@ -80,7 +82,10 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
             raise not_supported(o)
     lights = [_moved_light(lt, pt, scale) for lt in scene.lights]
     cam = replace(scene.camera, origin=pt(scene.camera.origin), target=pt(scene.camera.target))
-    return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam)
+    alt = scene.reflected_lighting
+    if alt is not None:
+        alt = replace(alt, lights=tuple(_moved_light(lt, pt, scale) for lt in alt.lights))
+    return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam, reflected_lighting=alt)
 
 
 def _moved_light(

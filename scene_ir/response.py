@@ -1,7 +1,7 @@
 """The comparison patch's response, renderer-neutral: which patch, and the image at any of its albedos.
 
 A render split by k, the number of diffuse reflections off the comparison patch
-(:mod:`exporters.mitsuba.comparison`), gives images C_k; the image with the
+(:mod:`exporters.mitsuba.stimulus`), gives images C_k; the image with the
 patch at albedo α is I(α) = Σ_k C_k · r^k with r = α/α₀, α₀ the patch's albedo
 when rendered. The last channel holds k ≥ its index, lumped, and is scaled by
 r^index (exact when those paths are negligible, as for a flat patch they are:

@@ -133,11 +133,15 @@ def scene_hash(scene: Scene, content_only: bool = False) -> str:
 def format_record(scene: Scene) -> dict[str, Any]:
     """What a 3D format without the IR's notions keeps beside its content (glTF extras, USD layer data).
 
-    The scene's name and render hints, and the camera fields a format's
+    The scene's name and render hints, the camera fields a format's
     camera cannot hold (image size, field-of-view axis, up vector, target
-    distance). Importers read these back; viewers ignore them.
+    distance), and the reflected lighting when there is one. Importers read
+    these back; viewers ignore them.
     """
     cam = scene.camera
+    extra = {}
+    if scene.reflected_lighting is not None:
+        extra["reflected_lighting"] = scene.reflected_lighting.model_dump(mode="json", exclude_none=True)
     return {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
@@ -151,4 +155,5 @@ def format_record(scene: Scene) -> dict[str, Any]:
             "up": list(cam.up),
             "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
         },
+        **extra,
     }

@@ -19,6 +19,10 @@ linear outgoing radiance towards the eye:
   way (``bounces`` deep; beyond that a plastic surface shows only its base).
   Rays that escape see the uniform environment; point and directional lights
   have no surface, so no ray (camera or mirror) ever sees them.
+* **Reflected lighting** (``scene.reflected_lighting``): the pixels of its objects are shaded in the
+  reflected scene (:func:`scene_ir.views.reflected_scene`) from that scene's own bake, ``reflected``:
+  their mirror rays see the room as the alternative lights light it, and their lamps. Every other
+  pixel is shaded as in the scene without it.
 
 Pure numpy: no renderer.
 """
@@ -33,6 +37,7 @@ from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
 from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
 from .raycast import SURFACES, intersect
 from .tol import tol
+from .views import reflected_scene
 
 __all__ = ["fresnel", "diffuse_fresnel", "plastic_base_factor", "shade", "surface_normals"]
 
@@ -105,8 +110,35 @@ def _albedo(face: BakedFace, p: np.ndarray) -> np.ndarray:
     return grid[i, j]
 
 
-def shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.ndarray, bounces: int = 2) -> np.ndarray:
-    """Radiance leaving each hit point towards −``dirs`` (N,); ``ids`` 0 means the ray escaped."""
+def shade(
+    b: Bake,
+    scene: Scene,
+    ids: np.ndarray,
+    points: np.ndarray,
+    dirs: np.ndarray,
+    bounces: int = 2,
+    reflected: Bake | None = None,
+) -> np.ndarray:
+    """Radiance leaving each hit point towards −``dirs`` (N,); ``ids`` 0 means the ray escaped.
+
+    ``reflected``: the bake of :func:`scene_ir.views.reflected_scene` (needed, and used only, when the
+    scene has reflected lighting): the pixels of its objects are shaded in that scene.
+    """
+    alt = scene.reflected_lighting
+    if alt is None:
+        return _shade(b, scene, ids, points, dirs, bounces)
+    if reflected is None:
+        raise ValueError(f"{alt.label}: shading needs the reflected scene's bake (reflected=...)")
+    ks = [k for k, obj in enumerate(scene.objects, start=1) if obj.name in alt.objects]
+    m = np.isin(ids, ks)
+    out = np.empty(len(ids))
+    out[~m] = _shade(b, scene, ids[~m], points[~m], dirs[~m], bounces)
+    out[m] = _shade(reflected, reflected_scene(scene), ids[m], points[m], dirs[m], bounces)
+    return out
+
+
+def _shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.ndarray, bounces: int) -> np.ndarray:
+    """:func:`shade` of a scene whose reflected lighting (if any) is ignored."""
     env = scene.environment.radiance if scene.environment is not None else 0.0
     out = np.full(len(ids), float(env))
     for k in np.unique(ids[ids > 0]):
@@ -160,4 +192,4 @@ def _plastic(
     origin = p + ray_eps(scene) * n
     hid, t = intersect(scene, origin, r)
     hit = origin + np.where(np.isfinite(t), t, 0.0)[:, None] * r
-    return f * shade(b, scene, hid, hit, r, bounces - 1) + base
+    return f * _shade(b, scene, hid, hit, r, bounces - 1) + base

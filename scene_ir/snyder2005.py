@@ -17,8 +17,10 @@ from .errors import SceneError
 from .ir import (
     Camera,
     Diffuse,
+    Light,
     Plastic,
     Rectangle,
+    ReflectedLighting,
     RenderHints,
     Scene,
     Sphere,
@@ -26,7 +28,7 @@ from .ir import (
     UniformEnvironment,
 )
 
-__all__ = ["snyder2005", "WALLS", "CHECK_SIZE", "ROOM_HALF_WIDTH", "ROOM_DEPTH"]
+__all__ = ["snyder2005", "conflict_lighting", "WALLS", "CHECK_SIZE", "ROOM_HALF_WIDTH", "ROOM_DEPTH", "PARTITION_Z"]
 
 #: Edge length of one check, scene units.
 CHECK_SIZE = 0.5
@@ -46,6 +48,8 @@ WALLS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float], t
     "mid_top": ((0.0, 2.0, -5.0), (1.0, 0.0, 0.0), (0.0, 0.5, 0.0), True),
 }
 
+#: z of the partition walls' plane, scene units.
+PARTITION_Z = -5.0
 PATCH_HALF = 0.375
 COMPARISON_CENTER = (1.625, 0.0, -4.99)
 LIGHT_CENTERS = ((-1.875, 1.875, -6.625), (1.875, 1.875, -6.625))
@@ -71,6 +75,9 @@ def snyder2005(
     height: int = 512,
     spp: int = 4096,
     render_seed: int = 0,
+    conflict: bool = False,
+    conflict_lights: tuple[Light, ...] | None = None,
+    conflict_ambient: float | None = None,
 ) -> Scene:
     """Build the Snyder et al. (2005) room.
 
@@ -91,6 +98,14 @@ def snyder2005(
         Linear radiance of the two sphere lights and of the uniform environment.
     width, height, spp, render_seed
         Image size (pixels), samples per pixel and base seed for renders.
+    conflict
+        Experiment 3's cue conflict: the spheres reflect another lighting than the one that lights
+        the room (``Scene.reflected_lighting``, named ``conflict``; needs ``spheres``). By default the
+        room's illumination profile reversed in depth: the two lamps mirrored about the partition plane
+        z = −5 into the front room (:func:`conflict_lighting`), with the same ambient.
+    conflict_lights, conflict_ambient
+        Another conflict: the lights (IR lights, names unused by the room) and the ambient radiance the
+        spheres reflect instead (default: the mirrored lamps and ``ambient_radiance``).
     """
     where = "snyder2005"
     if not (isinstance(standard_depth, (int, float)) and -ROOM_DEPTH < standard_depth < 0.0):
@@ -143,6 +158,17 @@ def snyder2005(
         SphereLight(name=name, center=c, radius=0.625, radiance=light_radiance)
         for name, c in zip(("light_left", "light_right"), LIGHT_CENTERS, strict=False)
     )
+    reflected = None
+    if conflict or conflict_lights is not None or conflict_ambient is not None:
+        if not (conflict and spheres and sphere_count > 0):
+            raise SceneError(where, "conflict_lights/conflict_ambient need conflict=True, and a conflict needs spheres")
+        ambient = ambient_radiance if conflict_ambient is None else conflict_ambient
+        reflected = ReflectedLighting(
+            name="conflict",
+            objects=tuple(s.name for s in shapes if s.role == "sphere"),
+            lights=conflict_lighting(lights) if conflict_lights is None else tuple(conflict_lights),
+            environment=UniformEnvironment(radiance=ambient),
+        )
     camera = Camera(
         origin=(0.0, 0.0, 2.5),
         target=(0.0, 0.0, -10.0),
@@ -159,4 +185,24 @@ def snyder2005(
         environment=UniformEnvironment(radiance=ambient_radiance),
         camera=camera,
         render=RenderHints(spp=spp, max_depth=-1, seed=render_seed),
+        reflected_lighting=reflected,
+    )
+
+
+def conflict_lighting(lights: tuple[SphereLight, ...]) -> tuple[SphereLight, ...]:
+    """The default conflict: each lamp mirrored about the partition plane (z -> 2·(−5) − z), renamed ``conflict_*``.
+
+    The room's lamps hang at z = −6.625, 1.625 behind the partitions, and light the back room; their
+    mirror images hang at z = −3.375, 1.625 in front of them, in the front room, with the same radius
+    and radiance: the room's illumination profile reversed in depth.
+    """
+    return tuple(
+        SphereLight(
+            name=f"conflict_{lt.name}",
+            role=lt.role,
+            center=(lt.center[0], lt.center[1], 2.0 * PARTITION_Z - lt.center[2]),
+            radius=lt.radius,
+            radiance=lt.radiance,
+        )
+        for lt in lights
     )

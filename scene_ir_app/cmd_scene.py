@@ -30,13 +30,17 @@ def cmd_snyder2005(args: argparse.Namespace) -> int:
         width=args.width,
         height=args.height,
         spp=args.spp,
+        conflict=args.conflict,
+        conflict_ambient=args.conflict_ambient,
     )
     out = Path(args.output)
     with atomic_outputs() as outs:
         outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+    alt = scene.reflected_lighting
     print(
         f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
         f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
+        + ("" if alt is None else f"; {alt.label}: {len(alt.objects)} spheres reflect {len(alt.lights)} other lamps")
     )
     return 0
 
@@ -96,6 +100,17 @@ def add_snyder2005(sub) -> None:
     s.add_argument("-o", "--output", required=True, help="scene file to write (.json)")
     s.add_argument("--standard-depth", type=number, default=-8.5, help="z of the standard patch (-10 < z < 0)")
     s.add_argument("--no-spheres", action="store_true", help="leave out the mirror-like spheres")
+    s.add_argument(
+        "--conflict",
+        action="store_true",
+        help="Experiment 3: the spheres reflect the room lit with its illumination profile reversed in depth (the "
+        "lamps mirrored about the partition plane into the front room); the walls keep their own light",
+    )
+    s.add_argument(
+        "--conflict-ambient",
+        type=number,
+        help="ambient radiance the spheres reflect with --conflict (default: the room's)",
+    )
     s.add_argument("--seed", type=nonneg_int, default=19, help="random seed of the room's draws (default 19)")
     s.add_argument("--width", type=positive_int, default=512)
     s.add_argument("--height", type=positive_int, default=512)

@@ -69,7 +69,7 @@ def test_channels_sum_to_the_ordinary_render(room, response):
     result, resp = response
     assert resp.patch == "comparison" and resp.albedo0 == 1.0 and resp.batches.shape == (BATCHES, 4, SIZE, SIZE)
     np.testing.assert_allclose(resp.batches.sum(axis=1), result.batches, rtol=1e-5, atol=1e-7)
-    assert result.meta.options.integrator == "comparisonpath"
+    assert result.meta.options.integrator == "stimuluspath"
     ref = em.render_reference(room, spp=SPP, batches=BATCHES, seed=12, notice=lambda m: None)
     z = z_scores(room, resp.batches.sum(axis=1), ref.batches)
     print("sum vs path:", {k: round(v, 2) for k, v in z.items()})

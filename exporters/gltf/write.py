@@ -120,6 +120,7 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
             "not used by viewers",
         )
     )
+    out.extend(_reflected_approximation(scene))
     return out
 
 
@@ -419,3 +420,19 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
     with atomic_outputs() as outs:
         outs.write(path, lambda p: p.write_bytes(data))
     return approximations(scene)
+
+
+def _reflected_approximation(scene: Scene) -> list[Approximation]:
+    """The record's entry for a scene with reflected lighting (none without)."""
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    return [
+        Approximation(
+            "reflected-lighting",
+            alt.label,
+            "glTF has no way to say that some objects reflect other lights: kept in the document extras (scene_ir.reflected_lighting), read back by "
+            "`scene-ir import`",
+            f"other tools show {', '.join(alt.objects)} reflecting the scene's own lighting",
+        )
+    ]

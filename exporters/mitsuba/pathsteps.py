@@ -1,9 +1,14 @@
 """The steps of Mitsuba's ``path`` estimator, written once for our Python/Dr.Jit integrators.
 
-``comparisonpath`` (:mod:`.comparison`) and the bench's ``splitpath`` (``scene_ir_app.integrators``) are that
-estimator with one addition each; they share its power heuristic, its one-emitter next-event estimation and
+``stimuluspath`` (:mod:`.stimulus`) and the bench's ``splitpath`` (``scene_ir_app.integrators``) are that
+estimator with additions; they share its power heuristic, its one-emitter next-event estimation and
 its scattering step (BSDF sample, throughput, Russian roulette). The functions are plain Dr.Jit code, called
 from inside the integrators' ``@dr.syntax`` loops; they draw the sampler's numbers in the order ``path`` does.
+
+:func:`hit`, :func:`emission` and :func:`nee_one` take an optional second scene ``alt`` and the lanes
+``in_alt`` whose path is in it (``stimuluspath``'s reflected lighting): those lanes intersect, sample
+emitters and weigh emitter hits in ``alt``, the others in ``scene``; the random numbers drawn are the same.
+With ``alt`` None they are the one-scene steps.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-__all__ = ["mis", "nee_one", "scatter"]
+__all__ = ["mis", "hit", "emission", "nee_one", "scatter"]
 
 
 def mis(a: Any, b: Any) -> Any:
@@ -23,11 +28,40 @@ def mis(a: Any, b: Any) -> Any:
     return dr.select(dr.isfinite(w), w, 0)
 
 
-def nee_one(scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any) -> Any:
+def hit(scene: Any, alt: Any, in_alt: Any, ray: Any, active: Any) -> Any:
+    """The first surface along ``ray``: in ``alt`` for the lanes ``in_alt``, else in ``scene``."""
+    if alt is None:
+        return scene.ray_intersect(ray, active)
+    return dr.select(in_alt, alt.ray_intersect(ray, active & in_alt), scene.ray_intersect(ray, active & ~in_alt))
+
+
+def emission(
+    scene: Any, alt: Any, in_alt: Any, si: Any, si_prev: Any, pdf_prev: Any, delta_prev: Any, active: Any
+) -> Any:
+    """Radiance emitted at ``si`` towards the previous vertex (the environment where the ray escaped), MIS-weighted
+    against the next-event estimate made at ``si_prev``: BSDF density ``pdf_prev``, or weight 1 after a delta lobe."""
+
+    def one(sc: Any, mask: Any) -> Any:
+        ds = mi.DirectionSample3f(sc, si=si, ref=si_prev)
+        w = dr.select(delta_prev, 1.0, mis(pdf_prev, sc.pdf_emitter_direction(si_prev, ds, mask & ~delta_prev)))
+        return w * ds.emitter.eval(si, mask)
+
+    if alt is None:
+        return one(scene, active)
+    return dr.select(in_alt, one(alt, active & in_alt), one(scene, active & ~in_alt))
+
+
+def nee_one(scene: Any, sampler: Any, si: Any, bsdf: Any, active: Any, alt: Any = None, in_alt: Any = False) -> Any:
     """One emitter sample at ``si`` (Mitsuba's emitter selection), MIS-weighted against BSDF sampling."""
     ctx = mi.BSDFContext()
     active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-    ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+    sample = sampler.next_2d()
+    if alt is None:
+        ds, em_weight = scene.sample_emitter_direction(si, sample, True, active_em)
+    else:
+        ds, em_weight = scene.sample_emitter_direction(si, sample, True, active_em & ~in_alt)
+        ds_alt, w_alt = alt.sample_emitter_direction(si, sample, True, active_em & in_alt)
+        ds, em_weight = dr.select(in_alt, ds_alt, ds), dr.select(in_alt, w_alt, em_weight)
     active_em &= ds.pdf != 0.0
     value, pdf = bsdf.eval_pdf(ctx, si, si.to_local(ds.d), active_em)
     w = dr.select(ds.delta, 1.0, mis(ds.pdf, pdf))

@@ -1,6 +1,6 @@
 """``render --comparison-response``: the reference render split by reflections off the comparison patch.
 
-One render with the ``comparisonpath`` integrator (:mod:`.comparison`, Mitsuba's
+One render with the ``stimuluspath`` integrator (:mod:`.stimulus`, Mitsuba's
 ``path`` estimator that also returns C0 … C3) gives the usual reference (their
 sum, with its batches and error bars) and the channels from which
 :func:`scene_ir.response.synthesize` makes the image at any albedo of the patch.
@@ -23,6 +23,7 @@ from scene_ir.result import RenderResult
 from .limits import warn_limits
 from .options import MitsubaOptions
 from .reference import _result, _stderr
+from .scene import STIMULUS_INTEGRATOR
 from .session import MitsubaSession
 from .variant import resolve_variant
 
@@ -78,7 +79,7 @@ def render_response(
 ) -> tuple[RenderResult, Response]:
     """The reference of ``scene`` (as :func:`exporters.mitsuba.render_reference`, fixed spp) and its response.
 
-    The integrator is ``comparisonpath`` whatever ``options.integrator`` says; the reference image is the
+    The integrator is ``stimuluspath`` whatever ``options.integrator`` says; the reference image is the
     sum of the channels. Raises :class:`SceneError` for a scene without one uniform diffuse comparison patch.
     """
     notice = notice or _stderr
@@ -89,7 +90,7 @@ def render_response(
         raise SceneError("render --comparison-response", f"needs spp >= 1 and batches >= 2 (got {spp}, {batches})")
     batches = min(batches, spp)
     per_batch = -(-spp // batches)
-    opts = (options or MitsubaOptions()).overridden(integrator="comparisonpath", integrator_props=(("patch", name),))
+    opts = (options or MitsubaOptions()).overridden(integrator=STIMULUS_INTEGRATOR, integrator_props=(("patch", name),))
     opts = opts.overridden(variant=resolve_variant(opts.variant, notice))
     if str(opts.variant).startswith("scalar"):
         raise SceneError("render --comparison-response", f"needs an llvm_* or cuda_* variant (got {opts.variant})")

@@ -16,6 +16,10 @@ diffuse BSDF); a point light is Mitsuba's ``point`` emitter (``position``,
 light is Mitsuba's ``directional`` emitter (``direction``, ``irradiance``).
 Neither of the last two has a surface, as in the IR.
 
+A scene with reflected lighting (:class:`scene_ir.ir.ReflectedLighting`) gets the ``stimuluspath``
+integrator (:mod:`.stimulus`) with the reflected scene nested in it as plain data (its shapes and
+lights, no sensor): the one estimator that renders it exactly. Other integrators refuse such a scene.
+
 Check grids reach Mitsuba exactly: the (rows, cols) array itself, as a
 ``bitmap`` texture with nearest filtering and ``raw`` (no gamma), mapped with
 the rectangle's uv — never an upsampled image. Mitsuba stores it as float32,
@@ -32,11 +36,17 @@ import numpy as np
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
 from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.views import reflected_scene
 
 from .options import MitsubaOptions
 from .variant import import_mitsuba
 
-__all__ = ["NEAR_CLIP", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
+__all__ = ["NEAR_CLIP", "STIMULUS_INTEGRATOR", "integrator_for", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
+
+#: Our Python/Dr.Jit path tracer (:mod:`.stimulus`): the comparison response and reflected lighting.
+STIMULUS_INTEGRATOR = "stimuluspath"
+#: Integrators whose estimate is ``path``'s, so a reflected-lighting scene may ask for them by name.
+_PATH_LIKE = ("path", STIMULUS_INTEGRATOR)
 
 #: Near clip of the perspective sensor (scene units).
 NEAR_CLIP = 1e-3
@@ -104,6 +114,15 @@ def to_mitsuba_dict(
             "sampler": {"type": opts.sampler, "sample_count": int(hints.spp if spp is None else spp)},
         },
     }
+    d.update(_emitters_and_shapes(scene, opts, textures or {}))
+    if scene.reflected_lighting is not None:
+        d["integrator"].update(_reflected_props(scene, opts, textures or {}))
+    return d
+
+
+def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str, str]) -> dict[str, Any]:
+    """The environment, shapes and lights of the scene dict (keys: Mitsuba ids)."""
+    d: dict[str, Any] = {}
     if scene.environment is not None:
         d["environment"] = {
             "type": "constant",
@@ -113,7 +132,6 @@ def to_mitsuba_dict(
             if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
             else 1.0,
         }
-    textures = textures or {}
     for obj in scene.shapes:
         d[obj.name] = _shape_entry(obj, None, textures.get(obj.name))
     powers = [lamp_power(scene, lt) for lt in scene.lights]
@@ -121,6 +139,31 @@ def to_mitsuba_dict(
     for light, power in zip(scene.lights, powers, strict=True):
         d[light.name] = _light_entry(light, power / top if opts.light_weights == "power" and top > 0 else None)
     return d
+
+
+def integrator_for(scene: Scene, options: MitsubaOptions) -> MitsubaOptions:
+    """``options`` with the integrator that renders ``scene``: ``path`` becomes ``stimuluspath`` for a scene with
+    reflected lighting (the same estimator, exact for it); anything else is kept as asked."""
+    if scene.reflected_lighting is not None and options.integrator == "path":
+        return options.overridden(integrator=STIMULUS_INTEGRATOR)
+    return options
+
+
+def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str]) -> dict[str, Any]:
+    """``stimuluspath``'s properties for the scene's reflected lighting: the nested scene and the reflectors."""
+    alt = scene.reflected_lighting
+    if opts.integrator not in _PATH_LIKE:
+        raise SceneError(
+            alt.label, f"is rendered by the {STIMULUS_INTEGRATOR} integrator only (asked for {opts.integrator!r})"
+        )
+    rscene = reflected_scene(scene)
+    if rscene.environment is None and not any(lamp_power(rscene, lt) > 0 for lt in rscene.lights):
+        raise SceneError(alt.label, "has no light: give it lights or an environment")
+    return {
+        "type": STIMULUS_INTEGRATOR,
+        "reflected": {"type": "scene", **_emitters_and_shapes(rscene, opts, textures)},
+        "reflectors": ",".join(alt.objects),
+    }
 
 
 def _rect_to_world(r: Rectangle) -> list[list[float]]:
@@ -258,8 +301,14 @@ def load(d: dict[str, Any]) -> Any:
     mi, _ = import_mitsuba()
     if mi.variant() is None:
         raise SceneError("mitsuba", "no variant is active: call choose_variant() first, or render through a session")
-    if d.get("integrator", {}).get("type") == "comparisonpath":
-        from .comparison import register  # imports Dr.Jit and Mitsuba: only when a dict names it
+    if d.get("integrator", {}).get("type") == STIMULUS_INTEGRATOR:
+        if not mi.variant().startswith(("llvm_", "cuda_")):
+            raise SceneError(
+                "mitsuba",
+                f"the {STIMULUS_INTEGRATOR} integrator (comparison response, reflected lighting) needs an llvm_* or "
+                f"cuda_* variant (got {mi.variant()})",
+            )
+        from .stimulus import register  # imports Dr.Jit and Mitsuba: only when a dict names it
 
         register()
     scene = mi.load_dict(to_live(d, mi), optimize=False)

@@ -26,7 +26,7 @@ from scene_ir.ir import Scene
 from scene_ir.stats import Batches, render_batches
 
 from .options import MitsubaOptions
-from .scene import load, to_mitsuba_dict
+from .scene import integrator_for, load, to_mitsuba_dict
 from .variant import import_mitsuba, resolve_variant, variant_scope
 
 __all__ = ["MitsubaSession"]
@@ -76,9 +76,10 @@ class MitsubaSession:
     ) -> MitsubaSession:
         """A session of ``scene``'s dict (:func:`exporters.mitsuba.to_mitsuba_dict` with ``options`` and ``spp``).
 
-        ``options.max_depth`` None becomes the scene's hint in the resolved options.
+        ``options.max_depth`` None becomes the scene's hint in the resolved options, and ``path`` becomes
+        ``stimuluspath`` for a scene with reflected lighting (:func:`exporters.mitsuba.scene.integrator_for`).
         """
-        opts = options or MitsubaOptions()
+        opts = integrator_for(scene, options or MitsubaOptions())
         if opts.max_depth is None:
             opts = opts.overridden(max_depth=scene.render.max_depth)
         return cls(to_mitsuba_dict(scene, opts, spp=spp), opts, notice)

@@ -2,6 +2,9 @@
 
 ``mitsuba.load_file`` renders it to the same image as the dict for the same
 seed (load it with ``optimize=False``, see :func:`exporters.mitsuba.load`).
+
+Mitsuba's XML names built-in plugins only, so a scene with reflected lighting (rendered by our
+``stimuluspath`` integrator) is written without it, with ``path``, and the record says so.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.ir import Diffuse, Scene
+from scene_ir.ir import Diffuse, Scene, replace
 from scene_ir.outputs import atomic_outputs
 from scene_ir.records import Approximation
 
@@ -33,7 +36,7 @@ def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None
     tex_dir = path.with_name(path.stem + "_textures")
     grids = [s for s in scene.shapes if isinstance(s.material, Diffuse) and not s.material.is_uniform]
     rel = {s.name: f"{tex_dir.name}/{s.name}.exr" for s in grids}
-    plain = to_mitsuba_dict(scene, textures=rel, **options)
+    plain = to_mitsuba_dict(replace(scene, reflected_lighting=None), textures=rel, **options)
     written: list[Path] = []
     with variant_scope(resolve_variant(variant)) as mi, atomic_outputs() as outs:
         for s in grids:
@@ -48,6 +51,7 @@ def write(scene: Scene, path: str | os.PathLike[str]) -> list[Approximation]:
     """Write the Mitsuba XML scene (see :func:`write_xml`); returns the approximations record."""
     write_xml(scene, path)
     return [
+        *_reflected_approximation(scene),
         Approximation(
             "check-grids",
             "check grids",
@@ -60,6 +64,23 @@ def write(scene: Scene, path: str | os.PathLike[str]) -> list[Approximation]:
             "Mitsuba stores transforms as float32",
             "float32 rounding",
         ),
+    ]
+
+
+def _reflected_approximation(scene: Scene) -> list[Approximation]:
+    """The record's entry for a scene with reflected lighting (none without)."""
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    return [
+        Approximation(
+            "reflected-lighting",
+            alt.label,
+            "left out: Mitsuba's XML names built-in plugins only, and the stimuluspath integrator that renders it "
+            "is ours; the file is rendered with path",
+            f"{', '.join(alt.objects)} reflect the scene's own lighting in this file; `scene-ir render` of the scene "
+            "file renders the reflected lighting exactly",
+        )
     ]
 
 

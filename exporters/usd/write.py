@@ -125,6 +125,7 @@ def approximations(scene: Scene) -> list[Approximation]:
             "takes ior 1 as Principled IOR 1, which has no specular)",
         )
     )
+    out.extend(_reflected_approximation(scene))
     return out
 
 
@@ -447,3 +448,19 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
                     raise SceneError(str(path), "USD could not write the layer")
             shutil.move(str(out), tmp)
     return approximations(scene)
+
+
+def _reflected_approximation(scene: Scene) -> list[Approximation]:
+    """The record's entry for a scene with reflected lighting (none without)."""
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    return [
+        Approximation(
+            "reflected-lighting",
+            alt.label,
+            "USD has no way to say that some objects reflect other lights: kept in the root layer's customLayerData (scene_ir:meta), read back by "
+            "`scene-ir import`",
+            f"other tools show {', '.join(alt.objects)} reflecting the scene's own lighting",
+        )
+    ]

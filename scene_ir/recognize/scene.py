@@ -17,6 +17,7 @@ from ..ir import (
     Plastic,
     PointLight,
     Rectangle,
+    ReflectedLighting,
     RenderHints,
     Scene,
     Sphere,
@@ -348,17 +349,38 @@ def recognize(src: SourceScene, opts: ImportOptions | None = None) -> tuple[Scen
             rep.refuse(a.source, f"--strict: {a.approximation}")
     rep.raise_refusals()
     meta = src.meta
+    shapes = tuple(o for o in objs if isinstance(o, (Rectangle, Sphere)))
     return (
         Scene(
             name=names(meta.get("name", "scene")) if "name" in meta else "scene",
-            shapes=tuple(o for o in objs if isinstance(o, (Rectangle, Sphere))),
+            shapes=shapes,
             lights=tuple(o for o in objs if isinstance(o, (SphereLight, PointLight, DirectionalLight))),
             environment=env,
             camera=camera,
             render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),
+            reflected_lighting=_reflected(meta, shapes, rep),
         ),
         rep,
     )
+
+
+def _reflected(meta: dict, shapes: tuple, rep: ImportReport) -> ReflectedLighting | None:
+    """The reflected lighting a scene-ir export kept beside the file's content, when its objects are still there."""
+    data = meta.get("reflected_lighting")
+    if data is None:
+        return None
+    where = "reflected lighting (file metadata)"
+    try:
+        alt = ReflectedLighting.model_validate(data)
+    except (ValueError, SceneError) as exc:
+        rep.add(where, f"ignored: not a valid record ({str(exc).splitlines()[0]})", "ignored")
+        return None
+    missing = sorted(set(alt.objects) - {s.name for s in shapes})
+    if missing:
+        rep.add(alt.label, f"ignored: the file has no shape {missing[0]!r} any more", "ignored")
+        return None
+    rep.add(alt.label, f"{', '.join(alt.objects)} reflect {len(alt.lights)} other lights (from the file's metadata)")
+    return alt
 
 
 def _with_role(obj, roles: dict[str, str], rep: ImportReport):
