@@ -262,6 +262,10 @@ def load(d: dict[str, Any]) -> Any:
         from .comparison import register  # imports Dr.Jit and Mitsuba: only when a dict names it
 
         register()
+    if d.get("integrator", {}).get("type") == "guidedpath":
+        from .guided import register as register_guided  # the same, for the guided path tracer (#20)
+
+        register_guided()
     scene = mi.load_dict(to_live(d, mi), optimize=False)
     if scene.shapes() and not scene.bbox().valid():
         raise SceneError("mitsuba", "the loaded scene has an invalid bounding box")

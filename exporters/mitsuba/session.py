@@ -112,6 +112,11 @@ class MitsubaSession:
         return self._scene
 
     @property
+    def mitsuba_scene(self) -> Any:
+        """The loaded ``mi.Scene`` (inside the with block), e.g. to train a path guide on it."""
+        return self._loaded()
+
+    @property
     def versions(self) -> dict[str, str]:
         """``mitsuba_version`` and ``drjit_version``."""
         mi, dr = import_mitsuba()

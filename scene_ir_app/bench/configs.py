@@ -37,6 +37,7 @@ __all__ = [
     "DenoisedConfig",
     "PreviewConfig",
     "ViewerConfig",
+    "GuidedConfig",
     "Config",
     "CONFIGS",
     "config_from_json",
@@ -302,15 +303,64 @@ class ViewerConfig(_Deterministic):
         return {"rungs": [rung], "jit_s": rep["frame_ms"][0] / 1000.0}
 
 
-Config = MitsubaConfig | DenoisedConfig | PreviewConfig | ViewerConfig
-_KINDS: dict[str, Any] = {c.kind: c for c in (MitsubaConfig, DenoisedConfig, PreviewConfig, ViewerConfig)}
+@dataclass(frozen=True)
+class GuidedConfig(MitsubaConfig):
+    """The guided path tracer (#20, ``exporters.mitsuba.guided``): a guide trained in this process first, its
+    time (``setup_s``, kernel compile included) added to the time to the published error; then the ladder.
+
+    ``train``: keyword arguments of :func:`exporters.mitsuba.guided.train_guide` as (name, value) pairs.
+    """
+
+    kind: ClassVar[str] = "guided"
+    train: Any = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """The Mitsuba configuration's record and the training arguments."""
+        return {**super().to_json(), "train": dict(self.train)}
+
+    def run(self, scene: Scene, job: Job) -> dict[str, Any]:
+        """Train (timed: ``setup_s``), then the ladder as :meth:`MitsubaConfig.run`; training seeds must not
+        be any rung's batch seed."""
+        from exporters.mitsuba.guided import train_guide, train_seeds
+        from scene_ir.stats import batch_seed
+
+        t0 = time.perf_counter()
+        _activate(self.options)
+        train = dict(self.train)
+        seeds = train_seeds(int(train.get("passes", 4)))
+        batch = {batch_seed(job.seed, b) for b in range(len(job.ladder) * BATCHES)}
+        if batch & set(seeds):
+            raise SceneError(f"bench config '{self.name}'", "training seeds overlap the batch seeds")
+        out: dict[str, Any] = {"rungs": []}
+        with self.session(scene, job.threads) as session:
+            out["load_s"] = time.perf_counter() - t0
+            ts = time.perf_counter()
+            table = train_guide(session.mitsuba_scene, seeds=seeds, **train)
+            session.mitsuba_scene.integrator().set_guide(table)
+            out["setup_s"] = time.perf_counter() - ts
+            out["guide"] = {k: v for k, v in table.meta.items() if k != "seeds"}
+            out["jit_s"] = session.warm_up()
+            for rung, spp in enumerate(job.ladder):
+                per = max(1, spp // BATCHES)
+                b = session.batches(job.seed, per, BATCHES, first=rung * BATCHES)
+                name = f"rung{rung}.npy"
+                np.save(Path(job.dir) / name, b.stack())
+                note = f"guide training {out['setup_s']:.1f} s (added to the time to the published error)"
+                out["rungs"].append(
+                    {"spp": per * BATCHES, "spp_asked": spp, "time_s": sum(b.times_s), "batches": name, "note": note}
+                )
+        return out
+
+
+Config = MitsubaConfig | DenoisedConfig | PreviewConfig | ViewerConfig | GuidedConfig
+_KINDS: dict[str, Any] = {c.kind: c for c in (MitsubaConfig, DenoisedConfig, PreviewConfig, ViewerConfig, GuidedConfig)}
 
 
 def config_from_json(data: dict[str, Any]) -> Config:
     """The configuration a ``to_json()`` describes."""
     data = dict(data)
     cls = _KINDS[data.pop("kind")]
-    if cls in (MitsubaConfig, DenoisedConfig):
+    if cls in (MitsubaConfig, DenoisedConfig, GuidedConfig):
         names = {f.name for f in dataclasses.fields(cls)} - {"options"}
         own = {k: data.pop(k) for k in list(data) if k in names}
         return cls(**own, options=MitsubaOptions.from_json(data))
@@ -381,6 +431,23 @@ CONFIGS: list[Config] = [
         "our integrator, 4 path continuations per first hit (spp counts camera rays x 4)",
         integrator="splitpath",
         integrator_props=(("split", 4),),
+    ),
+    *(
+        GuidedConfig(
+            name,
+            DEFAULT.overridden(integrator="guidedpath", integrator_props=props),
+            note=note,
+            train=(("passes", 3), ("paths", 2**18), ("voxels", 16), ("nz", 8), ("nphi", 16), ("floor", 0.1)),
+        )
+        for name, props, note in (
+            ("env0_guided", (("alpha", 0.5),), "guided path tracing (#20), alpha 0.5 at every diffuse vertex"),
+            (
+                "env0_guided1",
+                (("alpha", 0.5), ("guide_depth", 1)),
+                "guided path tracing (#20), alpha 0.5 at the first diffuse vertex only",
+            ),
+            ("env0_guided_a07", (("alpha", 0.7),), "guided path tracing (#20), alpha 0.7 at every diffuse vertex"),
+        )
     ),
     DenoisedConfig(
         "denoised", note="render --denoise: box filter, OIDN with albedo/normal guides, filter match (biased)"

@@ -16,8 +16,12 @@ from scene_ir.outputs import atomic_outputs
 __all__ = ["summary", "machine", "write", "markdown"]
 
 
-def summary(rows: list[dict[str, Any]], ladder: list[int]) -> dict[str, Any]:
-    """Per configuration: rel_mse × time (constant when unbiased: lower is better), slope, speed-up at equal error."""
+def summary(rows: list[dict[str, Any]], ladder: list[int], setup_s: dict[str, float] | None = None) -> dict[str, Any]:
+    """Per configuration: rel_mse × time (constant when unbiased: lower is better), slope, speed-up at equal error.
+
+    ``setup_s``: configuration -> one-off time (s) before its first rung (a guided tier's training), added to
+    its time to the published error."""
+    setup_s = setup_s or {}
     by: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by.setdefault(r["config"], []).append(r)
@@ -44,7 +48,9 @@ def summary(rows: list[dict[str, Any]], ladder: list[int]) -> dict[str, Any]:
                 if floor <= target or not any(r["biased"] for r in rs):
                     c = last["rel_mse"] * last["spp"]
                     entry["spp_to_published_4096_error"] = c / target
-                    entry["time_to_published_4096_error_s"] = c / target * t_per_spp
+                    entry["time_to_published_4096_error_s"] = c / target * t_per_spp + setup_s.get(name, 0.0)
+                    if name in setup_s:
+                        entry["setup_s"] = setup_s[name]
                 else:
                     entry["time_to_published_4096_error_s"] = None  # its bias floor lies above the target
         out[name] = entry

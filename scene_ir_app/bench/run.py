@@ -226,6 +226,7 @@ def _run_configs(
                 "biased": cfg.biased,
                 "jit_s": res["jit_s"],
                 "peak_rss_mb": res["peak_rss_mb"],
+                **({"setup_s": res["setup_s"], "guide": res.get("guide")} if "setup_s" in res else {}),
             }
             for rung in res["rungs"]:
                 rows.append(ys.row(cfg, res, rung, np.load(wd / rung["batches"]).astype(np.float64)))
@@ -268,7 +269,7 @@ def run_bench(
         "batches": BATCHES,
         "configs": per_config,
         "rows": table,
-        "summary": report.summary(table, ladder),
+        "summary": report.summary(table, ladder, {k: v["setup_s"] for k, v in per_config.items() if "setup_s" in v}),
     }
     report.write(out_prefix, result)
     return result
