@@ -28,6 +28,7 @@ its working precision.
 
 from __future__ import annotations
 
+import importlib
 import math
 from typing import Any
 
@@ -45,6 +46,8 @@ __all__ = ["NEAR_CLIP", "STIMULUS_INTEGRATOR", "integrator_for", "to_mitsuba_dic
 
 #: Our Python/Dr.Jit path tracer (:mod:`.stimulus`): the comparison response and reflected lighting.
 STIMULUS_INTEGRATOR = "stimuluspath"
+#: Our Python/Dr.Jit integrators: plugin name -> the module of this package that registers it.
+PYTHON_INTEGRATORS = {STIMULUS_INTEGRATOR: "stimulus", "guidedpath": "guided"}
 #: Integrators whose estimate is ``path``'s, so a reflected-lighting scene may ask for them by name.
 _PATH_LIKE = ("path", STIMULUS_INTEGRATOR)
 
@@ -301,16 +304,15 @@ def load(d: dict[str, Any]) -> Any:
     mi, _ = import_mitsuba()
     if mi.variant() is None:
         raise SceneError("mitsuba", "no variant is active: call choose_variant() first, or render through a session")
-    if d.get("integrator", {}).get("type") == STIMULUS_INTEGRATOR:
+    kind = d.get("integrator", {}).get("type")
+    if kind in PYTHON_INTEGRATORS:
         if not mi.variant().startswith(("llvm_", "cuda_")):
             raise SceneError(
                 "mitsuba",
-                f"the {STIMULUS_INTEGRATOR} integrator (comparison response, reflected lighting) needs an llvm_* or "
-                f"cuda_* variant (got {mi.variant()})",
+                f"the {kind} integrator (ours, on Dr.Jit) needs an llvm_* or cuda_* variant (got {mi.variant()})",
             )
-        from .stimulus import register  # imports Dr.Jit and Mitsuba: only when a dict names it
-
-        register()
+        # imports Dr.Jit and Mitsuba: only when a dict names it
+        importlib.import_module(f".{PYTHON_INTEGRATORS[kind]}", __package__).register()
     scene = mi.load_dict(to_live(d, mi), optimize=False)
     if scene.shapes() and not scene.bbox().valid():
         raise SceneError("mitsuba", "the loaded scene has an invalid bounding box")
