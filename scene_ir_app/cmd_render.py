@@ -31,8 +31,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     scene = apply_overrides(load(args.scene), args)
     if args.denoise and (args.target_se is not None or args.rfilter != "gaussian"):
         raise SceneError("--denoise", "renders a fixed --spp with its own (box) filter: drop --target-se/--rfilter")
-    if args.comparison_response and (args.denoise or args.target_se is not None):
-        raise SceneError("--comparison-response", "renders a fixed --spp: drop --denoise/--target-se")
+    if args.comparison_response and args.denoise:
+        raise SceneError("--comparison-response", "is unbiased, with error bars: drop --denoise")
     paths = bundle_paths(args.output, error_bars=not args.denoise)
     if args.comparison_response:
         from scene_ir.response import comparison_patch
@@ -47,17 +47,17 @@ def cmd_render(args: argparse.Namespace) -> int:
     options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
     progress = sys.stderr.isatty() and not args.quiet
     extra: tuple[dict, dict] = ({}, {})
+    target = None
+    if args.target_se is not None:
+        target = TargetSE(args.target_se, max_spp=args.max_spp or MAX_SPP, max_time_s=args.max_time)
     if args.comparison_response:
         from exporters.mitsuba.response import render_response
 
-        result, response = render_response(scene, batches=args.batches, options=options, notice=quiet)
+        result, response = render_response(scene, batches=args.batches, options=options, target=target, notice=quiet)
         extra = response_files(args.output, response)
     elif args.denoise:
         result = render_denoised(scene, batches=args.batches, options=options, progress=progress, notice=quiet)
     else:
-        target = None
-        if args.target_se is not None:
-            target = TargetSE(args.target_se, max_spp=args.max_spp or MAX_SPP, max_time_s=args.max_time)
         result = render_reference(
             scene, batches=args.batches, options=options, target=target, progress=progress, notice=quiet
         )

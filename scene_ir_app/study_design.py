@@ -100,13 +100,18 @@ class StudyTable(_Table):
 
 
 class Reference(_Table):
-    """``outputs.reference``: a fixed ``spp``, or a ``target_se`` with its caps (see ``scene-ir render``)."""
+    """``outputs.reference``: a fixed ``spp``, or a ``target_se`` with its caps (see ``scene-ir render``).
+
+    ``comparison_response``: also write the comparison patch's response (``render --comparison-response``),
+    from which ``scene-ir comparison`` makes the stimulus at any comparison albedo.
+    """
 
     spp: _Positive | None = None
     target_se: _PositiveFloat | None = None
     batches: _Positive = 16
     max_spp: _Positive | None = None
     max_time_s: _PositiveFloat | None = None
+    comparison_response: bool = False
 
     @model_validator(mode="after")
     def _spp_or_target(self) -> Self:

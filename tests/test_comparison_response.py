@@ -76,6 +76,16 @@ def test_channels_sum_to_the_ordinary_render(room, response):
     assert max(abs(v) for v in z.values()) < z_threshold(len(z)), z
 
 
+def test_response_grows_to_a_target_se():
+    """``target``: the rounds stop once the patches reach it, and the channels are merged like the image."""
+    room = snyder2005(width=32, height=32)
+    result, resp = render_response(room, batches=4, target=em.TargetSE(0.05), seed=3, notice=lambda m: None)
+    m = result.meta
+    assert m["achieved_patch_rel_se"] <= 0.05 and len(m["target_rounds_spp_per_batch"]) >= 2
+    assert m["spp"] == 4 * sum(m["target_rounds_spp_per_batch"]) and resp.batches.shape == (4, 4, 32, 32)
+    np.testing.assert_allclose(resp.batches.sum(axis=1), result.batches, rtol=1e-5, atol=1e-7)
+
+
 @pytest.mark.parametrize("albedo", ALBEDOS)
 def test_synthesis_matches_direct_render(room, response, albedo):
     """The image synthesised at α agrees per region with Mitsuba's ``path`` render of the room with the patch at α."""

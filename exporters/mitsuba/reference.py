@@ -155,8 +155,13 @@ def _render_loop(
     batches: int,
     target: TargetSE | None,
     progress: bool,
+    render: Callable[[int, int], np.ndarray] | None = None,
 ) -> tuple[Batches, list[int] | None, float | None]:
-    """``batches`` batches of ``per_batch`` samples, or (``target``) adaptive rounds; with a progress bar on request."""
+    """``batches`` batches of ``per_batch`` samples, or (``target``) adaptive rounds; with a progress bar on request.
+
+    ``render``: what renders one batch (default the session's luminance); it may return (H, W, C) images whose
+    channel 0 is the luminance that ``target`` is measured on (the comparison response's channels ride along).
+    """
     bar = None
     if progress:
         from tqdm import tqdm
@@ -167,8 +172,8 @@ def _render_loop(
     tick = (lambda b: bar.update(b.spp_per_batch)) if bar else None
     try:
         if target is None:
-            return session.batches(seed, per_batch, batches, on_batch=tick), None, None
-        return _render_to_target(scene, session, seed, max(batches, MIN_TARGET_BATCHES), target, tick)
+            return session.batches(seed, per_batch, batches, on_batch=tick, render=render), None, None
+        return _render_to_target(scene, session, seed, max(batches, MIN_TARGET_BATCHES), target, tick, render)
     finally:
         if bar:
             bar.close()
@@ -181,6 +186,7 @@ def _render_to_target(
     slots: int,
     target: TargetSE,
     on_batch: Callable[[Batches], None] | None,
+    render: Callable[[int, int], np.ndarray] | None = None,
 ) -> tuple[Batches, list[int], float]:
     """``--target-se``: grow ``slots`` equal-weight batches in rounds until every patch's relative SE ≤ target.
 
@@ -208,10 +214,11 @@ def _render_to_target(
                 "render --target-se",
                 f"target {target.target:g} not reached within {bound} (relative SE {achieved:.3g} after {done} spp)",
             )
-        new = session.batches(seed, add, slots, first=len(rounds) * slots, on_batch=on_batch)
+        new = session.batches(seed, add, slots, first=len(rounds) * slots, on_batch=on_batch, render=render)
         acc = new if acc is None else _merge(acc, new)
         rounds.append(add)
-        achieved = patch_rel_se(scene, ids, acc.stack())
+        stack = acc.stack()
+        achieved = patch_rel_se(scene, ids, stack if stack.ndim == 3 else stack[..., 0])
         if achieved <= target.target:
             return acc, rounds, achieved
         n = acc.spp_per_batch
@@ -219,7 +226,7 @@ def _render_to_target(
 
 
 def _merge(a: Batches, b: Batches) -> Batches:
-    """Slot-wise sample-weighted mean of two rounds (the slots keep equal sample counts)."""
+    """Slot-wise sample-weighted mean of two rounds (the slots keep equal sample counts; images of any shape)."""
     na, nb = a.spp_per_batch, b.spp_per_batch
     imgs = [(x * na + y * nb) / (na + nb) for x, y in zip(a.images, b.images, strict=True)]
     return Batches(na + nb, imgs, a.seeds + b.seeds, a.times_s + b.times_s)

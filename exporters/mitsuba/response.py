@@ -19,10 +19,11 @@ from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Scene
 from scene_ir.response import comparison_patch
 from scene_ir.result import RenderResult
+from scene_ir.stats import Batches
 
 from .limits import warn_limits
-from .options import MitsubaOptions
-from .reference import _result, _stderr
+from .options import MitsubaOptions, TargetSE
+from .reference import _render_loop, _result, _stderr
 from .scene import STIMULUS_INTEGRATOR
 from .session import MitsubaSession
 from .variant import resolve_variant
@@ -74,11 +75,14 @@ def render_response(
     seed: int | None = None,
     batches: int = 16,
     options: MitsubaOptions | None = None,
+    target: TargetSE | None = None,
     progress: bool = False,
     notice: Callable[[str], None] | None = None,
 ) -> tuple[RenderResult, Response]:
-    """The reference of ``scene`` (as :func:`exporters.mitsuba.render_reference`, fixed spp) and its response.
+    """The reference of ``scene`` (as :func:`exporters.mitsuba.render_reference`) and its response.
 
+    With a ``target`` the batches grow in rounds until every patch's relative SE is at most it (as
+    ``render --target-se``); the channels are merged with the same sample weights as the image.
     The integrator is ``stimuluspath`` whatever ``options.integrator`` says; the reference image is the
     sum of the channels. Raises :class:`SceneError` for a scene without one uniform diffuse comparison patch.
     """
@@ -97,26 +101,25 @@ def render_response(
     frame = render_frame(scene)
     rscene = transform(scene, *frame) if frame else scene
     warn_limits(scene, rscene, batches, notice)
-    channels: list[np.ndarray] = []
+    k = len(CHANNEL_NAMES)
     t0 = time.perf_counter()
     with MitsubaSession.of_scene(rscene, opts, spp=per_batch) as session:
         t_load = time.perf_counter() - t0
 
         def render(s: int, n: int) -> np.ndarray:
-            img = session.render_image(s, n)  # (H, W, 1 + K [+ more]): Y, then the AOVs
-            k = len(CHANNEL_NAMES)
-            channels.append(np.moveaxis(img[..., 1 : 1 + k], -1, 0).copy())
-            return img[..., 0]
+            return session.render_image(s, n)[..., : 1 + k]  # (H, W, 1 + K): Y, then the AOVs
 
-        out = session.batches(seed, per_batch, batches, render=render)
+        out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress, render)
+    stack = out.stack()  # (B, H, W, 1 + K)
     run = {
         "spp_requested": spp,
         "seed": seed,
         "frame": frame,
-        "target": None,
-        "achieved_patch_rel_se": None,
-        "target_rounds_spp_per_batch": None,
+        "target": target,
+        "achieved_patch_rel_se": achieved,
+        "target_rounds_spp_per_batch": rounds,
         "load_s": t_load,
     }
-    del progress  # fixed spp, no progress bar here
-    return _result(scene, session, out, run, t0), Response(name, albedo0, np.stack(channels).astype(np.float32))
+    image = Batches(out.spp_per_batch, list(stack[..., 0]), out.seeds, out.times_s)
+    channels = np.moveaxis(stack[..., 1:], -1, 1).astype(np.float32)  # (B, K, H, W)
+    return _result(scene, session, image, run, t0), Response(name, albedo0, channels)
