@@ -43,7 +43,17 @@ from scene_ir.bake import bake as bake_light
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix, unit_sphere
-from scene_ir.ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from scene_ir.ir import (
+    Camera,
+    DirectionalLight,
+    Plastic,
+    PointLight,
+    Rectangle,
+    Scene,
+    Sphere,
+    SphereLight,
+    not_supported,
+)
 from scene_ir.raycast import SURFACES, camera_rays, clip_range, has_surface
 from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
@@ -215,15 +225,33 @@ def to_pyrender(scene: Scene) -> PyrenderScene:
     cam = scene.camera
     near, far = clip_range(scene)
     sc = pr.Scene(bg_color=[0.0, 0.0, 0.0, 1.0], ambient_light=[0.0] * 3)
-    camera = pr.PerspectiveCamera(
-        yfov=math.radians(cam.fov_y_deg), znear=near, zfar=far, aspectRatio=cam.width / cam.height
-    )
-    sc.add(camera, pose=camera_matrix(cam))
+    sc.add(_pyrender_camera(pr, cam, near, far), pose=camera_matrix(cam))
     seg_map: dict[Any, list[int]] = {}
     for k, obj in enumerate(scene.objects, start=1):
         if has_surface(obj):  # point and directional lights: nothing to draw
             seg_map[sc.add(_object_mesh(pr, obj))] = [k & 255, (k >> 8) & 255, 0]
     return PyrenderScene(sc, seg_map, scene, frame)
+
+
+def _pyrender_camera(pr: Any, cam: Camera, near: float, far: float) -> Any:
+    """pyrender's camera for ``cam``: centred, or (``shift_x`` ≠ 0, an off-axis eye) intrinsics with cx moved.
+
+    With fx = W / (2·tan(fov_x/2)) and cx = W·(1/2 − shift_x), pyrender's projection puts a point at
+    x_ndc = x / (z·tan(fov_x/2)) − 2·shift_x, the ray of :func:`scene_ir.raycast.camera_rays`.
+    """
+    if cam.shift_x == 0.0:
+        return pr.PerspectiveCamera(
+            yfov=math.radians(cam.fov_y_deg), znear=near, zfar=far, aspectRatio=cam.width / cam.height
+        )
+    tx, ty = math.tan(math.radians(cam.fov_x_deg) / 2), math.tan(math.radians(cam.fov_y_deg) / 2)
+    return pr.IntrinsicsCamera(
+        fx=cam.width / (2 * tx),
+        fy=cam.height / (2 * ty),
+        cx=cam.width * (0.5 - cam.shift_x),
+        cy=cam.height / 2,
+        znear=near,
+        zfar=far,
+    )
 
 
 def _raster_ids(ps: PyrenderScene) -> np.ndarray:

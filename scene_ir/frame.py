@@ -58,7 +58,8 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
     """The scene with every point p mapped to (p − offset)·scale and every length ×scale.
 
     Radiances, reflectances, directions (``up``, a directional light's
-    ``direction``), directional irradiance and the field of view are kept;
+    ``direction``), directional irradiance, the field of view and the camera's ``shift_x`` are kept
+    (a stereo rig's interocular and screen distance are lengths: ×scale);
     point-light intensities are multiplied by scale², so a pinhole render of
     the result is the same image.
     """
@@ -79,7 +80,11 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
         else:
             raise not_supported(o)
     lights = [_moved_light(lt, pt, scale) for lt in scene.lights]
-    cam = replace(scene.camera, origin=pt(scene.camera.origin), target=pt(scene.camera.target))
+    cam = scene.camera
+    rig = cam.stereo  # a rig's lengths scale with the scene; shift_x is a fraction of the image and stays
+    if rig is not None:
+        rig = replace(rig, interocular=rig.interocular * scale, screen_distance=rig.screen_distance * scale)
+    cam = replace(cam, origin=pt(cam.origin), target=pt(cam.target), stereo=rig)
     return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam)
 
 

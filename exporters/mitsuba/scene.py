@@ -104,6 +104,8 @@ def to_mitsuba_dict(
             "sampler": {"type": opts.sampler, "sample_count": int(hints.spp if spp is None else spp)},
         },
     }
+    if cam.shift_x != 0.0:  # an off-axis eye: the same fraction of the film width (left out when 0)
+        d["sensor"]["principal_point_offset_x"] = float(cam.shift_x)
     if scene.environment is not None:
         d["environment"] = {
             "type": "constant",
