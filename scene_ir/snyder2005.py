@@ -23,6 +23,7 @@ from .ir import (
     Scene,
     Sphere,
     SphereLight,
+    StereoRig,
     UniformEnvironment,
 )
 
@@ -59,6 +60,20 @@ def _grid_shape(u: tuple[float, ...], v: tuple[float, ...]) -> tuple[int, int]:
     return round(2 * lv / CHECK_SIZE), round(2 * lu / CHECK_SIZE)
 
 
+def _rig(interocular: float | None, screen_distance: float | None) -> StereoRig | None:
+    """The stereo rig of both values, None for neither; one of them alone is a :class:`SceneError`."""
+    if interocular is None and screen_distance is None:
+        return None
+    if interocular is None or screen_distance is None:
+        given, missing = (
+            ("interocular", "screen_distance") if screen_distance is None else ("screen_distance", "interocular")
+        )
+        raise SceneError(
+            "snyder2005", f"a stereo pair needs both interocular and screen_distance ({given} given, {missing} not)"
+        )
+    return StereoRig(interocular=interocular, screen_distance=screen_distance)
+
+
 def snyder2005(
     standard_depth: float = -8.5,
     spheres: bool = True,
@@ -71,6 +86,8 @@ def snyder2005(
     height: int = 512,
     spp: int = 4096,
     render_seed: int = 0,
+    interocular: float | None = None,
+    screen_distance: float | None = None,
 ) -> Scene:
     """Build the Snyder et al. (2005) room.
 
@@ -91,6 +108,11 @@ def snyder2005(
         Linear radiance of the two sphere lights and of the uniform environment.
     width, height, spp, render_seed
         Image size (pixels), samples per pixel and base seed for renders.
+    interocular, screen_distance
+        A stereo pair (both or neither): the distance between the eyes and from them to the plane of zero
+        disparity, scene units (:class:`scene_ir.ir.StereoRig`). The camera's origin is then the midpoint
+        between the eyes. The room is 12.5 units deep from the eyes; the standard patch at its default depth
+        is 11 units away.
     """
     where = "snyder2005"
     if not (isinstance(standard_depth, (int, float)) and -ROOM_DEPTH < standard_depth < 0.0):
@@ -100,6 +122,7 @@ def snyder2005(
     if not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise SceneError(where, f"seed must be an integer in [0, 2^32) (got {seed})")
 
+    rig = _rig(interocular, screen_distance)
     rng = np.random.RandomState(seed)
     centres = rng.uniform(low=SPHERE_LOW, high=SPHERE_HIGH, size=(sphere_count, 3))
     shapes: list[Rectangle | Sphere] = []
@@ -151,6 +174,7 @@ def snyder2005(
         fov_axis="x",
         width=width,
         height=height,
+        stereo=rig,
     )
     return Scene(
         name="snyder2005",

@@ -30,15 +30,27 @@ def cmd_snyder2005(args: argparse.Namespace) -> int:
         width=args.width,
         height=args.height,
         spp=args.spp,
+        interocular=args.interocular,
+        screen_distance=args.screen_distance,
     )
     out = Path(args.output)
     with atomic_outputs() as outs:
         outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
     print(
         f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
-        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
+        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp" + _rig_text(scene)
     )
     return 0
+
+
+def _rig_text(scene) -> str:
+    """``''``, or ``', stereo pair: interocular E, screen distance Z'`` for a rig."""
+    rig = scene.camera.stereo
+    return (
+        ""
+        if rig is None
+        else f", stereo pair: interocular {rig.interocular:g}, screen distance {rig.screen_distance:g}"
+    )
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -100,6 +112,16 @@ def add_snyder2005(sub) -> None:
     s.add_argument("--width", type=positive_int, default=512)
     s.add_argument("--height", type=positive_int, default=512)
     s.add_argument("--spp", type=positive_int, default=4096, help="samples per pixel stored as the render hint")
+    s.add_argument(
+        "--interocular",
+        type=number,
+        help="stereo pair: distance between the eyes, scene units (with --screen-distance)",
+    )
+    s.add_argument(
+        "--screen-distance",
+        type=number,
+        help="stereo pair: distance from the eyes to the zero-disparity plane, scene units (with --interocular)",
+    )
     s.set_defaults(func=cmd_snyder2005)
 
 

@@ -158,3 +158,64 @@ def test_project_and_rays_agree_for_an_eye():
     rows, cols = np.mgrid[0:64:7, 0:64:5]
     np.testing.assert_allclose(px[:, 0], cols.reshape(-1) + 0.5, atol=1e-9)
     np.testing.assert_allclose(px[:, 1], rows.reshape(-1) + 0.5, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- step 2: the builder and its options
+
+
+def test_snyder2005_rig_both_or_neither():
+    from scene_ir import SceneError, snyder2005
+
+    s = snyder2005(width=32, height=32, interocular=0.065, screen_distance=6.0)
+    assert s.camera.stereo == StereoRig(interocular=0.065, screen_distance=6.0)
+    assert snyder2005(width=32, height=32).camera.stereo is None
+    for kw in ({"interocular": 0.065}, {"screen_distance": 6.0}):
+        with pytest.raises(SceneError, match="needs both interocular and screen_distance"):
+            snyder2005(**kw)
+
+
+@pytest.mark.parametrize(
+    ("rig", "message"),
+    [
+        ({"interocular": 0.0, "screen_distance": 6.0}, "interocular must be > 0"),
+        ({"interocular": -0.1, "screen_distance": 6.0}, "interocular must be > 0"),
+        ({"interocular": 0.065, "screen_distance": 0.0}, "screen_distance must be > 0"),
+        ({"interocular": float("nan"), "screen_distance": 6.0}, "interocular"),
+        ({"interocular": 0.065, "screen_distance": float("inf")}, "screen_distance"),
+    ],
+)
+def test_rig_validation_errors(rig, message):
+    from scene_ir import SceneError, snyder2005
+
+    with pytest.raises(SceneError, match=message) as exc:
+        snyder2005(**rig)
+    assert "\n" not in str(exc.value) and "stereo rig" in str(exc.value)
+
+
+def test_rig_in_a_scene_file_is_validated(tmp_path):
+    import json
+
+    from scene_ir import dumps, load, snyder2005
+    from scene_ir.errors import SceneError
+
+    data = json.loads(dumps(snyder2005(width=32, height=32, interocular=0.065, screen_distance=6.0)))
+    assert data["camera"]["stereo"] == {"interocular": 0.065, "screen_distance": 6.0}
+    data["camera"]["stereo"]["screen_distance"] = -6.0
+    (tmp_path / "bad.json").write_text(json.dumps(data))
+    with pytest.raises(SceneError, match="screen_distance must be > 0"):
+        load(tmp_path / "bad.json")
+
+
+def test_cli_snyder2005_stereo_options(tmp_path):
+    from scene_ir import load, snyder2005
+    from tests.helpers import run_cli
+
+    r = run_cli("snyder2005", "-o", tmp_path / "s.json", "--interocular", "0.065", "--screen-distance", "6")
+    assert r.returncode == 0, r.stderr
+    assert load(tmp_path / "s.json") == snyder2005(interocular=0.065, screen_distance=6.0)
+    assert "stereo pair: interocular 0.065, screen distance 6" in r.stdout
+    r = run_cli("snyder2005", "-o", tmp_path / "t.json", "--interocular", "0.065")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "screen_distance" in r.stderr
+    r = run_cli("snyder2005", "-o", tmp_path / "t.json", "--interocular", "0", "--screen-distance", "6")
+    assert r.returncode == 2 and "stereo rig: interocular must be > 0" in r.stderr
+    assert not (tmp_path / "t.json").exists()
