@@ -26,7 +26,7 @@ from . import __version__
 from .errors import SceneError
 from .images import read_exr, read_exr_channels, write_exr, write_exr_channels, write_ids_png, write_png
 from .ir import Scene
-from .outputs import atomic_outputs, check_writable
+from .outputs import OutputSet, atomic_outputs, check_writable
 from .records import Approximation, LegendEntry, RegionStat, records_json
 from .result import RenderResult
 from .scenefile import scene_hash
@@ -111,26 +111,43 @@ def write_bundle(
     *,
     extra: dict[str, Any] | None = None,
     extra_files: dict[Path, Any] | None = None,
+    outs: OutputSet | None = None,
 ) -> dict[str, Any]:
     """Write ``result`` to the files of :func:`bundle_paths` atomically; returns the sidecar written.
 
     ``extra``: further sidecar keys; ``extra_files``: path -> writer (called with a temporary path), written in
-    the same all-or-nothing step (e.g. ``render --comparison-response``).
+    the same all-or-nothing step (e.g. ``render --comparison-response``). ``outs``: an open
+    :func:`~scene_ir.outputs.atomic_outputs` set to write into (several bundles, e.g. both eyes of a stereo
+    pair, then appear together or not at all); default: a set of its own.
     """
     meta = {**sidecar(result, scene, paths, scene_file), **(extra or {})}
-    text = json.dumps(meta, indent=1) + "\n"
-    with atomic_outputs() as outs:
-        for path, writer in (extra_files or {}).items():
-            outs.write(path, writer)
-        if "se" in paths:
-            outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
-        if "batches" in paths:
-            outs.write(paths["batches"], lambda p: write_exr_channels(p, stored_batches(result.batches)))
-        outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
-        outs.write(paths["png"], lambda p: write_png(p, result.luminance))
-        outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
-        outs.write(paths["json"], lambda p: p.write_text(text, encoding="utf-8"))
+    if outs is None:
+        with atomic_outputs() as own:
+            _write_files(own, paths, result, meta, extra_files)
+    else:
+        _write_files(outs, paths, result, meta, extra_files)
     return meta
+
+
+def _write_files(
+    outs: OutputSet,
+    paths: dict[str, Path],
+    result: RenderResult,
+    meta: dict[str, Any],
+    extra_files: dict[Path, Any] | None,
+) -> None:
+    """Every file of one bundle, through ``outs``."""
+    text = json.dumps(meta, indent=1) + "\n"
+    for path, writer in (extra_files or {}).items():
+        outs.write(path, writer)
+    if "se" in paths:
+        outs.write(paths["se"], lambda p: write_exr(p, result.stderr))
+    if "batches" in paths:
+        outs.write(paths["batches"], lambda p: write_exr_channels(p, stored_batches(result.batches)))
+    outs.write(paths["exr"], lambda p: write_exr(p, result.luminance))
+    outs.write(paths["png"], lambda p: write_png(p, result.luminance))
+    outs.write(paths["ids"], lambda p: write_ids_png(p, result.ids))
+    outs.write(paths["json"], lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def read_bundle(path: str | Path) -> RenderResult:

@@ -6,12 +6,16 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from scene_ir.bundle import bundle_paths, prefix_of, read_bundle, write_bundle
 from scene_ir.errors import SceneError
+from scene_ir.ir import Scene
 from scene_ir.outputs import atomic_outputs, check_writable
+from scene_ir.result import RenderResult
 from scene_ir.scenefile import load, scene_hash
 from scene_ir.stats import PATCH_ROLES
+from scene_ir.views import eye_label, views
 
 from .cli_args import (
     apply_overrides,
@@ -25,6 +29,7 @@ from .cli_args import (
     say,
 )
 from .cmd_comparison import response_files, response_paths
+from .eyes import EYE_CHOICES, compare_view, eye_prefix, eye_record
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -33,71 +38,101 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise SceneError("--denoise", "renders a fixed --spp with its own (box) filter: drop --target-se/--rfilter")
     if args.comparison_response and (args.denoise or args.target_se is not None):
         raise SceneError("--comparison-response", "renders a fixed --spp: drop --denoise/--target-se")
-    paths = bundle_paths(args.output, error_bars=not args.denoise)
+    # One view for a single camera (OUT.*), one per eye for a stereo pair (OUT.left.*, OUT.right.*).
+    plan = [(eye, s, eye_prefix(args.output, eye)) for eye, s in views(scene)]
+    paths = {eye: bundle_paths(prefix, error_bars=not args.denoise) for eye, _, prefix in plan}
     if args.comparison_response:
         from scene_ir.response import comparison_patch
 
-        comparison_patch(scene)  # one-line error now, before a long render
-        response_paths(args.output)
-    from exporters.mitsuba import MAX_SPP, MitsubaOptions, TargetSE, choose_variant, render_denoised, render_reference
+        for _, s, prefix in plan:
+            comparison_patch(s)  # one-line error now, before a long render
+            response_paths(prefix)
+    from exporters.mitsuba import choose_variant
 
     quiet = (lambda m: None) if args.quiet else None
     # The one place the variant is chosen for this process (the library renders in whatever it is given).
     variant = choose_variant(args.variant, notice=quiet or say)
+    done = [(eye, s, *_render_view(s, prefix, args, variant, quiet)) for eye, s, prefix in plan]
+    with atomic_outputs() as outs:  # both eyes' bundles appear together or not at all
+        for eye, s, result, extra in done:
+            write_bundle(
+                paths[eye],
+                result,
+                s,
+                args.scene,
+                extra={**extra[0], **eye_record(scene, eye)},
+                extra_files=extra[1],
+                outs=outs,
+            )
+    for eye, s, result, extra in done:
+        _print_render(s, eye, result, [*paths[eye].values(), *extra[1]])
+    return 0
+
+
+def _render_view(
+    scene: Scene, prefix: Path, args: argparse.Namespace, variant: str, quiet: Any
+) -> tuple[RenderResult, tuple[dict, dict]]:
+    """Render one view (a single camera or one eye) as ``args`` say; (result, (sidecar keys, extra files))."""
+    from exporters.mitsuba import MAX_SPP, MitsubaOptions, TargetSE, render_denoised, render_reference
+
     options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
     progress = sys.stderr.isatty() and not args.quiet
-    extra: tuple[dict, dict] = ({}, {})
     if args.comparison_response:
         from exporters.mitsuba.response import render_response
 
         result, response = render_response(scene, batches=args.batches, options=options, notice=quiet)
-        extra = response_files(args.output, response)
-    elif args.denoise:
-        result = render_denoised(scene, batches=args.batches, options=options, progress=progress, notice=quiet)
-    else:
-        target = None
-        if args.target_se is not None:
-            target = TargetSE(args.target_se, max_spp=args.max_spp or MAX_SPP, max_time_s=args.max_time)
-        result = render_reference(
-            scene, batches=args.batches, options=options, target=target, progress=progress, notice=quiet
-        )
-    write_bundle(paths, result, scene, args.scene, extra=extra[0], extra_files=extra[1])
+        return result, response_files(prefix, response)
+    if args.denoise:
+        return render_denoised(scene, batches=args.batches, options=options, progress=progress, notice=quiet), ({}, {})
+    target = None
+    if args.target_se is not None:
+        target = TargetSE(args.target_se, max_spp=args.max_spp or MAX_SPP, max_time_s=args.max_time)
+    result = render_reference(
+        scene, batches=args.batches, options=options, target=target, progress=progress, notice=quiet
+    )
+    return result, ({}, {})
+
+
+def _print_render(scene: Scene, eye: str | None, result: RenderResult, written: list[Path]) -> None:
+    """The summary of one view's render: settings, files, the patches' table."""
     m = result.meta
     print(
-        f"rendered {scene.name} with mitsuba {m['variant']}: {m['width']}x{m['height']}, {m['spp']} spp "
-        f"in {m['batches']} batches, {m['wall_s']:.1f} s"
+        f"rendered {scene.name}{eye_label(eye)} with mitsuba {m['variant']}: {m['width']}x{m['height']}, "
+        f"{m['spp']} spp in {m['batches']} batches, {m['wall_s']:.1f} s"
         + (f" (denoised with OIDN in {m['denoise_s']:.2f} s: biased, no standard errors)" if m.get("denoised") else "")
     )
-    print("wrote " + " ".join(str(p) for p in [*paths.values(), *extra[1]]))
+    print("wrote " + " ".join(str(p) for p in written))
     print("\n".join(region_table(result.regions, PATCH_ROLES)))
     if m.get("target_se") is not None:
         print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
-    return 0
 
 
 def cmd_preview(args: argparse.Namespace) -> int:
     scene = resized(load(args.scene), args)
-    paths = bundle_paths(args.output, error_bars=False)
+    plan = [(eye, s, bundle_paths(eye_prefix(args.output, eye), error_bars=False)) for eye, s in views(scene)]
     from exporters.preview import render_preview
 
     cache = None if args.no_cache else (args.cache or default_cache_dir())
-    result = render_preview(scene, notice=None, cache_dir=cache)
-    write_bundle(paths, result, scene, args.scene)
-    m = result.meta
-    how = "not cached" if m["bake_cache"] is None else f"cache {m['bake_cache']}"
-    print(
-        f"previewed {scene.name} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} in "
-        f"{m['wall_s']:.2f} s (bake {m['bake_s']:.2f} s, {how}; {m['draw_calls']} draw {m['draw_s']:.2f} s; "
-        f"shading {m['shade_s']:.2f} s)"
-    )
-    print("wrote " + " ".join(str(p) for p in paths.values()))
-    print("\n".join(region_table(result.regions, PATCH_ROLES)))
-    print_approximations(result.approximations)
+    done = [(eye, s, paths, render_preview(s, notice=None, cache_dir=cache)) for eye, s, paths in plan]
+    with atomic_outputs() as outs:
+        for eye, s, paths, result in done:
+            write_bundle(paths, result, s, args.scene, extra=eye_record(scene, eye), outs=outs)
+    for eye, s, paths, result in done:
+        m = result.meta
+        how = "not cached" if m["bake_cache"] is None else f"cache {m['bake_cache']}"
+        print(
+            f"previewed {s.name}{eye_label(eye)} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} "
+            f"in {m['wall_s']:.2f} s (bake {m['bake_s']:.2f} s, {how}; {m['draw_calls']} draw {m['draw_s']:.2f} s; "
+            f"shading {m['shade_s']:.2f} s)"
+        )
+        print("wrote " + " ".join(str(p) for p in paths.values()))
+        print("\n".join(region_table(result.regions, PATCH_ROLES)))
+    print_approximations(done[0][3].approximations)
     return 0
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    scene = load(args.scene)
+    pair = load(args.scene)
     prefix = prefix_of(args.output)
     jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
     for p in (jpath, ppath):
@@ -106,9 +141,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from scene_ir_app.compare_plot import plot_comparison
 
     ref, test = read_bundle(args.reference), read_bundle(args.test)
+    # A stereo pair is compared per eye: the eye the sidecars (or --eye) name, with that eye's id maps.
+    eye, scene = compare_view(pair, {str(args.reference): ref.meta, str(args.test): test.meta}, args.eye)
     result = compare(scene, ref, test, margin=args.margin)
     result["scene_file"] = str(args.scene)
     result["scene_content_sha256"] = scene_hash(scene, content_only=True)
+    if eye is not None:
+        result["eye"] = eye
     for img, key in ((ref, "ref"), (test, "test")):
         if img.meta and img.meta.get("scene_content_sha256") not in (None, result["scene_content_sha256"]):
             say(f"notice: {img.name} was rendered from another scene (sha256 differs)")
@@ -118,7 +157,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         outs.write(ppath, lambda p: plot_comparison(p, ref.luminance, test.luminance, result, "reference", "test"))
     im = result["image_interior"]
     print(
-        f"compared {args.test} against {args.reference}: relMSE {im['rel_mse']:.3e}, "
+        f"compared {args.test} against {args.reference}{eye_label(eye)}: relMSE {im['rel_mse']:.3e}, "
         f"mean |rel err| {im['mare']:.2%}, within 2%: {im['within_2pct']:.0%}, within 5%: {im['within_5pct']:.0%}"
     )
     print("\n".join(region_table(result) + cell_table(result)))
@@ -130,7 +169,12 @@ def add_render(sub) -> None:
     """The ``render`` subcommand."""
     s = sub.add_parser("render", help="path-trace the reference with Mitsuba 3")
     s.add_argument("scene")
-    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.exr/.png/.ids.png/.json")
+    s.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output prefix: writes PREFIX.exr/.png/.ids.png/.json (a stereo pair: PREFIX.left.* and PREFIX.right.*)",
+    )
     s.add_argument("--spp", type=positive_int, help="samples per pixel (default: the scene's hint)")
     s.add_argument("--seed", type=nonneg_int, help="base seed (default: the scene's hint)")
     s.add_argument("--width", type=positive_int)
@@ -171,7 +215,12 @@ def add_preview(sub) -> None:
     """The ``preview`` subcommand."""
     s = sub.add_parser("preview", help="rasterize a fast preview with pyrender (headless EGL)")
     s.add_argument("scene")
-    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.exr/.png/.ids.png/.json")
+    s.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output prefix: writes PREFIX.exr/.png/.ids.png/.json (a stereo pair: PREFIX.left.* and PREFIX.right.*)",
+    )
     s.add_argument("--width", type=positive_int)
     s.add_argument("--height", type=positive_int)
     s.add_argument(
@@ -189,4 +238,9 @@ def add_compare(sub) -> None:
     s.add_argument("--scene", required=True, help="the scene file both images show")
     s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.json and PREFIX.png")
     s.add_argument("--margin", type=nonneg_int, default=2, help="pixels dropped at region edges (default 2)")
+    s.add_argument(
+        "--eye",
+        choices=EYE_CHOICES,
+        help="stereo pair: the eye both images show (default: the one their sidecars name)",
+    )
     s.set_defaults(func=cmd_compare)

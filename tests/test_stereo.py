@@ -219,3 +219,242 @@ def test_cli_snyder2005_stereo_options(tmp_path):
     r = run_cli("snyder2005", "-o", tmp_path / "t.json", "--interocular", "0", "--screen-distance", "6")
     assert r.returncode == 2 and "stereo rig: interocular must be > 0" in r.stderr
     assert not (tmp_path / "t.json").exists()
+
+
+# --------------------------------------------------------------------------- step 3: one bundle per eye
+
+
+BUNDLE = ["{p}.batches.exr", "{p}.exr", "{p}.ids.png", "{p}.json", "{p}.png", "{p}.se.exr"]
+
+
+def _stereo_room_file(path, size=48, spp=16):
+    from tests.helpers import run_cli
+
+    r = run_cli(
+        "snyder2005", "-o", path, "--width", size, "--height", size, "--spp", spp,
+        "--interocular", "0.3", "--screen-distance", "6",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return path
+
+
+@pytest.fixture(scope="module")
+def stereo_cli(tmp_path_factory):
+    """A 48² stereo room rendered by the CLI (16 spp in 4 batches, seed 7)."""
+    from tests.helpers import run_cli
+
+    d = tmp_path_factory.mktemp("stereo_cli")
+    _stereo_room_file(d / "s.json")
+    r = run_cli("render", d / "s.json", "-o", d / "out" / "ref", "--seed", "7", "--batches", "4", "--quiet")
+    assert r.returncode == 0, r.stderr
+    return d, r
+
+
+def test_cli_render_writes_one_full_bundle_per_eye(stereo_cli):
+    import json
+
+    import imageio.v3 as iio
+
+    from scene_ir import load
+    from scene_ir.images import read_exr, read_exr_channels
+    from scene_ir.scenefile import scene_hash
+
+    d, r = stereo_cli
+    out = d / "out"
+    names = sorted(f.format(p=f"ref.{eye}") for eye in ("left", "right") for f in BUNDLE)
+    assert sorted(p.name for p in out.glob("ref*")) == names
+    pair = load(d / "s.json")
+    pair = replace(pair, render=replace(pair.render, seed=7))  # what was rendered: the file with --seed 7
+    for eye in ("left", "right"):
+        es = eye_scene(pair, eye)
+        side = json.loads((out / f"ref.{eye}.json").read_text())
+        assert side["eye"] == eye
+        assert side["stereo"] == {
+            "interocular": 0.3,
+            "screen_distance": 6.0,
+            "shift_x": pair.camera.eye(eye).shift_x,
+            "pair_scene_sha256": scene_hash(pair),
+        }
+        assert side["scene_sha256"] == scene_hash(es)
+        # the one seed scheme, the same base seed for both eyes
+        assert side["spp"] == 16 and side["seeds"] == [7 * 100_003 + b for b in range(4)]
+        ids = iio.imread(out / f"ref.{eye}.ids.png")
+        assert np.array_equal(ids, id_map(es)[0])  # regions of the eye, not of the midpoint camera
+        lum, se = read_exr(out / f"ref.{eye}.exr"), read_exr(out / f"ref.{eye}.se.exr")
+        batches = read_exr_channels(out / f"ref.{eye}.batches.exr")
+        assert sorted(batches) == ["B0", "B1", "B2", "B3"] and np.isfinite(lum).all() and (se >= 0).all()
+        np.testing.assert_allclose(np.mean(list(batches.values()), axis=0), lum, rtol=1e-6, atol=1e-7)
+        std = side["regions"]["standard"]
+        assert std["pixels"] > 0 and std["se"] > 0
+        k = es.objects.index(es.get("standard")) + 1
+        assert np.mean(lum[ids == k]) == pytest.approx(std["mean"], rel=1e-5)
+    # the eyes differ: the partition edges move between them (3.1 px for the standard patch at d = 11)
+    ids_l, ids_r = (iio.imread(out / f"ref.{eye}.ids.png") for eye in ("left", "right"))
+    assert not np.array_equal(ids_l, ids_r)
+    assert r.stdout.count("rendered snyder2005 (left eye)") == 1 and r.stdout.count("(right eye)") == 1
+    assert r.stdout.count("(standard_patch)") == 2
+
+
+@pytest.mark.slow
+def test_cli_preview_writes_both_eyes_and_compare_works_per_eye(stereo_cli, tmp_path):
+    """Slow: the preview bakes the room's light (about 9 s on 2 cores) before drawing both eyes."""
+    import json
+
+    import imageio.v3 as iio
+
+    from scene_ir import load
+    from tests.helpers import run_cli
+
+    d, _ = stereo_cli
+    out = d / "out"
+    p = run_cli("preview", d / "s.json", "-o", out / "prev")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.count("previewed snyder2005 (left eye)") == 1 and "(right eye)" in p.stdout
+    assert sorted(x.name for x in out.glob("prev*")) == sorted(
+        f"prev.{eye}{ext}" for eye in ("left", "right") for ext in (".exr", ".ids.png", ".json", ".png")
+    )
+    pair = load(d / "s.json")
+    for eye in ("left", "right"):
+        side = json.loads((out / f"prev.{eye}.json").read_text())
+        assert side["eye"] == eye and side["renderer"] == "pyrender"
+        ids = iio.imread(out / f"prev.{eye}.ids.png")
+        assert (ids == id_map(eye_scene(pair, eye))[0]).mean() > 0.98  # the raster's ids, aliased at edges
+        r = run_cli(
+            "compare", out / f"ref.{eye}.exr", out / f"prev.{eye}.exr", "--scene", d / "s.json",
+            "-o", tmp_path / f"cmp_{eye}",
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert f"({eye} eye)" in r.stdout and "notice" not in r.stderr  # the eye's scene hash matches
+        res = json.loads((tmp_path / f"cmp_{eye}.json").read_text())
+        assert res["eye"] == eye and res["regions"]["walls"]["se_from"] == {"ref": "batches", "test": "none"}
+    # --eye agrees with the sidecars, or is refused; bundles of two eyes are refused; nothing is written
+    cases = [
+        ((out / "ref.left.exr", out / "prev.right.exr"), (), "the two bundles are of different eyes"),
+        ((out / "ref.left.exr", out / "prev.left.exr"), ("--eye", "right"), "right eye asked for"),
+        ((out / "ref.left.exr", out / "prev.left.exr"), ("--eye", "middle"), "invalid choice"),
+    ]
+    for (a, b), extra, message in cases:
+        r = run_cli("compare", a, b, "--scene", d / "s.json", "-o", tmp_path / "bad", *extra)
+        assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    r = run_cli(
+        "compare", out / "ref.left.exr", out / "prev.left.exr", "--scene", d / "s.json", "-o", tmp_path / "e",
+        "--eye", "left",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert not list(tmp_path.glob("bad*"))
+
+
+def test_compare_view_resolution():
+    from scene_ir import SceneError, snyder2005
+    from scene_ir_app.eyes import compare_view
+
+    pair = snyder2005(width=16, height=16, interocular=0.065, screen_distance=6.0)
+    mono = snyder2005(width=16, height=16)
+    assert compare_view(pair, {"a": {"eye": "left"}, "b": {}}, None)[0] == "left"
+    assert compare_view(pair, {"a": {}, "b": {}}, "right")[1] == eye_scene(pair, "right")
+    assert compare_view(mono, {"a": {}, "b": {}}, None) == (None, mono)
+    for scene, metas, flag, message in (
+        (pair, {"a": {}, "b": {}}, None, "give --eye left|right"),
+        (pair, {"a": {"eye": "left"}, "b": {"eye": "right"}}, None, "different eyes"),
+        (pair, {"a": {"eye": "left"}, "b": {}}, "right", "right eye asked for, but a is the left eye"),
+        (mono, {"a": {"eye": "left"}, "b": {}}, None, "has a single camera"),
+        (mono, {"a": {}, "b": {}}, "left", "has a single camera"),
+    ):
+        with pytest.raises(SceneError, match=message):
+            compare_view(scene, metas, flag)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "options",
+    [("--target-se", "0.05", "--batches", "4"), ("--denoise", "--spp", "8"), ("--comparison-response", "--spp", "8")],
+    ids=["target-se", "denoise", "comparison-response"],
+)
+def test_cli_render_options_per_eye(tmp_path, options):
+    """Every render option writes its full bundle per eye (48², a few spp; each eye a separate CLI render)."""
+    import json
+
+    from tests.helpers import run_cli
+
+    _stereo_room_file(tmp_path / "s.json", size=32)
+    r = run_cli("render", tmp_path / "s.json", "-o", tmp_path / "ref", "--quiet", *options)
+    assert r.returncode == 0, r.stderr
+    for eye in ("left", "right"):
+        side = json.loads((tmp_path / f"ref.{eye}.json").read_text())
+        assert side["eye"] == eye
+        files = {tmp_path / name for name in side["files"].values()}
+        assert all(f.is_file() for f in files)
+        if "--denoise" in options:
+            assert side["denoised"] is True and not (tmp_path / f"ref.{eye}.se.exr").exists()
+        if "--target-se" in options:
+            assert side["achieved_patch_rel_se"] <= 0.05
+        if "--comparison-response" in options:
+            assert (tmp_path / f"ref.{eye}.response.exr").is_file()
+            assert (tmp_path / f"ref.{eye}.response.batches.exr").is_file()
+            c = run_cli("comparison", tmp_path / f"ref.{eye}", "--albedo", "0.5", "-o", tmp_path / f"a50_{eye}")
+            assert c.returncode == 0, c.stderr
+    assert not (tmp_path / "ref.exr").exists()
+
+
+def test_cli_mono_render_keeps_its_file_names(tmp_path):
+    import json
+
+    from tests.helpers import run_cli
+
+    r = run_cli("snyder2005", "-o", tmp_path / "m.json", "--width", "16", "--height", "16")
+    assert r.returncode == 0, r.stderr
+    r = run_cli("render", tmp_path / "m.json", "-o", tmp_path / "ref", "--spp", "4", "--batches", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp_path.glob("ref*")) == sorted(f.format(p="ref") for f in BUNDLE)
+    side = json.loads((tmp_path / "ref.json").read_text())
+    assert "eye" not in side and "stereo" not in side and "(left eye)" not in r.stdout
+
+
+@pytest.fixture(scope="module")
+def stereo_room():
+    from scene_ir import snyder2005
+
+    return snyder2005(width=64, height=64, spp=64, interocular=0.3, screen_distance=6.0)
+
+
+@pytest.mark.parametrize("eye", ["left", "right"])
+def test_each_eye_renders_with_every_visible_region(stereo_room, eye):
+    """tests/test_mitsuba.py's room check, per eye: every visible object has pixels, a mean and an SE."""
+    import math
+
+    es = eye_scene(stereo_room, eye)
+    r = em.render_reference(es, spp=32, batches=4, notice=quiet)
+    assert np.isfinite(r.luminance).all() and (r.luminance >= 0).all()
+    ids, _ = id_map(es)
+    assert np.array_equal(r.ids, ids)
+    visible = {es.objects[k - 1].name for k in np.unique(ids) if k}
+    for name in visible:
+        reg = r.regions[name]
+        assert reg["pixels"] == int((ids == es.objects.index(es.get(name)) + 1).sum())
+        assert reg["pixels"] > 0 and math.isfinite(reg["mean"]) and reg["se"] is not None
+    std, comp = r.regions["standard"], r.regions["comparison"]
+    assert std["mean"] > 5 * comp["mean"] > 0
+    assert r.stderr is not None and (r.stderr > 0).mean() > 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("eye", ["left", "right"])
+def test_each_eye_preview_within_a_few_percent_of_the_reference(stereo_room, eye, failure_dir):
+    """tests/test_preview_compare.py's preview-vs-reference bounds, per eye (64², 256 spp in 16 batches).
+
+    Slow: a 256-spp reference and the light bake per test.
+    """
+    from scene_ir.compare import compare
+    from scene_ir.result import RenderResult
+    from tests.helpers import z_threshold
+
+    es = eye_scene(stereo_room, eye)
+    p = pv.render_preview(es, notice=quiet)
+    ref = em.render_reference(es, spp=256, batches=16, notice=quiet)
+    res = compare(es, ref, RenderResult(p.luminance), margin=2)
+    bounds = (("walls", 6), ("floor", 6), ("back", 6), ("standard", 6), ("comparison", 6), ("spheres", 15))
+    k = min(z_threshold(len(bounds)), 3.0)  # as the single-camera test
+    with images_on_failure(failure_dir, ref, p, f"preview_{eye}"):
+        for name, bound in bounds:
+            r = res["regions"][name]
+            assert abs(r["bias_pct"]) < bound + k * r["bias_se_pct"], (name, r)
