@@ -135,7 +135,8 @@ def format_record(scene: Scene) -> dict[str, Any]:
 
     The scene's name and render hints, and the camera fields a format's
     camera cannot hold (image size, field-of-view axis, up vector, target
-    distance). Importers read these back; viewers ignore them.
+    distance; a window shift ``shift_x`` and a ``stereo`` rig where the camera has
+    them). Importers read these back; viewers ignore them.
     """
     cam = scene.camera
     return {
@@ -150,5 +151,8 @@ def format_record(scene: Scene) -> dict[str, Any]:
             "fov_deg": cam.fov_deg,
             "up": list(cam.up),
             "target_distance": float(np.linalg.norm(np.subtract(cam.target, cam.origin))),
+            # off-axis windows and a stereo rig, only where there are some (old records unchanged)
+            **({"shift_x": cam.shift_x} if cam.shift_x != 0.0 else {}),
+            **({} if cam.stereo is None else {"stereo": cam.stereo.model_dump(mode="json")}),
         },
     }

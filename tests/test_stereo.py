@@ -12,7 +12,7 @@ import pytest
 
 import exporters.mitsuba as em
 from exporters import preview as pv
-from scene_ir import Camera, Diffuse, Rectangle, Scene, StereoRig, UniformEnvironment, replace
+from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, StereoRig, UniformEnvironment, replace
 from scene_ir.raycast import id_map, project
 from scene_ir.stats import interior
 from scene_ir.views import eye_scene
@@ -109,7 +109,7 @@ def test_mitsuba_eye_lands_where_the_id_map_says(eye, failure_dir):
 
     With a box filter a pixel's expected value is the fraction of it the patch covers (radiance 1 on black),
     so the luminance centroid is the coverage centroid, here within 0.1 px of the id map's 64-sample centroid
-    (the window shift moves the patch by 2·shift_x·W = 13.7 px, so a wrong sign is off by 27 px).
+    (the window shift moves the patch by shift_x·W = 6.9 px, so a wrong sign is off by 13.7 px).
     """
     es = eye_scene(patch_scene(), eye)
     r = em.render_reference(es, spp=16, batches=4, rfilter="box", notice=quiet)
@@ -458,3 +458,136 @@ def test_each_eye_preview_within_a_few_percent_of_the_reference(stereo_room, eye
         for name, bound in bounds:
             r = res["regions"][name]
             assert abs(r["bias_pct"]) < bound + k * r["bias_se_pct"], (name, r)
+
+
+# --------------------------------------------------------------------------- step 4: USD and glTF
+
+
+def _pair(size=(96, 64)):
+    from scene_ir import snyder2005
+
+    return snyder2005(width=size[0], height=size[1], interocular=0.3, screen_distance=6.0)
+
+
+def _points(n=50):
+    return np.random.default_rng(5).uniform((-2.4, -2.4, -9.9), (2.4, 2.4, -1.0), size=(n, 3))
+
+
+def test_usd_eye_cameras_project_like_the_eyes(tmp_path):
+    """UsdGeom's own frustum of each eye camera puts points on the pixels ``project(eye)`` gives (float32 apertures).
+
+    A wrong sign of horizontalApertureOffset would be off by 2·|shift_x|·W = 5.8 px at 96 px wide.
+    """
+    from pxr import Gf, Usd, UsdGeom
+
+    from exporters import usd
+
+    pair = _pair()
+    q = tmp_path / "pair.usda"
+    approx = usd.write(pair, q)
+    stage = Usd.Stage.Open(str(q))
+    pts = _points()
+    for path, cam in (("/World/camera", pair.camera),) + tuple(
+        (f"/World/camera_{eye}", pair.camera.eye(eye)) for eye in ("left", "right")
+    ):
+        prim = stage.GetPrimAtPath(path)
+        fr = UsdGeom.Camera(prim).GetCamera(Usd.TimeCode.Default()).frustum
+        m = fr.ComputeViewMatrix() * fr.ComputeProjectionMatrix()
+        got = []
+        for x in pts:
+            v = m.Transform(Gf.Vec3d(*x))
+            got.append(((v[0] + 1) / 2 * cam.width, (1 - v[1]) / 2 * cam.height))
+        np.testing.assert_allclose(np.array(got), project(cam, pts), atol=2e-3, err_msg=path)
+    assert stage.GetPrimAtPath("/World/camera_left").GetCustomDataByKey("scene_ir:eye") == "left"
+    off = UsdGeom.Camera(stage.GetPrimAtPath("/World/camera_right")).GetHorizontalApertureOffsetAttr().Get()
+    ha = UsdGeom.Camera(stage.GetPrimAtPath("/World/camera_right")).GetHorizontalApertureAttr().Get()
+    assert off / ha == pytest.approx(pair.camera.eye("right").shift_x, rel=1e-6)
+    assert not UsdGeom.Camera(stage.GetPrimAtPath("/World/camera")).GetHorizontalApertureOffsetAttr().HasAuthoredValue()
+    assert [a.key for a in approx].count("camera") == 1 and "camera_left" in approx[1].approximation
+    assert usd.validate(stage) == []
+
+
+@pytest.mark.parametrize("ext", [".usda", ".glb"])
+def test_stereo_file_round_trips_with_its_rig(tmp_path, ext):
+    """scene-ir's own USD and glTF files of a stereo pair read back as the same IR, the rig exactly."""
+    import exporters
+    from tests.helpers import assert_scene_close
+
+    pair = _pair()
+    p = tmp_path / f"pair{ext}"
+    exporters.export(pair, p)
+    back, rep = exporters.import_scene(p, report=True)
+    assert back.camera.stereo == pair.camera.stereo  # exact: from the scene-ir record
+    assert back.camera.shift_x == 0.0
+    assert_scene_close(pair, back)
+    for eye in ("left", "right"):
+        assert_scene_close(eye_scene(pair, eye), eye_scene(back, eye))
+    texts = [ln.text() for ln in rep.lines]
+    assert sum("eye of the stereo pair" in t for t in texts) == 2, texts
+    assert not any(ln.status in ("ignored", "refused") and "camera" in ln.source for ln in rep.lines), texts
+
+
+def test_gltf_writes_both_eyes_poses_and_records_the_shift(tmp_path):
+    from exporters import gltf
+    from scene_ir.geometry import camera_matrix
+    from tests.helpers import mat4_from_gltf, validate_gltf
+
+    pair = _pair()
+    doc, _ = gltf.to_gltf(pair)
+    nodes = {n.get("name"): n for n in doc["nodes"] if "camera" in n}
+    assert sorted(nodes) == ["camera", "camera_left", "camera_right"]
+    for eye in ("left", "right"):
+        e = pair.camera.eye(eye)
+        np.testing.assert_allclose(mat4_from_gltf(nodes[f"camera_{eye}"]), camera_matrix(e), atol=1e-7)
+        assert nodes[f"camera_{eye}"]["extras"]["scene_ir"] == {"eye": eye, "shift_x": e.shift_x}
+    record = doc["extras"]["scene_ir"]
+    assert record["camera"]["stereo"] == {"interocular": 0.3, "screen_distance": 6.0}
+    items = [a["item"] for a in record["approximations"]]
+    assert "stereo pair" in items and "camera window shift" not in items
+    approx = gltf.write(pair, tmp_path / "pair.glb")
+    (st,) = [a for a in approx if a.key == "stereo-off-axis"]
+    assert "symmetric" in st.approximation and "2.9 px" in st.error  # |shift_x|·W = 0.0302 · 96
+    (report,) = validate_gltf([tmp_path / "pair.glb"])
+    assert (report["issues"]["numErrors"], report["issues"]["numWarnings"]) == (0, 0)
+
+
+def test_a_single_shifted_camera_in_usd_and_gltf(tmp_path):
+    """A camera with shift_x and no rig: USD holds it (and the reader reads the file's offset); glTF records it."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    from exporters import gltf, usd
+    from scene_ir import snyder2005
+
+    base = snyder2005(width=64, height=48)
+    shifted = replace(base, camera=replace(base.camera, shift_x=0.1))
+    q = tmp_path / "s.usda"
+    usd.write(shifted, q)
+    assert usd.read(q).camera.shift_x == pytest.approx(0.1, rel=1e-6)
+    stage = Usd.Stage.Open(str(q))
+    ucam = UsdGeom.Camera(stage.GetPrimAtPath("/World/camera"))
+    ucam.GetHorizontalApertureOffsetAttr().Set(0.25 * ucam.GetHorizontalApertureAttr().Get())
+    stage.GetRootLayer().Save()
+    assert usd.read(q).camera.shift_x == pytest.approx(0.25, rel=1e-6)  # the file's offset, not the record's
+    ucam.CreateVerticalApertureOffsetAttr(1.0)
+    stage.GetRootLayer().Save()
+    with pytest.raises(SceneError, match="vertical aperture offset"):
+        usd.read(q)
+    assert Sdf is not None
+    approx = gltf.write(shifted, tmp_path / "s.glb")
+    assert [a.key for a in approx].count("camera-off-axis") == 1
+    assert gltf.read(tmp_path / "s.glb").camera.shift_x == 0.1  # from the record: glTF cameras have no shift
+
+
+def test_cli_export_prints_the_stereo_approximation(tmp_path):
+    from scene_ir import save
+    from tests.helpers import run_cli
+
+    save(_pair((32, 32)), tmp_path / "s.json")
+    r = run_cli("export", tmp_path / "s.json", "-o", tmp_path / "s.glb")
+    assert r.returncode == 0, r.stderr
+    assert "stereo pair: each eye's pose as a camera node" in r.stdout
+    r = run_cli("import", tmp_path / "s.glb", "-o", tmp_path / "back.json")
+    assert r.returncode == 0, r.stderr
+    from scene_ir import load
+
+    assert load(tmp_path / "back.json").camera.stereo == StereoRig(interocular=0.3, screen_distance=6.0)

@@ -18,7 +18,7 @@ from scene_ir.tol import tol
 
 from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SPHERE_SEGMENTS
 from .container import encode_glb, encode_gltf
-from .write import _Builder
+from .write import _Builder, camera_approximations
 
 __all__ = ["baked_approximations", "to_gltf_baked", "write_baked"]
 
@@ -123,7 +123,7 @@ def baked_approximations(scene: Scene, bake: Any) -> list[Approximation]:
                 "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
             )
         )
-    return out
+    return out + camera_approximations(scene)
 
 
 def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:

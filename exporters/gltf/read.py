@@ -321,8 +321,16 @@ def _camera(d: _Doc, node: dict[str, Any], ni: int, m: np.ndarray) -> SourceCame
     p = cam["perspective"]
     mm = m.copy()
     mm[:3, :3] /= np.linalg.norm(mm[:3, :3], axis=0)
+    extras = node.get("extras") if isinstance(node.get("extras"), dict) else {}
+    eye = (extras.get("scene_ir") or {}).get("eye") if isinstance(extras.get("scene_ir"), dict) else None
     return SourceCamera(
-        label, mm, yfov_deg=math.degrees(p["yfov"]), aspect=p.get("aspectRatio"), near=p.get("znear"), far=p.get("zfar")
+        label,
+        mm,
+        yfov_deg=math.degrees(p["yfov"]),
+        aspect=p.get("aspectRatio"),
+        near=p.get("znear"),
+        far=p.get("zfar"),
+        eye=eye if eye in ("left", "right") else None,
     )
 
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
-from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.ir import EYES, Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.raycast import clip_range
 from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
@@ -120,6 +120,34 @@ def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) ->
             "not used by viewers",
         )
     )
+    return out + camera_approximations(scene)
+
+
+def camera_approximations(scene: Scene) -> list[Approximation]:
+    """The off-axis windows glTF's symmetric perspective cameras cannot hold: a stereo rig's eyes, a shifted camera."""
+    cam = scene.camera
+    out = []
+    if cam.shift_x != 0.0:
+        out.append(
+            Approximation(
+                "camera-off-axis",
+                "camera window shift",
+                f"shift_x {cam.shift_x:.6g} of the width kept in extras.scene_ir.camera; the glTF camera is centred",
+                f"glTF viewers show the image shifted by {cam.shift_x * cam.width:.3g} px at {cam.width} px wide",
+            )
+        )
+    if cam.stereo is not None:
+        px = abs(cam.eye("left").shift_x - cam.shift_x) * cam.width
+        out.append(
+            Approximation(
+                "stereo-off-axis",
+                "stereo pair",
+                "each eye's pose as a camera node (camera_left, camera_right) with a symmetric frustum; the rig "
+                "(extras.scene_ir.camera.stereo) and each eye's shift_x (the node's extras) kept in extras",
+                f"glTF viewers show each eye centred, {px:.3g} px (at {cam.width} px wide) off its off-axis window, "
+                "so zero disparity falls at infinity instead of the screen plane",
+            )
+        )
     return out
 
 
@@ -353,7 +381,18 @@ class _Builder:
             yfov=math.radians(cam.fov_y_deg), aspectRatio=cam.width / cam.height, znear=near, zfar=far
         )
         self.doc.cameras.append(self.G.Camera(name="camera", type="perspective", perspective=persp))
-        self.node(name="camera", camera=0, matrix=_col_major(camera_matrix(cam)))
+        self.node(name="camera", camera=len(self.doc.cameras) - 1, matrix=_col_major(camera_matrix(cam)))
+        if cam.stereo is None:
+            return
+        for eye in EYES:  # the eyes' poses; their window shifts glTF cannot hold (camera_approximations)
+            e = cam.eye(eye)
+            self.doc.cameras.append(self.G.Camera(name=f"camera_{eye}", type="perspective", perspective=persp))
+            self.node(
+                name=f"camera_{eye}",
+                camera=len(self.doc.cameras) - 1,
+                matrix=_col_major(camera_matrix(e)),
+                extras={"scene_ir": {"eye": eye, "shift_x": e.shift_x}},
+            )
 
     def finish(self, scene: Scene) -> Any:
         doc = self.doc

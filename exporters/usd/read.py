@@ -346,17 +346,15 @@ def _camera(st: _Stage, prim: Any) -> SourceCamera:
     m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
     if cam.GetProjectionAttr().Get() != "perspective":
         return SourceCamera(where, m, refusal="an orthographic camera (scene-ir has perspective cameras)")
-    off = (
-        float(cam.GetHorizontalApertureOffsetAttr().Get() or 0),
-        float(cam.GetVerticalApertureOffsetAttr().Get() or 0),
-    )
-    if any(off):
+    off_v = float(cam.GetVerticalApertureOffsetAttr().Get() or 0)
+    if off_v:
         return SourceCamera(
-            where, m, refusal=f"an off-axis camera (aperture offsets {off}); scene-ir cameras are centred"
+            where, m, refusal=f"a vertical aperture offset ({off_v:g}); scene-ir windows shift only horizontally"
         )
     f = float(cam.GetFocalLengthAttr().Get())
     ha, va = float(cam.GetHorizontalApertureAttr().Get()), float(cam.GetVerticalApertureAttr().Get())
     clip = cam.GetClippingRangeAttr().Get()
+    eye = prim.GetCustomDataByKey("scene_ir:eye")
     return SourceCamera(
         where,
         m,
@@ -365,6 +363,9 @@ def _camera(st: _Stage, prim: Any) -> SourceCamera:
         aspect=ha / va,
         near=None if clip is None else float(clip[0]) * st.k,
         far=None if clip is None else float(clip[1]) * st.k,
+        # horizontalApertureOffset is in aperture units: the window shift as a fraction of the width
+        shift_x=float(cam.GetHorizontalApertureOffsetAttr().Get() or 0) / ha,
+        eye=eye if eye in ("left", "right") else None,
     )
 
 

@@ -53,7 +53,18 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
-from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.ir import (
+    EYES,
+    Camera,
+    Diffuse,
+    DirectionalLight,
+    Plastic,
+    PointLight,
+    Rectangle,
+    Scene,
+    Sphere,
+    SphereLight,
+)
 from scene_ir.raycast import clip_range
 from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
@@ -61,6 +72,26 @@ from scene_ir.scenefile import format_record
 from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
 
 __all__ = ["approximations", "to_usd", "validate", "write"]
+
+
+def _camera_approximation(scene: Scene) -> Approximation:
+    """The camera's record: float32 apertures, and the eye cameras and window offsets where there are some."""
+    cam = scene.camera
+    if cam.stereo is None and cam.shift_x == 0.0:
+        return Approximation(
+            "camera",
+            "camera field of view",
+            f"focalLength {FOCAL_LENGTH} and apertures (float32)",
+            "float32 rounding of the apertures",
+        )
+    eyes = " and the stereo pair's eyes /World/camera_left, /World/camera_right" if cam.stereo else ""
+    return Approximation(
+        "camera",
+        "camera field of view and window shift",
+        f"focalLength {FOCAL_LENGTH}, apertures and horizontalApertureOffset = shift_x x horizontalAperture "
+        f"(float32){eyes}; the rig in the layer's scene_ir:meta",
+        "float32 rounding of the apertures and offsets",
+    )
 
 
 def approximations(scene: Scene) -> list[Approximation]:
@@ -72,12 +103,7 @@ def approximations(scene: Scene) -> list[Approximation]:
             "per-face displayColor (float32)",
             "float32 rounding, relative error < 6e-8",
         ),
-        Approximation(
-            "camera",
-            "camera field of view",
-            f"focalLength {FOCAL_LENGTH} and apertures (float32)",
-            "float32 rounding of the apertures",
-        ),
+        _camera_approximation(scene),
         Approximation(
             "metadata",
             "roles, render hints, image size, camera target distance",
@@ -362,17 +388,35 @@ def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
 
 
 def _add_camera(stage: Any, scene: Scene) -> None:
-    """A perspective camera from focal length and apertures (tenths of a scene unit)."""
-    Gf, _, _, UsdGeom, *_ = _pxr()
+    """``/World/camera`` and, for a stereo rig, ``/World/camera_left`` and ``/World/camera_right``.
+
+    ``/World/camera`` is the scene's camera (for a rig: the midpoint between the eyes, so a USD viewer opens on
+    the centred view); each eye camera is :meth:`scene_ir.ir.Camera.eye`, exactly: its pose, and its off-axis
+    window as ``horizontalApertureOffset`` = shift_x · horizontalAperture, with ``scene_ir:eye`` in its customData.
+    """
+    near, far = clip_range(scene)
     cam = scene.camera
-    ucam = UsdGeom.Camera.Define(stage, "/World/camera")
+    _define_camera(stage, "/World/camera", cam, near, far)
+    if cam.stereo is not None:
+        for eye in EYES:
+            prim = _define_camera(stage, f"/World/camera_{eye}", cam.eye(eye), near, far)
+            prim.SetCustomDataByKey("scene_ir:eye", eye)
+
+
+def _define_camera(stage: Any, path: str, cam: Camera, near: float, far: float) -> Any:
+    """A perspective camera from focal length and apertures (tenths of a scene unit); returns its prim."""
+    Gf, _, _, UsdGeom, *_ = _pxr()
+    ucam = UsdGeom.Camera.Define(stage, path)
     ucam.CreateProjectionAttr(UsdGeom.Tokens.perspective)
     ucam.CreateFocalLengthAttr(FOCAL_LENGTH)
-    ucam.CreateHorizontalApertureAttr(2 * FOCAL_LENGTH * math.tan(math.radians(cam.fov_x_deg) / 2))
+    aperture = 2 * FOCAL_LENGTH * math.tan(math.radians(cam.fov_x_deg) / 2)
+    ucam.CreateHorizontalApertureAttr(aperture)
     ucam.CreateVerticalApertureAttr(2 * FOCAL_LENGTH * math.tan(math.radians(cam.fov_y_deg) / 2))
-    near, far = clip_range(scene)
+    if cam.shift_x != 0.0:  # the off-axis window, in aperture units (centred cameras author none, as before)
+        ucam.CreateHorizontalApertureOffsetAttr(cam.shift_x * aperture)
     ucam.CreateClippingRangeAttr(Gf.Vec2f(near, far))
     ucam.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, camera_matrix(cam)))
+    return ucam.GetPrim()
 
 
 def _layer_data(stage: Any, scene: Scene) -> None:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..geometry import snapped as _v
-from ..ir import Camera, Scene
+from ..ir import Camera, Scene, StereoRig
 from .report import ImportReport
 from .source import ImportOptions, SourceCamera, SourceScene
 
@@ -90,6 +90,19 @@ def _clip_note(src: SourceCamera, cam: Camera, objects: list, rep: ImportReport)
         )
 
 
+def _without_eyes(usable: list[SourceCamera], meta: dict, rep: ImportReport) -> list[SourceCamera]:
+    """The cameras other than a stereo pair's eye cameras; the eyes are reported (the rig comes from ``meta``)."""
+    eyes = [c for c in usable if c.eye is not None]
+    rest = [c for c in usable if c.eye is None]
+    if not eyes or not rest or not meta.get("stereo"):
+        return usable
+    for c in eyes:
+        rep.add(
+            c.label, f"the {c.eye} eye of the stereo pair: rebuilt from the rig in the file's scene-ir record", "info"
+        )
+    return rest
+
+
 def camera_of(src: SourceScene, opts: ImportOptions, objects: list, rep: ImportReport) -> Camera | None:
     """The IR camera; refusals (no camera, an off-axis or orthographic one) go to the report."""
     if opts.camera is not None:
@@ -103,9 +116,11 @@ def camera_of(src: SourceScene, opts: ImportOptions, objects: list, rep: ImportR
         if not any(c.refusal for c in src.cameras):
             rep.refuse("camera", NO_CAMERA)
         return None
+    meta = src.meta.get("camera", {})
+    usable = _without_eyes(usable, meta, rep)
     for extra in usable[1:]:
         rep.add(extra.label, f"ignored: the IR has one camera ({usable[0].label} is used)", "ignored")
-    cam, meta = usable[0], src.meta.get("camera", {})
+    cam = usable[0]
     m = np.asarray(cam.matrix, dtype=np.float64)
     origin, fwd = m[:3, 3], -m[:3, 2] / np.linalg.norm(m[:3, 2])
     up = meta.get("up") or _v(m[:3, 1] / np.linalg.norm(m[:3, 1]))
@@ -125,6 +140,9 @@ def camera_of(src: SourceScene, opts: ImportOptions, objects: list, rep: ImportR
         fov_axis=axis,
         width=width,
         height=height,
+        # the file's own window shift where the format has one (USD), else scene-ir's record (glTF)
+        shift_x=float(meta.get("shift_x", 0.0)) if cam.shift_x is None else cam.shift_x,
+        stereo=StereoRig(**meta["stereo"]) if meta.get("stereo") else None,
     )
     if cam.xfov_deg and cam.yfov_deg and abs(out.fov_y_deg - cam.yfov_deg) > 1e-3 * cam.yfov_deg and not opts.height:
         rep.approx(

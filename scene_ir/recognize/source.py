@@ -148,6 +148,9 @@ class SourceCamera:
 
     Give the vertical field of view ``yfov_deg`` and/or the horizontal ``xfov_deg`` (degrees), the
     image ``aspect`` (width / height) if the file has one, and the clipping range (scene units).
+    ``shift_x``: the window's horizontal shift (fraction of the width, :attr:`scene_ir.ir.Camera.shift_x`)
+    where the format has one (USD's aperture offset), None where it has none (glTF). ``eye``: ``'left'``
+    or ``'right'`` for an eye camera of a stereo pair scene-ir wrote (the rig itself is in ``meta``).
     """
 
     label: str
@@ -158,6 +161,8 @@ class SourceCamera:
     near: float | None = None
     far: float | None = None
     refusal: str | None = None
+    shift_x: float | None = None
+    eye: str | None = None
 
 
 @dataclass(frozen=True)
