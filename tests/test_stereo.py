@@ -16,7 +16,7 @@ from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, StereoRig, U
 from scene_ir.raycast import id_map, project
 from scene_ir.stats import interior
 from scene_ir.views import eye_scene
-from tests.helpers import images_on_failure
+from tests.helpers import images_on_failure, slow_except
 
 
 def quiet(msg: str) -> None:
@@ -591,3 +591,60 @@ def test_cli_export_prints_the_stereo_approximation(tmp_path):
     from scene_ir import load
 
     assert load(tmp_path / "back.json").camera.stereo == StereoRig(interocular=0.3, screen_distance=6.0)
+
+
+# --------------------------------------------------------------------------- step 5: disparity from the id maps
+
+
+def _formula(e: float, z: float, d: float, width: int, fov_x_deg: float) -> float:
+    """Disparity (right minus left, pixels) of a point at distance d: e·(1/Z − 1/d)·(W/2)/tan(fov_x/2)."""
+    return e * (1 / z - 1 / d) * (width / 2) / np.tan(np.radians(fov_x_deg) / 2)
+
+
+DISPARITY_CASES = [((64, 64), 0.3, 6.0), ((64, 64), 0.065, 6.0), ((64, 64), 0.065, 3.0), ((96, 64), 0.3, 6.0)]
+DISPARITY_CASES += [((64, 64), 0.3, 11.0)]
+
+
+@pytest.mark.parametrize(
+    ("size", "e", "z"),  # test-fast: one pair off and one on the screen plane; make test: all (3 s each)
+    slow_except(DISPARITY_CASES, [((64, 64), 0.3, 6.0), ((64, 64), 0.3, 11.0)], unpack=True),
+)
+def test_disparity_from_the_id_maps(size, e, z):
+    """The room's two fronto-parallel patches (standard at d = 11, comparison at d = 7.49; no spheres, so nothing
+    hides part of one eye's view) have the disparity of the formula within 0.05 px, and no vertical disparity.
+
+    Centroids from 64 samples per pixel across (4 per pixel for the rows): each vertical edge lies within
+    1/128 px, so a centroid within 1/128 px and a disparity within 1/64 px = 0.016 px (measured: at most
+    0.0102 px). Z = 11 puts the standard patch on the screen plane: zero disparity.
+    """
+    from scene_ir import snyder2005
+
+    room = snyder2005(width=size[0], height=size[1], spheres=False, interocular=e, screen_distance=z)
+    left, right = eye_scene(room, "left"), eye_scene(room, "right")
+    fov = room.camera.fov_x_deg
+    for name, d in (("standard", 11.0), ("comparison", 7.49)):
+        (xl, yl), (xr, yr) = (sample_centroid(s, name, kx=64, ky=4) for s in (left, right))
+        want = _formula(e, z, d, size[0], fov)
+        assert abs((xr - xl) - want) < 0.05, (name, xr - xl, want)
+        assert abs(yr - yl) <= 1e-9, (name, yr - yl)  # the eyes' rows are the same rays
+        if d == z:
+            assert abs(xr - xl) <= 1e-9, (name, xr - xl)  # the screen plane: zero disparity
+
+
+def test_disparity_of_projected_points_and_no_vertical_disparity():
+    """``project`` of points at many depths in both eyes: the formula to 1e-9 px, rows equal to 1e-9 px."""
+    rig = StereoRig(interocular=0.065, screen_distance=6.0)
+    cam = Camera(origin=(0.2, -0.1, 2.5), target=(0.5, 0.3, -10), fov_deg=45, width=512, height=384, stereo=rig)
+    _, up, fwd = cam.basis()
+    rng = np.random.default_rng(11)
+    d = rng.uniform(1.0, 40.0, 200)
+    lateral = rng.uniform(-0.3, 0.3, (200, 2))
+    right_axis = cam.basis()[0]
+    pts = np.asarray(cam.origin) + d[:, None] * fwd + lateral[:, :1] * d[:, None] * right_axis
+    pts += lateral[:, 1:] * d[:, None] * up
+    pl, pr = project(cam.eye("left"), pts), project(cam.eye("right"), pts)
+    want = _formula(0.065, 6.0, d, 512, cam.fov_x_deg)
+    np.testing.assert_allclose(pr[:, 0] - pl[:, 0], want, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(pr[:, 1] - pl[:, 1], 0.0, rtol=0, atol=1e-9)
+    on_screen = np.asarray(cam.origin) + 6.0 * fwd + np.outer(rng.uniform(-1, 1, 20), right_axis)
+    np.testing.assert_allclose(project(cam.eye("right"), on_screen), project(cam.eye("left"), on_screen), atol=1e-9)
