@@ -264,6 +264,7 @@ def _render_outputs(job: StudyJob, scene: Any, folder: Path) -> dict[str, Any]:
     ``ref.right.*``, ``prev.left.*``, ``prev.right.*``), rendered with the same seeds.
     """
     from scene_ir.views import views
+    from scene_ir_app.eyes import eye_record
 
     names: list[str] = ["scene.json"]
     rendered: list[tuple[str | None, Any, Any]] = []
@@ -271,7 +272,7 @@ def _render_outputs(job: StudyJob, scene: Any, folder: Path) -> dict[str, Any]:
     for eye, view in views(scene):
         suffix = "" if eye is None else f".{eye}"
         if job.reference is not None:
-            result, files = _reference(job.reference, view, folder, f"ref{suffix}")
+            result, files = _reference(job.reference, view, folder, f"ref{suffix}", eye_record(scene, eye))
             names += files
             rendered.append((eye, result, view))
             meta = {k: result.meta[k] for k in ("variant", "spp", "batches", "seeds", "wall_s")}
@@ -281,7 +282,8 @@ def _render_outputs(job: StudyJob, scene: Any, folder: Path) -> dict[str, Any]:
             from scene_ir.bundle import bundle_paths, write_bundle
 
             paths = bundle_paths(folder / f"prev{suffix}", error_bars=False)
-            write_bundle(paths, render_preview(view, notice=lambda m: None, cache_dir=job.cache), view)
+            prev = render_preview(view, notice=lambda m: None, cache_dir=job.cache)
+            write_bundle(paths, prev, view, extra=eye_record(scene, eye))
             names += [p.name for p in paths.values()]
     for ext in job.exports:
         import exporters
@@ -291,8 +293,13 @@ def _render_outputs(job: StudyJob, scene: Any, folder: Path) -> dict[str, Any]:
     return {"names": names, "patches": _patches(rendered) if rendered else {}, "reference_meta": ref_meta}
 
 
-def _reference(ref: Reference, scene: Any, folder: Path, stem: str) -> tuple[Any, list[str]]:
-    """One view's reference bundle ``<stem>.*`` (with the comparison response's files when asked); (result, names)."""
+def _reference(
+    ref: Reference, scene: Any, folder: Path, stem: str, record: dict[str, Any] | None = None
+) -> tuple[Any, list[str]]:
+    """One view's reference bundle ``<stem>.*`` (with the comparison response's files when asked); (result, names).
+
+    ``record``: further sidecar keys (an eye's, :func:`scene_ir_app.eyes.eye_record`).
+    """
     from exporters.mitsuba import MAX_SPP, TargetSE, render_reference
     from scene_ir.bundle import bundle_paths, write_bundle
 
@@ -311,7 +318,9 @@ def _reference(ref: Reference, scene: Any, folder: Path, stem: str) -> tuple[Any
         extra = response_files(folder / stem, response)
     else:
         result = render_reference(scene, spp=ref.spp, batches=ref.batches, target=target, notice=lambda m: None)
-    write_bundle(paths, result, scene, str(folder / "scene.json"), extra=extra[0], extra_files=extra[1])
+    write_bundle(
+        paths, result, scene, str(folder / "scene.json"), extra={**extra[0], **(record or {})}, extra_files=extra[1]
+    )
     return result, [p.name for p in paths.values()] + [Path(p).name for p in extra[1]]
 
 

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from scene_ir.images import read_exr, read_exr_channels
-from tests.helpers import run_cli
+from scene_ir_app.study import load_design
+from tests.helpers import ROOT, run_cli
 
 DESIGN = """
 [study]
@@ -94,3 +95,40 @@ def test_dry_run_lists_the_conditions_and_writes_nothing(tmp_path):
         assert line.startswith("dry ") and f"standard_depth={depth}" in line and " spp, ~" in line
     assert lines[2].startswith("total: 2 conditions, 2 views") and "nothing was written" in lines[3]
     assert not out.exists()
+
+
+def test_shipped_designs_are_valid():
+    names = [f"snyder2005_exp{i}" for i in (1, 2, 3)]
+    designs = [load_design(ROOT / "examples" / f"{n}.toml") for n in names]
+    for d in designs:
+        assert d.factors["standard_depth"] and -8.5 in d.factors["standard_depth"]
+        ref = d.outputs.reference
+        assert ref.target_se == 0.002 and ref.comparison_response
+        assert d.fixed["interocular"] > 0 and d.fixed["screen_distance"] > 0
+        assert (d.fixed.get("width"), d.fixed.get("height")) in ((None, None), (512, 512))
+    assert designs[0].fixed["spheres"] is False
+    assert designs[1].fixed["spheres"] is True and not designs[1].fixed.get("conflict", False)
+    assert designs[2].fixed["spheres"] is True and designs[2].fixed["conflict"] is True
+
+
+@pytest.mark.dask
+def test_stereo_study_renders_each_eye(tmp_path):
+    f = design(
+        tmp_path, "pair", "spheres = false\ninterocular = 0.3\nscreen_distance = 6.0", ", comparison_response = true"
+    )
+    out = tmp_path / "out"
+    r = run_cli("study", f, "-o", out, "--display", ROOT / "examples" / "display_10bit.json")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads((out / "manifest.json").read_text())["conditions"]
+    for row in rows:
+        files = set(row["files"])
+        for eye in ("left", "right"):
+            assert {f"ref.{eye}.exr", f"ref.{eye}.se.exr", f"ref.{eye}.batches.exr", f"ref.{eye}.response.exr"} <= files
+            side = json.loads((out / row["folder"] / f"ref.{eye}.json").read_text())
+            assert side["eye"] == eye and side["stereo"]["interocular"] == 0.3
+            assert (out / row["folder"] / f"display.{eye}.png").is_file()
+        eyes = row["patches"]["eyes"]
+        both = row["patches"]["standard"]["mean"]
+        assert both == pytest.approx((eyes["left"]["standard"]["mean"] + eyes["right"]["standard"]["mean"]) / 2)
+        assert row["patches"]["standard"]["se"] > 0
+    assert "ref.exr" not in set(rows[0]["files"])

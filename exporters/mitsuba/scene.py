@@ -117,6 +117,8 @@ def to_mitsuba_dict(
             "sampler": {"type": opts.sampler, "sample_count": int(hints.spp if spp is None else spp)},
         },
     }
+    if cam.shift_x != 0.0:  # an off-axis eye: the same fraction of the film width (left out when 0)
+        d["sensor"]["principal_point_offset_x"] = float(cam.shift_x)
     d.update(_emitters_and_shapes(scene, opts, textures or {}))
     if scene.reflected_lighting is not None:
         d["integrator"].update(_reflected_props(scene, opts, textures or {}))
