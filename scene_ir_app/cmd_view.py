@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import time
+import json
 from typing import Any
 
 from scene_ir.bundle import bundle_paths, prefix_of, read_bundle, write_bundle
 from scene_ir.errors import SceneError
-from scene_ir.ir import Scene
+from scene_ir.ir import EYES, Scene
 from scene_ir.scenefile import load
 from scene_ir.stats import PATCH_ROLES
 
@@ -24,31 +24,35 @@ from .cli_args import (
 )
 
 
-def _viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, dict[str, Any], dict[str, Any]]:
-    """Scene, light bake, the viewer's files and the bake's timing, for ``view`` and ``site``."""
-    scene = resized(load(args.scene), args)
-    ref = read_bundle(f"{prefix_of(args.ref)}.exr") if args.ref else None
-    from scene_ir.bake import bake, cached_bake
+def _viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, Any, dict[str, Any], dict[str, Any]]:
+    """Scene, light bake, reflected-lighting bake (or None), the viewer's files and the bakes' timing."""
     from scene_ir_app import view
 
-    t0 = time.perf_counter()
-    if args.no_cache:
-        b, hit = bake(scene), None
-    else:
-        b, hit = cached_bake(scene, args.cache or default_cache_dir())
-    meta = {"bake_cache": None if hit is None else ("hit" if hit else "miss"), "bake_s": time.perf_counter() - t0}
-    return scene, b, view.site_files(scene, b, ref), meta
+    scene = resized(load(args.scene), args)
+    ref = _reference(args.ref, scene) if args.ref else None
+    b, alt, meta = view.bakes(scene, None if args.no_cache else (args.cache or default_cache_dir()))
+    return scene, b, alt, view.site_files(scene, b, ref, alt), meta
+
+
+def _reference(prefix: str, scene: Scene) -> Any:
+    """``--ref PREFIX``: the bundle PREFIX.exr, or for a stereo rig each eye's, PREFIX.left.exr and PREFIX.right.exr."""
+    if scene.camera.stereo is None:
+        return read_bundle(f"{prefix_of(prefix)}.exr")
+    return {eye: read_bundle(f"{prefix_of(prefix)}.{eye}.exr") for eye in EYES}
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from scene_ir_app import view
 
-    paths = bundle_paths(args.snapshot, error_bars=False) if args.snapshot else None
-    scene, b, files, meta = _viewer_files(args)
+    paths: Any = bundle_paths(args.snapshot, error_bars=False) if args.snapshot else None
+    scene, b, alt, files, meta = _viewer_files(args)
+    if paths is not None and scene.camera.stereo is not None:
+        prefix = prefix_of(args.snapshot)
+        paths = {eye: bundle_paths(f"{prefix}.{eye}", error_bars=False) for eye in EYES}
     server = view.serve(files, args.port)
     url = view.url_of(server)
     if paths is not None:
-        return _snapshot(args, scene, b, server, paths, meta)
+        return _snapshot(args, scene, (b, alt), server, paths, meta)
     print(url, flush=True)
     if not args.no_browser:
         import webbrowser
@@ -70,40 +74,73 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _snapshot(args: argparse.Namespace, scene: Scene, b: Any, server: Any, paths: dict, meta: dict) -> int:
-    """Read the served page's frame back from headless Chromium and write it as a render bundle."""
+def _snapshot(args: argparse.Namespace, scene: Scene, bakes: tuple, server: Any, paths: dict, meta: dict) -> int:
+    """Read the served page's frames back from headless Chromium and write them as render bundles.
+
+    A single camera gives one bundle at ``paths``; a stereo rig one per eye (``paths[eye]``: PREFIX.left.*,
+    PREFIX.right.*), written in one all-or-nothing step.
+    """
     from scene_ir_app import view
 
+    b, alt = bakes
     rep = view.snapshot_served(server, frames=args.frames)
     if rep["error"]:
         raise SceneError("viewer", rep["error"])
-    result = view.snapshot_result(scene, b, rep, meta)
-    write_bundle(paths, result, scene, args.scene)
-    m = result.meta
+    if scene.camera.stereo is None:
+        results = {None: view.snapshot_result(scene, b, rep, meta, reflected_bake=alt)}
+        _write_bundles({None: paths}, results, scene, args.scene)
+    else:
+        meta = {**meta, "frames_timed_mode": rep["info"].get("mode")}
+        results = {e: view.snapshot_result(scene, b, rep, meta, e, alt) for e in EYES}
+        _write_bundles(paths, results, scene, args.scene)
+    m = next(iter(results.values())).meta
+    mode = "" if scene.camera.stereo is None else f" in {m['extra']['frames_timed_mode']} mode"
     print(
         f"viewed {scene.name} in three.js r{m['three_revision']} (headless Chromium): {m['width']}x{m['height']}, "
-        f"{m['frame_ms_median']:.1f} ms per frame at rest (median of {m['frames_timed']}; first "
+        f"{m['frame_ms_median']:.1f} ms per frame at rest{mode} (median of {m['frames_timed']}; first "
         f"{m['first_frame_ms']:.0f} ms; {m['frame_ms_moving_median']:.1f} ms while the camera moves), "
         f"page ready in {m['load_ms']:.0f} ms, read back in {m['read_back']}"
     )
     for c in m["console"]:
         say(f"notice: page console {c['type']}: {c['text']}")
-    print("wrote " + " ".join(str(p) for p in paths.values()))
-    print("\n".join(region_table(result.regions, PATCH_ROLES)))
-    print_approximations(result.approximations)
+    written = [p for ps in (paths.values() if scene.camera.stereo is not None else [paths]) for p in ps.values()]
+    print("wrote " + " ".join(str(p) for p in written))
+    for eye, result in results.items():
+        if eye is not None:
+            print(f"{eye} eye:")
+        print("\n".join(region_table(result.regions, PATCH_ROLES)))
+    print_approximations(next(iter(results.values())).approximations)
     return 0
+
+
+def _write_bundles(paths: dict, results: dict, scene: Scene, scene_file: str) -> None:
+    """Write every view's bundle in one all-or-nothing step: the first through ``write_bundle``, the others
+    as its extra files (a failure leaves none of them)."""
+    from scene_ir.bundle import sidecar
+    from scene_ir.images import write_exr, write_ids_png, write_png
+
+    (first, *others) = results
+    extra: dict = {}
+    for key in others:
+        ps, r = paths[key], results[key]
+        text = json.dumps(sidecar(r, scene, ps, scene_file), indent=1) + "\n"
+        extra[ps["exr"]] = lambda p, r=r: write_exr(p, r.luminance)
+        extra[ps["png"]] = lambda p, r=r: write_png(p, r.luminance)
+        extra[ps["ids"]] = lambda p, r=r: write_ids_png(p, r.ids)
+        extra[ps["json"]] = lambda p, t=text: p.write_text(t, encoding="utf-8")
+    write_bundle(paths[first], results[first], scene, scene_file, extra_files=extra or None)
 
 
 def cmd_site(args: argparse.Namespace) -> int:
     from scene_ir_app import view
 
-    scene, b, files, _ = _viewer_files(args)
+    scene, b, alt, files, _ = _viewer_files(args)
     view.write_site(files, args.output)
     print(
         f"wrote {args.output} ({len(files)} files); serve it with any static web server, "
         f"e.g. python3 -m http.server -b 127.0.0.1 -d {args.output}"
     )
-    print_approximations(view.approximations(scene, b))
+    print_approximations(view.approximations(scene, b, alt))
     return 0
 
 
@@ -117,7 +154,7 @@ def add_view(sub) -> None:
         "--snapshot",
         metavar="PREFIX",
         help="read the frame at the scene's camera back from headless Chromium, "
-        "write it as a render bundle (PREFIX.exr, ...) and exit",
+        "write it as a render bundle (PREFIX.exr, ...; for a stereo rig PREFIX.left.* and PREFIX.right.*) and exit",
     )
     s.add_argument("--frames", type=positive_int, default=20, help="frames to time for --snapshot")
     s.set_defaults(func=cmd_view)

@@ -10,7 +10,13 @@ it with three.js, which is served from the project's own npm install
 * :func:`serve` serves exactly those paths on 127.0.0.1; every other request is a 404
   that reads nothing from disk (no path is ever mapped onto the file system).
 * :func:`snapshot` drives headless Chromium (``playwright-core``) to read the frame at the
-  scene's camera back in float, with the page's console messages and frame times.
+  scene's camera back in float (each eye's, for a stereo rig), with the page's console messages and
+  frame times.
+
+A scene with ``reflected_lighting`` gets a second baked room, the bake of
+:func:`scene_ir.views.reflected_scene` (:func:`bakes`): the named objects are drawn from it, and their
+cube maps are rendered over it alone. A camera with a stereo rig gets each eye's off-axis view and the
+page's stereo modes (:data:`MODES`).
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+import time
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -32,7 +39,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.ir import Scene
+from scene_ir.ir import EYES, Scene, replace
 from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
 
@@ -48,6 +55,10 @@ __all__ = [
     "approximations",
     "snapshot_result",
     "SnapshotMeta",
+    "MODES",
+    "bakes",
+    "main_room",
+    "view_names",
 ]
 
 HERE = Path(__file__).parent / "viewer"
@@ -73,6 +84,11 @@ TYPES = {
     ".f32": "application/octet-stream",
 }
 SITE_MARK = "viewer.json"
+#: The page's display modes for a camera with a stereo rig (a single camera has only "mono"): the rig's
+#: midpoint camera, one eye, both eyes side by side (parallel: left image on the left; cross-eyed: right
+#: image on the left) and a red-cyan anaglyph (red = left eye's linear luminance, green = blue = right's).
+MODES = ("mono", "left", "right", "side-by-side", "cross-eyed", "anaglyph")
+STEREO_DEFAULT_MODE = "side-by-side"
 
 
 def _three_dir() -> Path:
@@ -82,16 +98,104 @@ def _three_dir() -> Path:
     return d
 
 
-def site_files(scene: Scene, bake: Any, reference: RenderResult | None = None) -> dict[str, bytes | Path]:
-    """Every file of the viewer for ``scene`` and its light ``bake``: URL path (no leading '/') -> content.
+def main_room(scene: Scene) -> Scene:
+    """The scene whose bake the viewer draws everywhere except on ``reflected_lighting``'s objects.
 
-    ``reference``, when given, must have the scene camera's size; its luminance and standard error
-    travel as raw little-endian float32 (row 0 at the top) for the page's read-out and flip.
+    That is ``scene`` without its reflected lighting: a light path enters the reflected scene only where the
+    eye's first surface is one of the objects, so every other surface's light is the ordinary bake's (and a
+    conflict scene shares its bake, and its cache entry, with the veridical one).
     """
-    from exporters.gltf import encode_glb, to_gltf_baked
+    return scene if scene.reflected_lighting is None else replace(scene, reflected_lighting=None)
+
+
+def bakes(scene: Scene, cache_dir: str | Path | None) -> tuple[Any, Any | None, dict[str, Any]]:
+    """The viewer's light bakes: ``(main, reflected or None, meta)``, from ``cache_dir`` (None: no cache).
+
+    ``main`` bakes :func:`main_room`; ``reflected`` bakes :func:`scene_ir.views.reflected_scene` when the
+    scene has reflected lighting. ``meta``: ``bake_cache`` (hit / miss / None) and ``bake_s`` (seconds), plus
+    ``reflected_bake_cache`` and ``reflected_bake_s`` for the second bake.
+    """
+    from scene_ir.views import reflected_scene
+
+    def one(s: Scene) -> tuple[Any, str | None, float]:
+        from scene_ir.bake import bake, cached_bake
+
+        t0 = time.perf_counter()
+        if cache_dir is None:
+            return bake(s), None, time.perf_counter() - t0
+        b, hit = cached_bake(s, cache_dir)
+        return b, "hit" if hit else "miss", time.perf_counter() - t0
+
+    main, hit, secs = one(main_room(scene))
+    meta: dict[str, Any] = {"bake_cache": hit, "bake_s": secs}
+    if scene.reflected_lighting is None:
+        return main, None, meta
+    alt, hit, secs = one(reflected_scene(scene))
+    meta.update(reflected_bake_cache=hit, reflected_bake_s=secs)
+    return main, alt, meta
+
+
+def view_names(scene: Scene) -> tuple[str, ...]:
+    """The frames a snapshot reads back: ``("mono",)`` for a single camera, ``EYES`` for a stereo rig."""
+    return EYES if scene.camera.stereo is not None else ("mono",)
+
+
+def _views_config(scene: Scene) -> dict[str, dict[str, float]]:
+    """Per view (mono, and each eye of a rig): offset along the camera's right axis (scene units), window
+    shift (fraction of the width) and clip planes, so that the page's eye cameras are the IR's exactly."""
+    from scene_ir.raycast import clip_range
 
     cam = scene.camera
-    doc, binary = to_gltf_baked(scene, bake)
+    right, _, _ = cam.basis()
+    cams = [("mono", cam)] + ([(e, cam.eye(e)) for e in EYES] if cam.stereo is not None else [])
+    out = {}
+    for name, c in cams:
+        near, far = clip_range(scene, c)
+        offset = float(np.dot(np.subtract(c.origin, cam.origin), right))
+        out[name] = {"offset": offset, "shift_x": c.shift_x, "near": near, "far": far}
+    return out
+
+
+def _references(scene: Scene, reference: RenderResult | dict[str, RenderResult] | None) -> dict[str, RenderResult]:
+    """``reference`` as view name -> result (mono, or both eyes of a rig), each checked for the camera's size."""
+    if reference is None:
+        return {}
+    names = view_names(scene)
+    refs = reference if isinstance(reference, dict) else {"mono": reference}
+    if sorted(refs) != sorted(names):
+        raise SceneError("--ref", f"the viewer needs the reference of {' and '.join(names)} (got {', '.join(refs)})")
+    cam = scene.camera
+    for r in refs.values():
+        if r.luminance.shape != (cam.height, cam.width):
+            h, w = r.luminance.shape
+            raise SceneError(
+                "--ref", f"{r.name} is {w}x{h} but the viewer draws {cam.width}x{cam.height} (use --width/--height)"
+            )
+    return refs
+
+
+def site_files(
+    scene: Scene,
+    bake: Any,
+    reference: RenderResult | dict[str, RenderResult] | None = None,
+    reflected_bake: Any | None = None,
+) -> dict[str, bytes | Path]:
+    """Every file of the viewer for ``scene`` and its light ``bake``: URL path (no leading '/') -> content.
+
+    ``reference``, when given, must have the scene camera's size (for a stereo rig: a dict with each eye's);
+    its luminance and standard error travel as raw little-endian float32 (row 0 at the top) for the page's
+    read-out and flip. ``reflected_bake`` (the bake of :func:`scene_ir.views.reflected_scene`, see
+    :func:`bakes`) is required when the scene has reflected lighting; it becomes ``reflected.glb``.
+    """
+    from exporters.gltf import encode_glb, to_gltf_baked
+    from scene_ir.views import reflected_scene
+
+    alt = scene.reflected_lighting
+    if alt is not None and reflected_bake is None:
+        raise ValueError(f"{scene.label} has reflected lighting: site_files needs its reflected_bake")
+    cam = scene.camera
+    doc, binary = to_gltf_baked(main_room(scene), bake)
+    stereo = cam.stereo is not None
     config: dict[str, Any] = {
         "glb": "scene.glb",
         "width": cam.width,
@@ -100,6 +204,12 @@ def site_files(scene: Scene, bake: Any, reference: RenderResult | None = None) -
         "cube_size": CUBE_SIZE,
         "bounces": BOUNCES,
         "environment": scene.environment.radiance if scene.environment is not None else 0.0,
+        "views": _views_config(scene),
+        "snapshot_views": list(view_names(scene)),
+        "modes": list(MODES) if stereo else ["mono"],
+        "default_mode": STEREO_DEFAULT_MODE if stereo else "mono",
+        "reflected": None,
+        "approximations": [a.to_json() for a in approximations(scene, bake, reflected_bake)],
         "reference": None,
     }
     files: dict[str, bytes | Path] = {
@@ -107,17 +217,18 @@ def site_files(scene: Scene, bake: Any, reference: RenderResult | None = None) -
         "viewer.js": HERE / "viewer.js",
         "scene.glb": encode_glb(doc, binary),
     }
-    if reference is not None:
-        if reference.luminance.shape != (cam.height, cam.width):
-            h, w = reference.luminance.shape
-            raise SceneError(
-                "--ref",
-                f"{reference.name} is {w}x{h} but the viewer draws {cam.width}x{cam.height} (use --width/--height)",
-            )
-        se = reference.stderr if reference.stderr is not None else np.zeros_like(reference.luminance)
-        files["ref.f32"] = np.ascontiguousarray(reference.luminance, dtype="<f4").tobytes()
-        files["ref_se.f32"] = np.ascontiguousarray(se, dtype="<f4").tobytes()
-        config["reference"] = {"luminance": "ref.f32", "stderr": "ref_se.f32", "name": reference.name}
+    if alt is not None:
+        files["reflected.glb"] = encode_glb(*to_gltf_baked(reflected_scene(scene), reflected_bake))
+        config["reflected"] = {"glb": "reflected.glb", "name": alt.name, "objects": list(alt.objects)}
+    refs = _references(scene, reference)
+    if refs:
+        config["reference"] = {"name": ", ".join(r.name for r in refs.values()), "views": {}}
+    for name, r in refs.items():
+        tag = "" if name == "mono" else f".{name}"
+        se = r.stderr if r.stderr is not None else np.zeros_like(r.luminance)
+        files[f"ref{tag}.f32"] = np.ascontiguousarray(r.luminance, dtype="<f4").tobytes()
+        files[f"ref_se{tag}.f32"] = np.ascontiguousarray(se, dtype="<f4").tobytes()
+        config["reference"]["views"][name] = {"luminance": f"ref{tag}.f32", "stderr": f"ref_se{tag}.f32"}
     files[SITE_MARK] = json.dumps(config, indent=1).encode()
     three = _three_dir()
     for rel in THREE_FILES:
@@ -221,9 +332,12 @@ def chromium_path() -> str | None:
 def snapshot(url: str, frames: int = 20, timeout_s: float = 120.0, extra_args: list[str] | None = None) -> dict:
     """Load the viewer at ``url`` in headless Chromium; returns the page's snapshot and report.
 
-    Keys: ``luminance`` (H, W) float32, ``frame_ms`` (per-frame times), ``console`` (every console
-    message and page error as {type, text}), ``info`` (three.js revision, float target, load time),
-    ``error`` (the page's own error message, or None).
+    Keys: ``views`` (view name -> (H, W) float32 luminance at the scene's camera: ``mono``, or ``left`` and
+    ``right`` for a stereo rig), ``luminance`` (the mono frame, for a single camera), ``anaglyph`` (stereo
+    only: (H, W, 3) float32, the anaglyph composite in linear RGB), ``frame_ms`` (per-frame times in the
+    page's display mode), ``console`` (every console message and page error as {type, text}), ``info``
+    (three.js revision, float target, load time, display mode), ``error`` (the page's own error message, or
+    None).
     """
     browser = chromium_path()
     if browser is None:
@@ -244,10 +358,19 @@ def snapshot(url: str, frames: int = 20, timeout_s: float = 120.0, extra_args: l
         rep = json.loads(out.read_text())
     shot = rep.pop("snapshot", None)
     if shot:
-        raw = base64.b64decode(shot["luminance_base64"])
-        rep["luminance"] = np.frombuffer(raw, dtype="<f4").reshape(shot["height"], shot["width"]).copy()
+        h, w = shot["height"], shot["width"]
+        rep["views"] = {k: _floats(v, (h, w)) for k, v in shot["views"].items()}
+        if "mono" in rep["views"]:
+            rep["luminance"] = rep["views"]["mono"]
+        if shot.get("anaglyph_base64"):
+            rep["anaglyph"] = _floats(shot["anaglyph_base64"], (h, w, 3))
         rep["float"] = shot["float"]
     return rep
+
+
+def _floats(b64: str, shape: tuple[int, ...]) -> np.ndarray:
+    """Little-endian float32 pixels (row 0 at the top) from the page's base64 text."""
+    return np.frombuffer(base64.b64decode(b64), dtype="<f4").reshape(shape).copy()
 
 
 def snapshot_served(server: ThreadingHTTPServer, **options: Any) -> dict:
@@ -268,11 +391,12 @@ def serve_in_thread(files: dict[str, bytes | Path], port: int = 0) -> tuple[Thre
     return server, t
 
 
-def approximations(scene: Scene, bake: Any) -> list[Approximation]:
+def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -> list[Approximation]:
     """What the viewer shows differently from the path-traced reference: the bake's record, plus the page's."""
     from exporters.gltf import baked_approximations
 
-    out = [a for a in baked_approximations(scene, bake) if a.key != "plastic-coat"]  # the page shows the coat
+    room = main_room(scene)
+    out = [a for a in baked_approximations(room, bake) if a.key != "plastic-coat"]  # the page shows the coat
     out += [
         Approximation(
             "plastic-coat",
@@ -290,7 +414,47 @@ def approximations(scene: Scene, bake: Any) -> list[Approximation]:
             "edge pixels differ; region interiors do not",
         ),
     ]
-    return out + _punctual_approximations(scene, bake)
+    return out + _reflected_approximations(scene) + _stereo_approximations(scene) + _punctual_approximations(room, bake)
+
+
+def _reflected_approximations(scene: Scene) -> list[Approximation]:
+    """How the viewer draws ``reflected_lighting`` (none when the scene has none)."""
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    lights = ", ".join(lt.name for lt in alt.lights) or "no lights"
+    env = "no environment" if alt.environment is None else f"environment {alt.environment.radiance:g}"
+    return [
+        Approximation(
+            "reflected-lighting",
+            f"{alt.label} on {', '.join(alt.objects)} (viewer)",
+            "a second light bake, of the reflected scene (the same shapes lit by "
+            f"{lights}; {env}), shipped as reflected.glb: those objects are drawn from it (a plastic's base "
+            "under the coat too), and their cube maps are rendered over that room alone (three.js layers), "
+            "where its own lamps are visible emitters; every other surface, and every other cube map, draws "
+            "the scene's own bake",
+            "the same as the bake's and the coat's entries above, in the reflected room; a pixel is "
+            "assigned to one room by its first surface, exactly as the IR defines it",
+        )
+    ]
+
+
+def _stereo_approximations(scene: Scene) -> list[Approximation]:
+    """How the viewer shows a stereo rig (none for a single camera)."""
+    if scene.camera.stereo is None:
+        return []
+    return [
+        Approximation(
+            "stereo-display",
+            "stereo pair (viewer)",
+            "each eye is its own off-axis camera (window shifted by its shift_x, as the IR's ray caster); "
+            "side-by-side puts the left image on the left (parallel fusion; cross-eyed mode swaps them); "
+            "the anaglyph is red = left eye's linear luminance, green = blue = right eye's, then sRGB-encoded "
+            "for the canvas like every mode (no tone map)",
+            "none in the float frames (the snapshot reads each eye's); what an anaglyph shows each eye "
+            "depends on the glasses' filters and the display",
+        )
+    ]
 
 
 def _punctual_approximations(scene: Scene, bake: Any) -> list[Approximation]:
@@ -402,21 +566,31 @@ class SnapshotMeta(JsonRecord):
         }
 
 
-def snapshot_result(scene: Scene, bake: Any, rep: dict[str, Any], meta: dict[str, Any]) -> RenderResult:
-    """The snapshot as a :class:`RenderResult` (ids from the IR's ray caster at the same camera).
+def snapshot_result(
+    scene: Scene,
+    bake: Any,
+    rep: dict[str, Any],
+    meta: dict[str, Any],
+    eye: str | None = None,
+    reflected_bake: Any | None = None,
+) -> RenderResult:
+    """One view of the snapshot as a :class:`RenderResult` (ids from the IR's ray caster at the same camera).
 
-    ``meta``: the caller's fields for the sidecar (:attr:`SnapshotMeta.extra`).
+    ``eye``: None for a single camera, ``'left'`` or ``'right'`` for one eye of a stereo rig (its ids and
+    regions are that eye's). ``meta``: the caller's fields for the sidecar (:attr:`SnapshotMeta.extra`).
     """
     from scene_ir.raycast import id_map
     from scene_ir.stats import legend, region_stats
+    from scene_ir.views import eye_scene
 
-    lum = rep["luminance"]
-    ids, _ = id_map(scene)
+    seen = scene if eye is None else eye_scene(scene, eye)
+    lum = rep["views"]["mono" if eye is None else eye]
+    ids, _ = id_map(seen)
     return RenderResult(
         lum,
         ids,
-        region_stats(scene, ids, lum),
-        legend(scene),
-        SnapshotMeta.of(scene, rep, meta),
-        approximations=approximations(scene, bake),
+        region_stats(seen, ids, lum),
+        legend(seen),
+        SnapshotMeta.of(seen, rep, meta if eye is None else {"eye": eye, **meta}),
+        approximations=approximations(scene, bake, reflected_bake),
     )

@@ -1,7 +1,11 @@
 // scene-ir viewer: the scene's light bake (a glTF with per-vertex linear radiance) drawn in three.js,
 // plus the plastic spheres' Fresnel mirror reflections from cube maps rendered over the baked room.
-// Everything is linear until the last step: frames are drawn into a float render target (what the
-// read-out and the snapshot read) and then copied to the canvas with sRGB encoding, no tone mapping.
+// Everything is linear until the last step: each view (the camera, or each eye of a stereo rig) is drawn
+// into a float render target (what the read-out and the snapshot read), the display mode composes those
+// into a float target (one view, two side by side, or a red-cyan anaglyph), and that is copied to the
+// canvas with sRGB encoding, no tone mapping.
+// A scene with reflected lighting loads a second baked room: its objects are drawn from that room, and
+// their cube maps see that room alone (three.js layers); everything else draws the scene's own room.
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
@@ -101,13 +105,44 @@ void main() {
 const BLIT_VS = `
 varying vec2 vUv;
 void main() { vUv = uv; gl_Position = vec4(position.xy, 0.0, 1.0); }`;
+// The display mode, in linear units: one view as grey (layout 0), two views side by side (1: a on the
+// left half, b on the right; the target is twice as wide), or the anaglyph (2: red = a, green = blue = b).
+// Views are sampled at texel centres with nearest filtering, so every value is copied exactly.
+const COMPOSE_FS = `
+uniform sampler2D a;
+uniform sampler2D b;
+uniform int arrangement;
+varying vec2 vUv;
+void main() {
+  vec3 c;
+  if (arrangement == 1) {
+    float u = 2.0 * vUv.x;
+    c = vec3(u < 1.0 ? texture2D(a, vec2(u, vUv.y)).r : texture2D(b, vec2(u - 1.0, vUv.y)).r);
+  } else if (arrangement == 2) {
+    c = vec3(texture2D(a, vUv).r, texture2D(b, vUv).r, texture2D(b, vUv).r);
+  } else {
+    c = vec3(texture2D(a, vUv).r);
+  }
+  gl_FragColor = vec4(c, 1.0);
+}`;
 const BLIT_FS = `
 uniform sampler2D image;
 varying vec2 vUv;
 void main() {
-  gl_FragColor = vec4(vec3(texture2D(image, vUv).r), 1.0);
+  gl_FragColor = vec4(texture2D(image, vUv).rgb, 1.0);
   #include <colorspace_fragment>
 }`;
+
+// Display modes: the views each one draws, and how they are laid out (see COMPOSE_FS). Side-by-side is
+// for parallel (uncrossed) fusion, the left eye's image on the left; cross-eyed swaps the two.
+const MODES = {
+  mono: { views: ["mono"], layout: 0 },
+  left: { views: ["left"], layout: 0 },
+  right: { views: ["right"], layout: 0 },
+  "side-by-side": { views: ["left", "right"], layout: 1 },
+  "cross-eyed": { views: ["right", "left"], layout: 1 },
+  anaglyph: { views: ["left", "right"], layout: 2 },
+};
 
 function decodeFloats(buffer) {
   return new Float32Array(buffer);
@@ -159,17 +194,19 @@ function materialsFor(root, cubeSize) {
     const targets = [0, 1].map(
       () => new THREE.WebGLCubeRenderTarget(cubeSize, { type: THREE.HalfFloatType, generateMipmaps: false })
     );
-    spheres.push({ mesh: obj, material, center: material.uniforms.center.value, radius: pl.radius, targets });
+    spheres.push({ mesh: obj, object: info.object, material, center: material.uniforms.center.value, radius: pl.radius, targets });
   });
   return spheres;
 }
 
 // Reflections `bounces` deep: pass k renders every sphere's surroundings with the spheres showing
-// what pass k-1 gave them (pass 1: their base only), ping-ponging between two cube targets.
-function renderReflections(renderer, scene, spheres, bounces, far) {
+// what pass k-1 gave them (pass 1: their base only), ping-ponging between two cube targets. The cube
+// cameras see `layer` only: the room these spheres belong to.
+function renderReflections(renderer, scene, spheres, bounces, far, layer = 0) {
   for (let k = 0; k < bounces; k++) {
     for (const s of spheres) {
       const cam = new THREE.CubeCamera(s.radius, far, s.targets[k % 2]);
+      cam.layers.set(layer);
       cam.position.copy(s.center);
       s.mesh.visible = false;
       cam.update(renderer, scene);
@@ -182,11 +219,73 @@ function renderReflections(renderer, scene, spheres, bounces, far) {
   }
 }
 
+// Layers of a conflict scene: the eye camera sees layer 0, the scene's own cube cameras layer 1, the
+// reflected room's layer 2. Own room: every mesh on 1, all but the reflected-lighting objects also on 0;
+// reflected room: every mesh on 2, the objects also on 0. So each eye ray's first surface decides its room.
+const EYE_LAYER = 0;
+const OWN_LAYER = 1;
+const ALT_LAYER = 2;
+function assignLayers(root, objects, own) {
+  root.traverse((obj) => {
+    if (!obj.isMesh) return;
+    const isObject = objects.has(obj.userData?.scene_ir?.object);
+    obj.layers.set(own ? OWN_LAYER : ALT_LAYER);
+    if (isObject !== own) obj.layers.enable(EYE_LAYER);
+  });
+}
+
+// Draw the scene's rooms and their reflections: returns the scene to render, the spheres the eye sees
+// and the far plane the bounds give. One room (no reflected lighting) keeps every mesh on layer 0.
+async function loadRooms(renderer, config) {
+  const loader = new GLTFLoader();
+  const gltf = await loader.loadAsync(config.glb);
+  const world = gltf.scene;
+  const own = materialsFor(world, config.cube_size);
+  const glCam = gltf.cameras[0];
+  glCam.updateMatrixWorld(true);
+  if (!config.reflected) {
+    renderReflections(renderer, world, own, config.bounces, glCam.far);
+    return { gltf, world, glCam, spheres: own };
+  }
+  const objects = new Set(config.reflected.objects);
+  const alt = await loader.loadAsync(config.reflected.glb);
+  const altSpheres = materialsFor(alt.scene, config.cube_size);
+  assignLayers(world, objects, true);
+  assignLayers(alt.scene, objects, false);
+  world.add(alt.scene);
+  // Cube maps only where an eye ray can meet them: own spheres outside `objects` (which reflect all of
+  // their own room, the objects' own-room selves included), and reflected-room spheres among `objects`.
+  if (own.some((sp) => !objects.has(sp.object))) renderReflections(renderer, world, own, config.bounces, glCam.far, OWN_LAYER);
+  if (altSpheres.some((sp) => objects.has(sp.object))) renderReflections(renderer, world, altSpheres, config.bounces, glCam.far, ALT_LAYER);
+  const spheres = [...own.filter((sp) => !objects.has(sp.object)), ...altSpheres.filter((sp) => objects.has(sp.object))];
+  return { gltf, world, glCam, spheres };
+}
+
+function floatTarget(w, h, type) {
+  return new THREE.WebGLRenderTarget(w, h, {
+    type, minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter, generateMipmaps: false,
+  });
+}
+
+function toBase64(floats) {
+  let s = "";
+  const bytes = new Uint8Array(floats.buffer);
+  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+  return btoa(s);
+}
+
 async function main() {
   const t0 = performance.now();
   const config = await (await fetchOk("viewer.json")).json();
   const W = config.width;
   const H = config.height;
+  const query = new URLSearchParams(window.location.search);
+  let mode = query.get("mode") ?? config.default_mode ?? "mono";
+  const modes = config.modes ?? ["mono"];
+  if (!modes.includes(mode)) {
+    fail(`unknown mode '${mode}': this scene offers ${modes.join(", ")}` + (modes.length === 1 ? " (its camera has no stereo rig)" : ""));
+    return;
+  }
   const canvas = document.createElement("canvas");
   canvas.width = W;
   canvas.height = H;
@@ -203,35 +302,52 @@ async function main() {
   renderer.toneMapping = THREE.NoToneMapping;
   const exact = renderer.extensions.has("EXT_color_buffer_float");
   const type = exact ? THREE.FloatType : THREE.HalfFloatType;
-  const target = new THREE.WebGLRenderTarget(W, H, {
-    type, minFilter: THREE.NearestFilter, magFilter: THREE.NearestFilter, generateMipmaps: false,
-  });
+  const viewConf = config.views ?? { mono: { offset: 0, shift_x: 0 } };
+  const targets = Object.fromEntries(Object.keys(viewConf).map((v) => [v, floatTarget(W, H, type)]));
+  const composite = floatTarget(W, H, type);
 
   // Rays that hit nothing see the uniform environment (alpha 0: no surface, see FLAT_FS).
   renderer.setClearColor(new THREE.Color(config.environment, config.environment, config.environment), 0);
-  const gltf = await new GLTFLoader().loadAsync(config.glb);
-  const scene = gltf.scene;
-  const record = gltf.parser.json.extras?.scene_ir ?? {};
-  showApproximations(record.approximations ?? []);
-  const spheres = materialsFor(scene, config.cube_size);
+  const { gltf, world: scene, glCam, spheres } = await loadRooms(renderer, config);
+  showApproximations(config.approximations ?? gltf.parser.json.extras?.scene_ir?.approximations ?? []);
 
-  const glCam = gltf.cameras[0];
-  glCam.updateMatrixWorld(true);
+  // The head: the scene's camera (a rig's midpoint), which the orbit controls move. Each view's camera
+  // follows it, moved `offset` along its right axis, with its window shifted by shift_x of the width
+  // (an off-axis frustum, as scene_ir.raycast.camera_rays) and the IR's clip planes for that view.
   const irPose = glCam.matrixWorld.clone();
   const camera = new THREE.PerspectiveCamera(glCam.fov, W / H, glCam.near, glCam.far);
+  const viewCam = new THREE.PerspectiveCamera(glCam.fov, W / H, glCam.near, glCam.far);
   const irTarget = new THREE.Vector3(...config.camera_target);
-  renderReflections(renderer, scene, spheres, config.bounces, glCam.far);
+  function placeView(name) {
+    const v = viewConf[name];
+    viewCam.position.copy(camera.position);
+    viewCam.quaternion.copy(camera.quaternion);
+    if (v.offset) viewCam.position.add(new THREE.Vector3(1, 0, 0).applyQuaternion(camera.quaternion).multiplyScalar(v.offset));
+    viewCam.near = v.near ?? camera.near;
+    viewCam.far = atPose ? (v.far ?? camera.far) : Math.max(v.far ?? 0, camera.far + Math.abs(v.offset));
+    if (v.shift_x) viewCam.setViewOffset(W, H, v.shift_x * W, 0, W, H);
+    else viewCam.clearViewOffset();
+    viewCam.updateProjectionMatrix();
+    viewCam.updateMatrixWorld(true);
+  }
 
-  const blitMat = new THREE.ShaderMaterial({ vertexShader: BLIT_VS, fragmentShader: BLIT_FS, uniforms: { image: { value: target.texture } } });
-  const blit = new THREE.Scene();
-  blit.add(new THREE.Mesh(new THREE.PlaneGeometry(2, 2), blitMat));
+  const composeMat = new THREE.ShaderMaterial({
+    vertexShader: BLIT_VS, fragmentShader: COMPOSE_FS, uniforms: { a: { value: null }, b: { value: null }, arrangement: { value: 0 } },
+  });
+  const blitMat = new THREE.ShaderMaterial({ vertexShader: BLIT_VS, fragmentShader: BLIT_FS, uniforms: { image: { value: composite.texture } } });
+  const quad = (material) => { const q = new THREE.Scene(); q.add(new THREE.Mesh(new THREE.PlaneGeometry(2, 2), material)); return q; };
+  const compose = quad(composeMat);
+  const blit = quad(blitMat);
   const blitCam = new THREE.OrthographicCamera(-1, 1, 1, -1, 0, 1);
 
   let ref = null;
   if (config.reference) {
-    const lum = decodeFloats(await (await fetchOk(config.reference.luminance)).arrayBuffer());
-    const se = decodeFloats(await (await fetchOk(config.reference.stderr)).arrayBuffer());
-    ref = { lum, se, texture: referenceTexture(lum, W, H) };
+    ref = {};
+    for (const [name, files] of Object.entries(config.reference.views ?? { mono: config.reference })) {
+      const lum = decodeFloats(await (await fetchOk(files.luminance)).arrayBuffer());
+      const se = decodeFloats(await (await fetchOk(files.stderr)).arrayBuffer());
+      ref[name] = { lum, se, texture: referenceTexture(lum, W, H) };
+    }
   }
 
   const controls = new OrbitControls(camera, canvas);
@@ -251,32 +367,60 @@ async function main() {
   function setSub(n) {
     for (const sp of spheres) sp.material.uniforms.sub.value = n;
   }
-  function draw(sub = STILL_SUB) {
+  function renderView(name, sub = STILL_SUB) {
     setSub(sub);
-    renderer.setRenderTarget(target);
-    renderer.render(scene, camera);
+    placeView(name);
+    renderer.setRenderTarget(targets[name]);
+    renderer.render(scene, viewCam);
+  }
+  function setMode(m) {
+    mode = m;
+    const w = MODES[m].layout === 1 ? 2 * W : W;
+    renderer.setSize(w, H);
+    composite.setSize(w, H);
+    const sel = $("views");
+    if (sel) sel.value = m;
+  }
+  function draw(sub = STILL_SUB) {
+    const { views, layout } = MODES[mode];
+    for (const v of new Set(views)) renderView(v, sub);
+    const shown = (v) => (showRef && ref ? ref[v].texture : targets[v].texture);
+    composeMat.uniforms.a.value = shown(views[0]);
+    composeMat.uniforms.b.value = shown(views[views.length - 1]);
+    composeMat.uniforms.arrangement.value = layout;
+    renderer.setRenderTarget(composite);
+    renderer.render(compose, blitCam);
     renderer.setRenderTarget(null);
-    blitMat.uniforms.image.value = showRef && ref ? ref.texture : target.texture;
     renderer.render(blit, blitCam);
     readout();
   }
-  function liveAt(x, y) {
-    renderer.readRenderTargetPixels(target, x, H - 1 - y, 1, 1, px);
+  function liveAt(view, x, y) {
+    renderer.readRenderTargetPixels(targets[view], x, H - 1 - y, 1, 1, px);
     return exact ? px[0] : THREE.DataUtils.fromHalfFloat(px[0]);
+  }
+  // Which view, and which of its pixels, lies under canvas pixel (x, y): one per view the mode shows there.
+  function under(x, y) {
+    const { views, layout } = MODES[mode];
+    if (layout === 1) return [[views[x < W ? 0 : 1], x % W, y]];
+    return [...new Set(views)].map((v) => [v, x, y]);
   }
   function readout() {
     $("mode").textContent = showRef && ref ? "reference" : "live";
     if (!cursor) {
-      $("hud").textContent = `${W}×${H} · ${atPose ? "at the scene's camera" : "camera moved (R resets)"} · hover for luminance`;
+      const what = mode === "mono" ? "" : ` · ${mode}`;
+      $("hud").textContent = `${W}×${H}${what} · ${atPose ? "at the scene's camera" : "camera moved (R resets)"} · hover for luminance`;
       return;
     }
-    const [x, y] = cursor;
-    const lines = [`pixel (${x}, ${y})  viewer: ${liveAt(x, y).toPrecision(5)} (linear luminance)`];
-    if (!ref) lines.push("reference: none loaded (view --ref PREFIX)");
-    else if (!atPose) lines.push("reference: shown only at the scene's camera (press R)");
-    else {
-      const i = y * W + x;
-      lines.push(`reference: ${ref.lum[i].toPrecision(5)} ± ${ref.se[i].toPrecision(2)} (1 SE)`);
+    const lines = [];
+    for (const [v, x, y] of under(...cursor)) {
+      const who = v === "mono" ? "" : `${v} eye, `;
+      lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveAt(v, x, y).toPrecision(5)} (linear luminance)`);
+      if (!ref) lines.push("reference: none loaded (view --ref PREFIX)");
+      else if (!atPose) lines.push("reference: shown only at the scene's camera (press R)");
+      else {
+        const i = y * W + x;
+        lines.push(`reference: ${ref[v].lum[i].toPrecision(5)} ± ${ref[v].se[i].toPrecision(2)} (1 SE)`);
+      }
     }
     $("hud").textContent = lines.join("\n");
   }
@@ -292,45 +436,68 @@ async function main() {
     refine = setTimeout(() => draw(), 150);
   });
   canvas.addEventListener("mousemove", (e) => {
-    cursor = [Math.min(W - 1, Math.max(0, Math.floor(e.offsetX))), Math.min(H - 1, Math.max(0, Math.floor(e.offsetY)))];
+    const w = MODES[mode].layout === 1 ? 2 * W : W;
+    cursor = [Math.min(w - 1, Math.max(0, Math.floor(e.offsetX))), Math.min(H - 1, Math.max(0, Math.floor(e.offsetY)))];
     readout();
   });
   canvas.addEventListener("mouseleave", () => { cursor = null; readout(); });
   window.addEventListener("keydown", (e) => {
     if (e.key === "r" || e.key === "R") { resetPose(); draw(); }
     if ((e.key === "f" || e.key === "F") && ref) { showRef = !showRef; draw(); }
+    if ((e.key === "m" || e.key === "M") && modes.length > 1) { setMode(modes[(modes.indexOf(mode) + 1) % modes.length]); draw(); }
   });
+  if (modes.length > 1) {
+    const sel = $("views");
+    for (const m of modes) sel.add(new Option(m, m));
+    sel.addEventListener("change", () => { setMode(sel.value); draw(); });
+    $("viewsbox").style.display = "";
+  }
 
+  setMode(mode);
   resetPose();
   draw();
 
-  // For tests and `scene-ir view --snapshot`: the frame at the scene's camera, read back in float.
-  function readFrame() {
-    const raw = exact ? new Float32Array(W * H * 4) : new Uint16Array(W * H * 4);
-    renderer.readRenderTargetPixels(target, 0, 0, W, H, raw);
-    const lum = new Float32Array(W * H);
+  // For tests and `scene-ir view --snapshot`: each view at the scene's camera, read back in float.
+  function readTarget(t, channels = 1) {
+    const w = t.width;
+    const raw = exact ? new Float32Array(w * H * 4) : new Uint16Array(w * H * 4);
+    renderer.readRenderTargetPixels(t, 0, 0, w, H, raw);
+    const out = new Float32Array(w * H * channels);
     for (let y = 0; y < H; y++)
-      for (let x = 0; x < W; x++) {
-        const v = raw[((H - 1 - y) * W + x) * 4];
-        lum[y * W + x] = exact ? v : THREE.DataUtils.fromHalfFloat(v);
-      }
-    return lum;
+      for (let x = 0; x < w; x++)
+        for (let c = 0; c < channels; c++) {
+          const v = raw[((H - 1 - y) * w + x) * 4 + c];
+          out[(y * w + x) * channels + c] = exact ? v : THREE.DataUtils.fromHalfFloat(v);
+        }
+    return out;
   }
   let lastSnapshot = null;
+  // Every view of the scene (mono, or both eyes) at the IR pose; for a rig also the anaglyph composite
+  // (linear RGB). The page's own mode is drawn again afterwards.
   api.snapshot = () => {
     const wasRef = showRef;
+    const wasMode = mode;
     showRef = false;
     resetPose();
+    const shot = { width: W, height: H, float: exact ? "float32" : "float16", views: {} };
+    lastSnapshot = {};
+    for (const v of config.snapshot_views ?? ["mono"]) {
+      renderView(v);
+      lastSnapshot[v] = readTarget(targets[v]);
+      shot.views[v] = toBase64(lastSnapshot[v]);
+    }
+    if (modes.includes("anaglyph")) {
+      setMode("anaglyph");
+      draw();
+      shot.anaglyph_base64 = toBase64(readTarget(composite, 3));
+    }
+    setMode(wasMode);
     draw();
     showRef = wasRef;
-    const lum = (lastSnapshot = readFrame());
-    let s = "";
-    const bytes = new Uint8Array(lum.buffer);
-    for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
-    return { width: W, height: H, float: exact ? "float32" : "float16", luminance_base64: btoa(s) };
+    return shot;
   };
-  // Milliseconds per frame (scene into the float target, then the sRGB copy to the canvas), each
-  // frame waited for with a one-pixel read.
+  // Milliseconds per frame in the current mode (views into their float targets, the composition, the sRGB
+  // copy to the canvas), each frame waited for with a one-pixel read.
   api.frameTimes = (n, sub = STILL_SUB) => {
     const times = [];
     for (let i = 0; i < n; i++) {
@@ -344,15 +511,20 @@ async function main() {
   api.info = {
     three: THREE.REVISION, width: W, height: H, float_target: exact, spheres: spheres.length,
     cube_size: config.cube_size, bounces: config.bounces, still_sub: STILL_SUB, load_ms: performance.now() - t0,
+    mode, modes, reflected: config.reflected?.name ?? null,
   };
-  // The live frame as it stands (no reset) against the last snapshot: largest |difference|, and the pose.
+  // The views the mode draws, as they stand (no reset), against the last snapshot: largest |difference|, and the pose.
   api.sinceSnapshot = () => {
-    const cur = readFrame();
     let most = 0;
-    for (let i = 0; i < cur.length; i++) most = Math.max(most, Math.abs(cur[i] - lastSnapshot[i]));
+    for (const v of new Set(MODES[mode].views)) {
+      const cur = readTarget(targets[v]);
+      const last = lastSnapshot[v];
+      for (let i = 0; i < cur.length; i++) most = Math.max(most, Math.abs(cur[i] - last[i]));
+    }
     return { max_abs_diff: most, at_pose: atPose };
   };
   api.flip = () => { if (ref) { showRef = !showRef; draw(); } return showRef; };
+  api.setMode = (m) => { if (!modes.includes(m)) throw new Error(`unknown mode '${m}'`); setMode(m); draw(); return mode; };
   api.ready = true;
 }
 

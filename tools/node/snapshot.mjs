@@ -42,6 +42,20 @@ try {
     const [x, y] = [Math.floor(box.width / 2), Math.floor(box.height / 2)];
     await page.mouse.move(box.x + x + 0.5, box.y + y + 0.5);
     const probe = { pixel: [x, y], hud: await page.textContent("#hud") };
+    // A stereo rig's display modes: the read-out at the centre of the canvas in each (sizes change with the
+    // mode), then back to the page's own mode.
+    if (report.info.modes?.length > 1) {
+      probe.modes = {};
+      for (const m of report.info.modes) {
+        await page.evaluate((mode) => window.sceneIR.setMode(mode), m);
+        const b = await page.locator("canvas").boundingBox();
+        const [cx, cy] = [Math.floor(b.width / 2), Math.floor(b.height / 2)];
+        await page.mouse.move(b.x + cx + 0.5, b.y + cy + 0.5);
+        probe.modes[m] = { pixel: [cx, cy], size: [b.width, b.height], hud: await page.textContent("#hud") };
+      }
+      await page.evaluate((mode) => window.sceneIR.setMode(mode), report.info.mode);
+      await page.mouse.move(box.x + x + 0.5, box.y + y + 0.5);
+    }
     await page.keyboard.press("f");
     probe.mode_after_f = await page.textContent("#mode");
     await page.keyboard.press("f");
