@@ -94,7 +94,7 @@ def _snapshot(args: argparse.Namespace, scene: Scene, bakes: tuple, server: Any,
         results = {e: view.snapshot_result(scene, b, rep, meta, e, alt) for e in EYES}
         _write_bundles(paths, results, scene, args.scene)
     m = next(iter(results.values())).meta
-    mode = "" if scene.camera.stereo is None else f" in {m['extra']['frames_timed_mode']} mode"
+    mode = "" if scene.camera.stereo is None else f" in {m['frames_timed_mode']} mode"
     print(
         f"viewed {scene.name} in three.js r{m['three_revision']} (headless Chromium): {m['width']}x{m['height']}, "
         f"{m['frame_ms_median']:.1f} ms per frame at rest{mode} (median of {m['frames_timed']}; first "

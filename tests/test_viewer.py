@@ -161,6 +161,8 @@ def test_snapshot_bundle_through_the_cli_and_compare(tmp_path, small_room, small
     r = run_cli("view", scene_file, "--ref", tmp_path / "ref", "--snapshot", tmp_path / "view", "--frames", "3")
     assert r.returncode == 0, r.stderr
     assert "ms per frame" in r.stdout and "notice: page console" not in r.stderr
+    written = sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("view"))
+    assert written == ["view.exr", "view.ids.png", "view.json", "view.png"], written  # one camera: one bundle
     meta = json.loads((tmp_path / "view.json").read_text())
     assert meta["renderer"].startswith("three.js") and meta["frame_ms_median"] > 0 and meta["console"] == []
     assert meta["frame_ms_moving_median"] > 0 and meta["sphere_rays_per_pixel_at_rest"] == 9

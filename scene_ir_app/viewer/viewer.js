@@ -384,7 +384,7 @@ async function main() {
   function draw(sub = STILL_SUB) {
     const { views, layout } = MODES[mode];
     for (const v of new Set(views)) renderView(v, sub);
-    const shown = (v) => (showRef && ref ? ref[v].texture : targets[v].texture);
+    const shown = (v) => (showRef && ref?.[v] ? ref[v].texture : targets[v].texture);
     composeMat.uniforms.a.value = shown(views[0]);
     composeMat.uniforms.b.value = shown(views[views.length - 1]);
     composeMat.uniforms.arrangement.value = layout;
@@ -416,6 +416,7 @@ async function main() {
       const who = v === "mono" ? "" : `${v} eye, `;
       lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveAt(v, x, y).toPrecision(5)} (linear luminance)`);
       if (!ref) lines.push("reference: none loaded (view --ref PREFIX)");
+      else if (!ref[v]) lines.push(`reference: none for the ${v} view (the reference has ${Object.keys(ref).join(" and ")})`);
       else if (!atPose) lines.push("reference: shown only at the scene's camera (press R)");
       else {
         const i = y * W + x;
