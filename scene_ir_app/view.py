@@ -174,6 +174,17 @@ def _references(scene: Scene, reference: RenderResult | dict[str, RenderResult] 
     return refs
 
 
+def _lamps(lights: Any) -> list[dict[str, Any]]:
+    """The sphere lights the page's mirror spheres trace exactly: centre, radius (scene units), radiance."""
+    from scene_ir.ir import SphereLight
+
+    return [
+        {"center": list(lt.center), "radius": lt.radius, "radiance": lt.radiance}
+        for lt in lights
+        if isinstance(lt, SphereLight)
+    ]
+
+
 def site_files(
     scene: Scene,
     bake: Any,
@@ -208,6 +219,7 @@ def site_files(
         "snapshot_views": list(view_names(scene)),
         "modes": list(MODES) if stereo else ["mono"],
         "default_mode": STEREO_DEFAULT_MODE if stereo else "mono",
+        "lamps": _lamps(scene.lights),
         "reflected": None,
         "approximations": [a.to_json() for a in approximations(scene, bake, reflected_bake)],
         "reference": None,
@@ -219,7 +231,12 @@ def site_files(
     }
     if alt is not None:
         files["reflected.glb"] = encode_glb(*to_gltf_baked(reflected_scene(scene), reflected_bake))
-        config["reflected"] = {"glb": "reflected.glb", "name": alt.name, "objects": list(alt.objects)}
+        config["reflected"] = {
+            "glb": "reflected.glb",
+            "name": alt.name,
+            "objects": list(alt.objects),
+            "lamps": _lamps(alt.lights),
+        }
     refs = _references(scene, reference)
     if refs:
         config["reference"] = {"name": ", ".join(r.name for r in refs.values()), "views": {}}

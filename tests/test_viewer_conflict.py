@@ -101,7 +101,7 @@ def test_spheres_are_the_reflected_scenes_viewers_and_not_the_veridical(conflict
     assert inner.sum() >= 40, inner.sum()
     np.testing.assert_array_equal(f["conflict"][inner], f["reflected"][inner])
     v, c = float(f["veridical"][spheres].mean()), float(f["conflict"][spheres].mean())
-    assert c / v - 1 > 0.5, (v, c)  # measured: +100% (the mirrored lamps sit in front of the spheres)
+    assert c / v - 1 > 0.5, (v, c)  # measured: +198% (the mirrored lamps sit in front of the spheres)
     changed = [
         n for n, m in per.items() if m.any() and abs(f["conflict"][m].mean() / f["veridical"][m].mean() - 1) > 0.3
     ]

@@ -51,6 +51,9 @@ uniform float eta;
 uniform vec3 center;
 uniform float radius;
 uniform int sub;  // eye rays per pixel edge: 1 while the camera moves, STILL_SUB at rest
+// The room's sphere lights, traced exactly (the cube maps leave them out): centre and radius (world), radiance.
+uniform vec4 lamps[N_LAMPS > 0 ? N_LAMPS : 1];
+uniform float lampRadiance[N_LAMPS > 0 ? N_LAMPS : 1];
 varying float vL;  // the base under the coat (FLAT_VS)
 varying vec3 vWorld;
 float fresnel(float c, float eta) {
@@ -74,15 +77,27 @@ bool shadeRay(vec3 d, out float value, out vec3 p) {
   // room: fixed-point steps on the cube map's distances (a distance impostor).
   vec3 o = p - center;
   vec3 x = r;
+  float tRoom = 1e30;  // distance along r from p to the room's surface (none: the ray escapes)
   for (int i = 0; i < 8; i++) {
     float inv = textureCube(env, x).a;
-    if (inv <= 0.0) { x = r; break; }  // the ray escapes: the environment, seen along r
+    if (inv <= 0.0) { x = r; tRoom = 1e30; break; }  // the ray escapes: the environment, seen along r
     float dist = 1.0 / inv;
     float b2 = dot(o, r);
-    float t = -b2 + sqrt(max(b2 * b2 - dot(o, o) + dist * dist, 0.0));
-    x = o + t * r;
+    tRoom = -b2 + sqrt(max(b2 * b2 - dot(o, o) + dist * dist, 0.0));
+    x = o + tRoom * r;
   }
-  value = f * useEnv * textureCube(env, x).r + (1.0 - f) * vL;
+  float seen = textureCube(env, x).r;
+  // A sphere light in front of that surface is seen instead; from inside one (a light overlapping this
+  // sphere) the ray meets its inside, which emits nothing.
+  for (int i = 0; i < N_LAMPS; i++) {
+    vec3 lc = lamps[i].xyz - p;
+    float bl = dot(lc, r);
+    float cl = dot(lc, lc) - lamps[i].w * lamps[i].w;
+    if (cl < 0.0) { seen = 0.0; break; }
+    float dl = bl * bl - cl;
+    if (bl > 0.0 && dl >= 0.0 && bl - sqrt(dl) < tRoom) { tRoom = bl - sqrt(dl); seen = lampRadiance[i]; }
+  }
+  value = f * useEnv * seen + (1.0 - f) * vL;
   return disc >= 0.0;
 }
 // A mirror sphere's pixel averages what it reflects over the pixel: sub × sub eye rays spread over the
@@ -166,7 +181,7 @@ function referenceTexture(lum, w, h) {
 // this took single spheres from −6.6…+10.4% to −1.1…+10.0% of the reference, for about 2.5× the frame time.
 const STILL_SUB = 3;
 
-function materialsFor(root, cubeSize) {
+function materialsFor(root, cubeSize, lamps = []) {
   const flat = new THREE.ShaderMaterial({ vertexShader: FLAT_VS, fragmentShader: FLAT_FS });
   const spheres = [];
   root.traverse((obj) => {
@@ -181,7 +196,10 @@ function materialsFor(root, cubeSize) {
     const material = new THREE.ShaderMaterial({
       vertexShader: FLAT_VS,
       fragmentShader: PLASTIC_FS,
+      defines: { N_LAMPS: lamps.length },
       uniforms: {
+        lamps: { value: (lamps.length ? lamps : [{ center: [0, 0, 0], radius: 0 }]).map((l) => new THREE.Vector4(...l.center, l.radius)) },
+        lampRadiance: { value: (lamps.length ? lamps : [{ radiance: 0 }]).map((l) => l.radiance) },
         env: { value: null },
         useEnv: { value: 0 },
         eta: { value: pl.eta },
@@ -219,38 +237,44 @@ function renderReflections(renderer, scene, spheres, bounces, far, layer = 0) {
   }
 }
 
-// Layers of a conflict scene: the eye camera sees layer 0, the scene's own cube cameras layer 1, the
-// reflected room's layer 2. Own room: every mesh on 1, all but the reflected-lighting objects also on 0;
-// reflected room: every mesh on 2, the objects also on 0. So each eye ray's first surface decides its room.
+// Layers: the eye camera sees layer 0, the scene's own cube cameras layer 1, the reflected room's layer 2.
+// Own room: every surface on 1, all but the reflected-lighting objects also on 0; reflected room: every
+// surface on 2, the objects also on 0. So each eye ray's first surface decides its room. Sphere lights
+// (emitter meshes) are left out of the cube maps, which trace them exactly (PLASTIC_FS); the eye sees
+// the own room's, never the reflected room's.
 const EYE_LAYER = 0;
 const OWN_LAYER = 1;
 const ALT_LAYER = 2;
 function assignLayers(root, objects, own) {
   root.traverse((obj) => {
     if (!obj.isMesh) return;
-    const isObject = objects.has(obj.userData?.scene_ir?.object);
+    const info = obj.userData?.scene_ir ?? {};
+    if (info.face === "emitter") {
+      if (own) obj.layers.set(EYE_LAYER);
+      else obj.layers.disableAll();
+      return;
+    }
     obj.layers.set(own ? OWN_LAYER : ALT_LAYER);
-    if (isObject !== own) obj.layers.enable(EYE_LAYER);
+    if (objects.has(info.object) !== own) obj.layers.enable(EYE_LAYER);
   });
 }
 
-// Draw the scene's rooms and their reflections: returns the scene to render, the spheres the eye sees
-// and the far plane the bounds give. One room (no reflected lighting) keeps every mesh on layer 0.
+// Draw the scene's rooms and their reflections: returns the scene to render and the spheres the eye sees.
 async function loadRooms(renderer, config) {
   const loader = new GLTFLoader();
   const gltf = await loader.loadAsync(config.glb);
   const world = gltf.scene;
-  const own = materialsFor(world, config.cube_size);
+  const own = materialsFor(world, config.cube_size, config.lamps ?? []);
   const glCam = gltf.cameras[0];
   glCam.updateMatrixWorld(true);
+  const objects = new Set(config.reflected?.objects ?? []);
+  assignLayers(world, objects, true);
   if (!config.reflected) {
-    renderReflections(renderer, world, own, config.bounces, glCam.far);
+    renderReflections(renderer, world, own, config.bounces, glCam.far, OWN_LAYER);
     return { gltf, world, glCam, spheres: own };
   }
-  const objects = new Set(config.reflected.objects);
   const alt = await loader.loadAsync(config.reflected.glb);
-  const altSpheres = materialsFor(alt.scene, config.cube_size);
-  assignLayers(world, objects, true);
+  const altSpheres = materialsFor(alt.scene, config.cube_size, config.reflected.lamps ?? []);
   assignLayers(alt.scene, objects, false);
   world.add(alt.scene);
   // Cube maps only where an eye ray can meet them: own spheres outside `objects` (which reflect all of
