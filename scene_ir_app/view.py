@@ -421,7 +421,8 @@ def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -
             f"Fresnel mirror reflection (the IR's relative index) of cube maps ({CUBE_SIZE}² per "
             f"face) rendered from each sphere's centre over the baked room, {BOUNCES} bounces between spheres; "
             "the reflected ray starts on the true sphere and is corrected for parallax with the cube map's "
-            "distances; base under the coat from the bake",
+            "distances; the room's sphere lights are left out of the cube maps and traced exactly (ray-sphere); "
+            "base under the coat from the bake",
             "a few % per sphere where the reflected scene lies close to the sphere (docs/viewer.md)",
         ),
         Approximation(
