@@ -13,8 +13,9 @@ compares them as it does any scene:
 from __future__ import annotations
 
 from .ir import EYES, Scene, replace
+from .records import Approximation
 
-__all__ = ["EYES", "eye_scene", "views", "reflected_scene", "eye_label"]
+__all__ = ["EYES", "eye_scene", "views", "reflected_scene", "eye_label", "reflected_approximations"]
 
 
 def eye_scene(scene: Scene, eye: str) -> Scene:
@@ -43,3 +44,16 @@ def reflected_scene(scene: Scene) -> Scene:
     if alt is None:
         raise ValueError(f"{scene.label} has no reflected_lighting")
     return replace(scene, lights=alt.lights, environment=alt.environment, reflected_lighting=None)
+
+
+def reflected_approximations(scene: Scene, how: str, effect: str | None = None) -> list[Approximation]:
+    """An exporter's record entry for a scene with reflected lighting that its format cannot hold (none without).
+
+    ``how``: what the format does with it (e.g. where it is kept instead); ``effect``: what other tools then
+    show (default: the reflectors reflecting the scene's own lighting).
+    """
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    shown = effect or f"other tools show {', '.join(alt.objects)} reflecting the scene's own lighting"
+    return [Approximation("reflected-lighting", alt.label, how, shown)]

@@ -26,16 +26,15 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from exporters.mitsuba.pathsteps import mis, nee_one, scatter
+from exporters.mitsuba.pathsteps import mis, nee_one, register_integrator, scatter
 
-__all__ = ["register", "splitpath_class"]
+__all__ = ["register"]
 
 #: Variant -> its SplitPath class, filled by :func:`register` (one registration per variant).
-_REGISTERED: dict[str, type] = {}
 
 
 class SplitPathMethods:
-    """The ``splitpath`` estimator's methods; :func:`splitpath_class` copies them into a subclass of a variant's
+    """The ``splitpath`` estimator's methods; :func:`register` copies them into a subclass of a variant's
     ``mi.SamplingIntegrator`` (nanobind types take a single base).
 
     Properties: ``max_depth`` (-1: unlimited), ``rr_depth`` (default 5), ``split`` (continuations per first hit,
@@ -123,16 +122,6 @@ class SplitPathMethods:
         return L, si.is_valid(), []
 
 
-def splitpath_class() -> type:
-    """The ``splitpath`` integrator class for the active variant (its ``mi.SamplingIntegrator`` is the base)."""
-    methods = {k: v for k, v in vars(SplitPathMethods).items() if k not in ("__dict__", "__weakref__")}
-    return type("SplitPath", (mi.SamplingIntegrator,), {**methods, "__qualname__": "SplitPath"})
-
-
-def register() -> None:
-    """Register ``splitpath`` with the active Mitsuba variant (once; later calls do nothing)."""
-    variant = mi.variant()
-    if variant not in _REGISTERED:
-        cls = splitpath_class()
-        mi.register_integrator("splitpath", lambda props: cls(props))
-        _REGISTERED[variant] = cls
+def register() -> type:
+    """Register ``splitpath`` with the active Mitsuba variant (once); returns its class."""
+    return register_integrator("splitpath", SplitPathMethods, "SplitPath")

@@ -41,6 +41,7 @@ from scene_ir.ir import EYES, Diffuse, DirectionalLight, Plastic, PointLight, Re
 from scene_ir.raycast import clip_range
 from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
+from scene_ir.views import reflected_approximations
 
 from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, SPHERE_SEGMENTS, UINT32, _col_major, _gltf
 from .container import encode_glb, encode_gltf
@@ -463,15 +464,8 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
 
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
     """The record's entry for a scene with reflected lighting (none without)."""
-    alt = scene.reflected_lighting
-    if alt is None:
-        return []
-    return [
-        Approximation(
-            "reflected-lighting",
-            alt.label,
-            "glTF has no way to say that some objects reflect other lights: kept in the document extras (scene_ir.reflected_lighting), read back by "
-            "`scene-ir import`",
-            f"other tools show {', '.join(alt.objects)} reflecting the scene's own lighting",
-        )
-    ]
+    return reflected_approximations(
+        scene,
+        "glTF has no way to say that some objects reflect other lights: kept in the document extras "
+        "(scene_ir.reflected_lighting), read back by `scene-ir import`",
+    )

@@ -35,7 +35,7 @@ import mitsuba as mi
 import numpy as np
 
 from .guide import GuideTable
-from .pathsteps import mis
+from .pathsteps import mis, register_integrator
 
 __all__ = ["INTEGRATOR", "TRAIN_SEED_BASE", "DEFAULT_ALPHA", "register", "DrGuide", "train_guide", "train_seeds"]
 
@@ -46,8 +46,6 @@ DEFAULT_ALPHA = 0.5
 #: Training passes use sampler seeds TRAIN_SEED_BASE + k: far from the small base seeds renders use
 #: (batch seeds s·100003 + b for s < 40 000 lie below it), checked by :func:`train_seeds`' callers.
 TRAIN_SEED_BASE = 0xF000_0000
-
-_REGISTERED: dict[str, type] = {}
 
 
 def train_seeds(passes: int) -> list[int]:
@@ -229,19 +227,9 @@ class GuidedPathMethods:
         return L, valid, []
 
 
-def guidedpath_class() -> type:
-    """The ``guidedpath`` integrator class for the active variant."""
-    methods = {k: v for k, v in vars(GuidedPathMethods).items() if k not in ("__dict__", "__weakref__")}
-    return type("GuidedPath", (mi.SamplingIntegrator,), {**methods, "__qualname__": "GuidedPath"})
-
-
-def register() -> None:
-    """Register ``guidedpath`` with the active Mitsuba variant (once; later calls do nothing)."""
-    variant = mi.variant()
-    if variant not in _REGISTERED:
-        cls = guidedpath_class()
-        mi.register_integrator(INTEGRATOR, lambda props: cls(props))
-        _REGISTERED[variant] = cls
+def register() -> type:
+    """Register this integrator with the active Mitsuba variant (once); returns its class."""
+    return register_integrator(INTEGRATOR, GuidedPathMethods, "GuidedPath")
 
 
 # --------------------------------------------------------------------------- training

@@ -18,7 +18,25 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-__all__ = ["mis", "hit", "emission", "nee_one", "scatter"]
+__all__ = ["mis", "hit", "emission", "nee_one", "scatter", "register_integrator"]
+
+#: (plugin name, variant) -> the class registered for it.
+_REGISTERED: dict[tuple[str, str], type] = {}
+
+
+def register_integrator(plugin: str, methods: type, class_name: str) -> type:
+    """Register ``plugin`` with the active Mitsuba variant (once per variant; later calls do nothing).
+
+    Its class is a subclass of that variant's ``mi.SamplingIntegrator`` with the methods of ``methods`` (which
+    live in their module's globals: ``@dr.syntax`` recompiles them against those). Returns the class.
+    """
+    key = (plugin, mi.variant())
+    if key not in _REGISTERED:
+        body = {k: v for k, v in vars(methods).items() if k not in ("__dict__", "__weakref__")}
+        cls = type(class_name, (mi.SamplingIntegrator,), {**body, "__qualname__": class_name})
+        mi.register_integrator(plugin, lambda props: cls(props))
+        _REGISTERED[key] = cls
+    return _REGISTERED[key]
 
 
 def mis(a: Any, b: Any) -> Any:

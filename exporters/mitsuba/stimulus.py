@@ -30,7 +30,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from .pathsteps import emission, hit, nee_one, scatter
+from .pathsteps import emission, hit, nee_one, register_integrator, scatter
 
 __all__ = ["INTEGRATOR", "CHANNELS", "register"]
 
@@ -38,8 +38,6 @@ __all__ = ["INTEGRATOR", "CHANNELS", "register"]
 INTEGRATOR = "stimuluspath"
 #: AOV names: light of the paths with k = 0, 1, 2 and ≥ 3 diffuse reflections off the comparison patch.
 CHANNELS = ("C0", "C1", "C2", "C3")
-
-_REGISTERED: dict[str, type] = {}
 
 
 def lum(s: Any) -> Any:
@@ -141,16 +139,6 @@ class StimulusPathMethods:
         return list(c) if self.patch else []
 
 
-def stimuluspath_class() -> type:
-    """The ``stimuluspath`` integrator class for the active variant."""
-    methods = {k: v for k, v in vars(StimulusPathMethods).items() if k not in ("__dict__", "__weakref__")}
-    return type("StimulusPath", (mi.SamplingIntegrator,), {**methods, "__qualname__": "StimulusPath"})
-
-
-def register() -> None:
-    """Register ``stimuluspath`` with the active Mitsuba variant (once; later calls do nothing)."""
-    variant = mi.variant()
-    if variant not in _REGISTERED:
-        cls = stimuluspath_class()
-        mi.register_integrator(INTEGRATOR, lambda props: cls(props))
-        _REGISTERED[variant] = cls
+def register() -> type:
+    """Register this integrator with the active Mitsuba variant (once); returns its class."""
+    return register_integrator(INTEGRATOR, StimulusPathMethods, "StimulusPath")

@@ -18,6 +18,7 @@ import numpy as np
 from scene_ir.ir import Diffuse, Scene, replace
 from scene_ir.outputs import atomic_outputs
 from scene_ir.records import Approximation
+from scene_ir.views import reflected_approximations
 
 from .scene import to_live, to_mitsuba_dict
 from .variant import resolve_variant, variant_scope
@@ -69,19 +70,15 @@ def write(scene: Scene, path: str | os.PathLike[str]) -> list[Approximation]:
 
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
     """The record's entry for a scene with reflected lighting (none without)."""
-    alt = scene.reflected_lighting
-    if alt is None:
+    if scene.reflected_lighting is None:
         return []
-    return [
-        Approximation(
-            "reflected-lighting",
-            alt.label,
-            "left out: Mitsuba's XML names built-in plugins only, and the stimuluspath integrator that renders it "
-            "is ours; the file is rendered with path",
-            f"{', '.join(alt.objects)} reflect the scene's own lighting in this file; `scene-ir render` of the scene "
-            "file renders the reflected lighting exactly",
-        )
-    ]
+    return reflected_approximations(
+        scene,
+        "left out: Mitsuba's XML names built-in plugins only, and the stimuluspath integrator that renders it "
+        "is ours; the file is rendered with path",
+        f"{', '.join(scene.reflected_lighting.objects)} reflect the scene's own lighting in this file; "
+        "`scene-ir render` of the scene file renders the reflected lighting exactly",
+    )
 
 
 def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:

@@ -68,6 +68,7 @@ from scene_ir.ir import (
 from scene_ir.raycast import clip_range
 from scene_ir.records import Approximation
 from scene_ir.scenefile import format_record
+from scene_ir.views import reflected_approximations
 
 from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
 
@@ -496,15 +497,8 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
 
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
     """The record's entry for a scene with reflected lighting (none without)."""
-    alt = scene.reflected_lighting
-    if alt is None:
-        return []
-    return [
-        Approximation(
-            "reflected-lighting",
-            alt.label,
-            "USD has no way to say that some objects reflect other lights: kept in the root layer's customLayerData (scene_ir:meta), read back by "
-            "`scene-ir import`",
-            f"other tools show {', '.join(alt.objects)} reflecting the scene's own lighting",
-        )
-    ]
+    return reflected_approximations(
+        scene,
+        "USD has no way to say that some objects reflect other lights: kept in the root layer's customLayerData "
+        "(scene_ir:meta), read back by `scene-ir import`",
+    )
