@@ -35,7 +35,7 @@ import mitsuba as mi
 import numpy as np
 
 from .guide import GuideTable
-from .pathsteps import mis, register_integrator
+from .pathsteps import mis, register_integrator, roulette
 
 __all__ = ["INTEGRATOR", "TRAIN_SEED_BASE", "DEFAULT_ALPHA", "register", "DrGuide", "train_guide", "train_seeds"]
 
@@ -158,17 +158,6 @@ def mixture_sample(sampler: Any, si: Any, bsdf: Any, active: Any, guide: Any, ce
     eta = dr.select(g, 1.0, bs.eta)
     delta = ~g & mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
     return wo, weight, pdf, eta, delta
-
-
-def roulette(sampler: Any, active: Any, beta: Any, eta: Any, depth: Any, rr_depth: int) -> tuple:
-    """``path``'s Russian roulette after the throughput update: ``(beta, active)``."""
-    b_max = dr.max(mi.unpolarized_spectrum(beta))
-    active = active & (b_max != 0)
-    rr_prob = dr.minimum(b_max * eta**2, 0.95)
-    rr = depth >= rr_depth
-    beta[rr] *= dr.rcp(rr_prob)
-    active = active & (~rr | (sampler.next_1d() < rr_prob))
-    return beta, active
 
 
 class GuidedPathMethods:

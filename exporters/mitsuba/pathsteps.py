@@ -18,7 +18,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-__all__ = ["mis", "hit", "emission", "nee_one", "scatter", "register_integrator"]
+__all__ = ["mis", "hit", "emission", "nee_one", "scatter", "roulette", "register_integrator"]
 
 #: (plugin name, variant) -> the class registered for it.
 _REGISTERED: dict[tuple[str, str], type] = {}
@@ -100,10 +100,16 @@ def scatter(sampler: Any, si: Any, bsdf: Any, active: Any, beta: Any, eta: Any, 
     ray = si.spawn_ray(si.to_world(bs.wo))
     delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
     depth = depth + 1
+    beta, active = roulette(sampler, active, beta, eta, depth, rr_depth)
+    return ray, beta, eta, bs.pdf, delta, depth, active
+
+
+def roulette(sampler: Any, active: Any, beta: Any, eta: Any, depth: Any, rr_depth: int) -> tuple:
+    """``path``'s Russian roulette after the throughput update, from depth ``rr_depth`` on: ``(beta, active)``."""
     b_max = dr.max(mi.unpolarized_spectrum(beta))
     active = active & (b_max != 0)
     rr_prob = dr.minimum(b_max * eta**2, 0.95)
     rr = depth >= rr_depth
     beta[rr] *= dr.rcp(rr_prob)
     active = active & (~rr | (sampler.next_1d() < rr_prob))
-    return ray, beta, eta, bs.pdf, delta, depth, active
+    return beta, active
