@@ -41,9 +41,25 @@ def to_data(scene: Scene) -> dict[str, Any]:
     them has the file and the content hash it had before they existed.
     """
     data = scene.model_dump(mode="json", exclude_none=True)
+    _explicit_nones(scene, data)
     if data["camera"].get("shift_x") == 0.0:
         del data["camera"]["shift_x"]
     return data
+
+
+def _explicit_nones(model: Any, data: dict[str, Any]) -> None:
+    """Put back the None values ``exclude_none`` dropped where the field's default is not None (a light's
+    ``role`` None is not its default ``'light'``), so that the file reads back as the same scene."""
+    for name, field in type(model).model_fields.items():
+        value = getattr(model, name)
+        if value is None and field.default is not None:
+            data[name] = None
+        elif hasattr(value, "model_fields") and isinstance(data.get(name), dict):
+            _explicit_nones(value, data[name])
+        elif isinstance(value, tuple) and isinstance(data.get(name), list):
+            for item, sub in zip(value, data[name], strict=False):
+                if hasattr(item, "model_fields") and isinstance(sub, dict):
+                    _explicit_nones(item, sub)
 
 
 def dumps(scene: Scene, indent: int | None = 1) -> str:

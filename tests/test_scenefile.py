@@ -216,3 +216,14 @@ def _finite_tree(x):
     if isinstance(x, list):
         return all(_finite_tree(v) for v in x)
     return True
+
+
+def test_explicit_none_where_the_default_is_not_none_round_trips(room):
+    """A light's role None is not its default ('light'): the file must say so (found by tests/hard's fuzz)."""
+    from scene_ir import replace
+
+    scene = replace(room, lights=(replace(room.lights[0], role=None), *room.lights[1:]))
+    data = json.loads(dumps(scene))
+    assert data["lights"][0]["role"] is None and data["lights"][1]["role"] == "light"
+    assert loads(dumps(scene)) == scene
+    assert scene_hash(room) == scene_hash(loads(dumps(room)))
