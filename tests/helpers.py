@@ -283,3 +283,23 @@ def issues_text(report):
 
 def mat4_from_gltf(node):
     return np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T
+
+
+def white_furnace(radiance: float = 0.7):
+    """An open white box (five two-sided albedo-1 walls, open towards the camera) under a uniform environment of
+    ``radiance``, 24² pixels: every wall shows exactly ``radiance`` (the hard cases' furnace)."""
+    from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
+
+    white = Diffuse(reflectance=1.0, two_sided=True)
+    walls = [
+        ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
+        ((0, 1, 0), (1, 0, 0), (0, 0, 1)),
+        ((0, 0, -1), (1, 0, 0), (0, 1, 0)),
+        ((-1, 0, 0), (0, 0, -1), (0, 1, 0)),
+        ((1, 0, 0), (0, 0, 1), (0, 1, 0)),
+    ]
+    shapes = tuple(
+        Rectangle(name=f"w{k}", role="wall", center=c, u=u, v=v, material=white) for k, (c, u, v) in enumerate(walls)
+    )
+    cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=45, width=24, height=24)
+    return Scene(shapes=shapes, environment=UniformEnvironment(radiance=radiance), camera=cam)

@@ -9,12 +9,11 @@ import pytest
 
 import exporters.mitsuba as em
 from exporters.mitsuba.guide import GuideTable
-from scene_ir import Camera, Diffuse, Rectangle, Scene, UniformEnvironment
 from scene_ir.raycast import id_map
 from scene_ir.stats import batch_seed, interior, mean_se, region_masks
 from tests.hard.test_lights import expected, plane_and_light
 from tests.hard.test_seams import closed_box
-from tests.helpers import images_on_failure, z_threshold
+from tests.helpers import images_on_failure, white_furnace, z_threshold
 
 #: Base seed of the guided renders' batches here (batch b: scene_ir.stats.batch_seed(RENDER_SEED, b)).
 RENDER_SEED = 31
@@ -205,19 +204,7 @@ def test_batches_stay_independent(small_room, room_guide):
 def test_furnace_interreflection_and_closed_box(failure_dir):
     """The hard cases, guided (α 0.5, trained guides): the white furnace shows L = 0.7 (z_threshold(1)); a sphere
     light over a white plane gives the analytic irradiance (0.5%, as tests/hard); a closed box lets no light in."""
-    white = Diffuse(reflectance=1.0, two_sided=True)
-    walls = [
-        ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
-        ((0, 1, 0), (1, 0, 0), (0, 0, 1)),
-        ((0, 0, -1), (1, 0, 0), (0, 1, 0)),
-        ((-1, 0, 0), (0, 0, -1), (0, 1, 0)),
-        ((1, 0, 0), (0, 0, 1), (0, 1, 0)),
-    ]
-    shapes = tuple(
-        Rectangle(name=f"w{k}", role="wall", center=c, u=u, v=v, material=white) for k, (c, u, v) in enumerate(walls)
-    )
-    cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=45, width=24, height=24)
-    furnace = Scene(shapes=shapes, environment=UniformEnvironment(radiance=0.7), camera=cam)
+    furnace = white_furnace(0.7)
     sc = _load(furnace, 64, 0.5, rfilter="box")
     b, _ = guided_batches(sc, trained(sc, voxels=4), 64, 8)
     ids, _ = id_map(furnace)

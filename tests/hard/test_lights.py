@@ -7,9 +7,9 @@ import pytest
 
 import exporters.mitsuba as em
 from exporters import preview as pv
-from scene_ir import Camera, Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment
+from scene_ir import Camera, Diffuse, Rectangle, Scene, SphereLight
 from scene_ir.raycast import camera_rays
-from tests.helpers import images_on_failure, z_threshold
+from tests.helpers import images_on_failure, white_furnace, z_threshold
 
 
 def plane_and_light(r, height, L, size=24):
@@ -78,19 +78,7 @@ def test_white_furnace(record):
 
     (The Le/(1 − rho) furnace needs emitting surfaces, which the IR does not model: no scene needs them yet.)
     """
-    white = Diffuse(reflectance=1.0, two_sided=True)
-    walls = [
-        ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
-        ((0, 1, 0), (1, 0, 0), (0, 0, 1)),
-        ((0, 0, -1), (1, 0, 0), (0, 1, 0)),
-        ((-1, 0, 0), (0, 0, -1), (0, 1, 0)),
-        ((1, 0, 0), (0, 0, 1), (0, 1, 0)),
-    ]
-    shapes = tuple(
-        Rectangle(name=f"w{k}", role="wall", center=c, u=u, v=v, material=white) for k, (c, u, v) in enumerate(walls)
-    )
-    cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), fov_deg=45, width=24, height=24)
-    s = Scene(shapes=shapes, environment=UniformEnvironment(radiance=0.7), camera=cam)
+    s = white_furnace(0.7)
     ref = em.render_reference(s, spp=64, batches=8, rfilter="box")
     prev = pv.render_preview(s)
     w, p = ref.regions["walls"], prev.regions["walls"]
