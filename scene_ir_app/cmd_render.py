@@ -103,6 +103,9 @@ def _print_render(scene: Scene, eye: str | None, result: RenderResult, written: 
     )
     print("wrote " + " ".join(str(p) for p in written))
     print("\n".join(region_table(result.regions, PATCH_ROLES)))
+    if m.get("denoised"):
+        print("the undenoised render's patches (unbiased, with standard errors; the sidecar's raw_regions):")
+        print("\n".join(region_table(result.meta.raw_regions, PATCH_ROLES)))
     if m.get("target_se") is not None:
         print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
 
@@ -199,7 +202,8 @@ def add_render(sub) -> None:
         "--denoise",
         action="store_true",
         help="biased, fast: box-filtered render denoised with Intel Open Image Denoise (albedo + normal guides); "
-        "no .se.exr",
+        "no .se.exr. The image is for looking at: its patch values can be off by about 0.5%% at 64 spp (docs/bench). "
+        "Report numbers from the sidecar's raw_regions: the undenoised render's region means with standard errors",
     )
     s.add_argument("--max-time", type=number, help="bound for --target-se, seconds")
     s.add_argument(

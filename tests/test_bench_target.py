@@ -40,12 +40,17 @@ def test_bench_outputs_and_structure(bench):
         "llvm_depth5",
         "preview",
         "viewer",
+        "env0_guided",
+        "denoised_guided",
     } <= names
     assert res["machine"]["cores"] >= 1 and res["reference"]["spp"] == 4096
     for row in res["rows"]:
         assert row["time_s"] > 0 and row["peak_rss_mb"] > 50 and math.isfinite(row["rel_mse"])
     assert (d / "cache").is_dir()  # the converged reference is cached for the next run
     assert "speed-up" in r.stdout
+    for name in ("env0_guided", "denoised_guided"):  # the guide's training is timed and recorded
+        assert res["configs"][name]["setup_s"] > 0 and res["configs"][name]["guide"]["records"] > 0
+    assert res["summary"]["env0_guided"]["setup_s"] == res["configs"]["env0_guided"]["setup_s"]
 
 
 @pytest.mark.slow

@@ -38,7 +38,7 @@ def test_render_denoise_cli_writes_no_standard_errors(tmp_path, small_room):
     scenefile.save(small_room, scene_file)
     r = run_cli("render", scene_file, "-o", tmp_path / "d", "--spp", "8", "--batches", "2", "--denoise", "--quiet")
     assert r.returncode == 0, r.stderr
-    assert "denoised with OIDN" in r.stdout
+    assert "denoised with OIDN" in r.stdout and "undenoised render's patches" in r.stdout
     assert (tmp_path / "d.exr").is_file() and not (tmp_path / "d.se.exr").exists()
     assert not (tmp_path / "d.batches.exr").exists()
     meta = json.loads((tmp_path / "d.json").read_text())

@@ -185,25 +185,30 @@ class DenoisedConfig:
     options: MitsubaOptions = DEFAULT.overridden(rfilter="box")
     repeats: int = 4
     note: str = ""
+    train: Any = ()
     biased: ClassVar[bool] = True
 
     def to_json(self) -> dict[str, Any]:
-        """Kind, name, repeats, the options' settings and the note."""
+        """Kind, name, repeats, the options' settings, the guide's training arguments and the note."""
         return {
             "kind": self.kind,
             "name": self.name,
             "repeats": self.repeats,
             **self.options.to_json(),
+            "train": dict(self.train),
             "note": self.note,
         }
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
-        """Time per rung is one render's: path tracing + guides + denoising + filter match."""
+        """Time per rung is one render's: path tracing + guides + denoising + filter match (a guided render's
+        training, ``setup_s``, is a one-off before the ladder, reported beside it)."""
         from exporters.mitsuba import denoise_luminance, denoised_image
 
         _activate(self.options)
         out: dict[str, Any] = {"rungs": []}
         with _session(scene, self.options, job.threads) as session:
+            if self.train:
+                out.update(_train_guide(session, dict(self.train), job, self.repeats))
             tj = time.perf_counter()
             session.warm_up()
             z = np.zeros((8, 8, 3), np.float32)
@@ -303,6 +308,21 @@ class ViewerConfig(_Deterministic):
         return {"rungs": [rung], "jit_s": rep["frame_ms"][0] / 1000.0}
 
 
+def _train_guide(session: MitsubaSession, train: dict[str, Any], job: Job, per_rung: int) -> dict[str, Any]:
+    """Train a guide for ``session``'s ``guidedpath`` integrator and set it: ``setup_s`` (training time, its
+    kernel compile included) and the guide's record. Its seeds must be none of the ladder's batch seeds."""
+    from exporters.mitsuba.guided import train_guide, train_seeds
+    from scene_ir.stats import batch_seed
+
+    seeds = train_seeds(int(train.get("passes", 4)))
+    if {batch_seed(job.seed, b) for b in range(len(job.ladder) * per_rung)} & set(seeds):
+        raise SceneError("bench guide", "training seeds overlap the batch seeds")
+    ts = time.perf_counter()
+    table = train_guide(session.mitsuba_scene, seeds=seeds, **train)
+    session.mitsuba_scene.integrator().set_guide(table)
+    return {"setup_s": time.perf_counter() - ts, "guide": {k: v for k, v in table.meta.items() if k != "seeds"}}
+
+
 @dataclass(frozen=True)
 class GuidedConfig(MitsubaConfig):
     """The guided path tracer (#20, ``exporters.mitsuba.guided``): a guide trained in this process first, its
@@ -319,26 +339,13 @@ class GuidedConfig(MitsubaConfig):
         return {**super().to_json(), "train": dict(self.train)}
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
-        """Train (timed: ``setup_s``), then the ladder as :meth:`MitsubaConfig.run`; training seeds must not
-        be any rung's batch seed."""
-        from exporters.mitsuba.guided import train_guide, train_seeds
-        from scene_ir.stats import batch_seed
-
+        """Train (timed: ``setup_s``), then the ladder as :meth:`MitsubaConfig.run`."""
         t0 = time.perf_counter()
         _activate(self.options)
-        train = dict(self.train)
-        seeds = train_seeds(int(train.get("passes", 4)))
-        batch = {batch_seed(job.seed, b) for b in range(len(job.ladder) * BATCHES)}
-        if batch & set(seeds):
-            raise SceneError(f"bench config '{self.name}'", "training seeds overlap the batch seeds")
         out: dict[str, Any] = {"rungs": []}
         with self.session(scene, job.threads) as session:
             out["load_s"] = time.perf_counter() - t0
-            ts = time.perf_counter()
-            table = train_guide(session.mitsuba_scene, seeds=seeds, **train)
-            session.mitsuba_scene.integrator().set_guide(table)
-            out["setup_s"] = time.perf_counter() - ts
-            out["guide"] = {k: v for k, v in table.meta.items() if k != "seeds"}
+            out.update(_train_guide(session, dict(self.train), job, BATCHES))
             out["jit_s"] = session.warm_up()
             for rung, spp in enumerate(job.ladder):
                 per = max(1, spp // BATCHES)
@@ -378,6 +385,11 @@ def _mono(name: str, note: str, **changes: Any) -> MitsubaConfig:
     """A configuration on the default's footing (llvm_ad_mono, environment weight 0) with ``changes``."""
     return MitsubaConfig(name, DEFAULT.overridden(**changes), note=note)
 
+
+#: Training of the guided tiers (:func:`exporters.mitsuba.guided.train_guide` arguments): the fine guide
+#: (16 × 32 bins, 4 passes of 2^20 paths) and the first session's coarse one (8 × 16 bins, 3 × 2^18).
+FINE_GUIDE = (("passes", 4), ("paths", 2**20), ("voxels", 16), ("nz", 16), ("nphi", 32), ("floor", 0.05))
+COARSE_GUIDE = (("passes", 3), ("paths", 2**18), ("voxels", 16), ("nz", 8), ("nphi", 16), ("floor", 0.1))
 
 CONFIGS: list[Config] = [
     MitsubaConfig(
@@ -433,24 +445,36 @@ CONFIGS: list[Config] = [
         integrator_props=(("split", 4),),
     ),
     *(
-        GuidedConfig(
-            name,
-            DEFAULT.overridden(integrator="guidedpath", integrator_props=props),
-            note=note,
-            train=(("passes", 3), ("paths", 2**18), ("voxels", 16), ("nz", 8), ("nphi", 16), ("floor", 0.1)),
-        )
-        for name, props, note in (
-            ("env0_guided", (("alpha", 0.5),), "guided path tracing (#20), alpha 0.5 at every diffuse vertex"),
+        GuidedConfig(name, DEFAULT.overridden(integrator="guidedpath", integrator_props=props), note=note, train=train)
+        for name, props, train, note in (
+            (
+                "env0_guided",
+                (("alpha", 0.7),),
+                FINE_GUIDE,
+                "guided (#20), alpha 0.7 at every diffuse vertex, fine guide",
+            ),
             (
                 "env0_guided1",
-                (("alpha", 0.5), ("guide_depth", 1)),
-                "guided path tracing (#20), alpha 0.5 at the first diffuse vertex only",
+                (("alpha", 0.7), ("guide_depth", 1)),
+                FINE_GUIDE,
+                "guided (#20), alpha 0.7 at the first diffuse vertex only, fine guide",
             ),
-            ("env0_guided_a07", (("alpha", 0.7),), "guided path tracing (#20), alpha 0.7 at every diffuse vertex"),
+            (
+                "env0_guided_coarse",
+                (("alpha", 0.5),),
+                COARSE_GUIDE,
+                "guided (#20), alpha 0.5 at every diffuse vertex, the first session's coarse guide",
+            ),
         )
     ),
     DenoisedConfig(
         "denoised", note="render --denoise: box filter, OIDN with albedo/normal guides, filter match (biased)"
+    ),
+    DenoisedConfig(
+        "denoised_guided",
+        DEFAULT.overridden(rfilter="box", integrator="guidedpath", integrator_props=(("alpha", 0.7),)),
+        note="the guided render (env0_guided's estimator and guide), denoised as render --denoise (biased)",
+        train=FINE_GUIDE,
     ),
     MitsubaConfig(
         "llvm_box",
