@@ -38,6 +38,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise SceneError("--denoise", "renders a fixed --spp with its own (box) filter: drop --target-se/--rfilter")
     if args.comparison_response and args.denoise:
         raise SceneError("--comparison-response", "is unbiased, with error bars: drop --denoise")
+    if args.comparison_response and args.guided:
+        raise SceneError("--comparison-response", "renders with its own path tracer: drop --guided")
     # One view for a single camera (OUT.*), one per eye for a stereo pair (OUT.left.*, OUT.right.*).
     plan = [(eye, s, eye_prefix(args.output, eye)) for eye, s in views(scene)]
     paths = {eye: bundle_paths(prefix, error_bars=not args.denoise) for eye, _, prefix in plan}
@@ -74,8 +76,11 @@ def _render_view(
 ) -> tuple[RenderResult, tuple[dict, dict]]:
     """Render one view (a single camera or one eye) as ``args`` say; (result, (sidecar keys, extra files))."""
     from exporters.mitsuba import MAX_SPP, MitsubaOptions, TargetSE, render_denoised, render_reference
+    from exporters.mitsuba.options import GUIDE_ALPHA, GUIDED_INTEGRATOR
 
     options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
+    if args.guided:
+        options = options.overridden(integrator=GUIDED_INTEGRATOR, integrator_props=(("alpha", GUIDE_ALPHA),))
     progress = sys.stderr.isatty() and not args.quiet
     target = None
     if args.target_se is not None:
@@ -101,6 +106,12 @@ def _print_render(scene: Scene, eye: str | None, result: RenderResult, written: 
         f"{m['spp']} spp in {m['batches']} batches, {m['wall_s']:.1f} s"
         + (f" (denoised with OIDN in {m['denoise_s']:.2f} s: biased, no standard errors)" if m.get("denoised") else "")
     )
+    if m.get("guide"):
+        g = m["guide"]
+        print(
+            f"guided: guide trained in {g['train_s']:.1f} s on its own seeds ({g['passes']} passes of {g['paths']} "
+            f"paths, {g['nz']}x{g['nphi']} bins per cell), alpha {m['integrator_props']['alpha']:g}"
+        )
     print("wrote " + " ".join(str(p) for p in written))
     print("\n".join(region_table(result.regions, PATCH_ROLES)))
     if m.get("denoised"):
@@ -206,6 +217,13 @@ def add_render(sub) -> None:
         "Report numbers from the sidecar's raw_regions: the undenoised render's region means with standard errors",
     )
     s.add_argument("--max-time", type=number, help="bound for --target-se, seconds")
+    s.add_argument(
+        "--guided",
+        action="store_true",
+        help="unbiased guided path tracing: train a directional guide on seeds of its own (4 passes, up to 2^20 "
+        "paths each), then sample diffuse bounces from it with probability 0.7; the sidecar's 'guide' records it. "
+        "Same image in expectation; see docs/bench/guided.md for when it is faster",
+    )
     s.add_argument(
         "--comparison-response",
         action="store_true",

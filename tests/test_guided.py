@@ -222,3 +222,68 @@ def test_furnace_interreflection_and_closed_box(failure_dir):
     sc = _load(box, 16, 0.5, rfilter="box")
     b, _ = guided_batches(sc, trained(sc, voxels=4), 16, 4)
     assert b.max() == 0.0
+
+
+# --------------------------------------------------------------------------- render --guided
+
+
+@pytest.mark.slow
+def test_render_guided_cli_agrees_with_path_and_records_its_guide(tmp_path, small_room, small_room_ref, failure_dir):
+    """``render --guided`` on the 64² room, 16 batches of 16 spp: the sidecar names ``guidedpath`` with α, the
+    guide's training (paths scaled to the render: 64² × 256 / 16 = 2^16 per pass) and its seeds, none of them a
+    batch seed; every region within 4 SE of Mitsuba's ``path``; the guide's training time is in ``wall_s``."""
+    from exporters.mitsuba.options import GUIDE_ALPHA, GUIDE_TRAINING
+    from scene_ir import scenefile
+    from scene_ir.bundle import read_bundle
+    from tests.helpers import run_cli
+
+    scene_file = tmp_path / "room.json"
+    scenefile.save(small_room, scene_file)
+    r = run_cli("render", scene_file, "-o", tmp_path / "g", "--spp", "256", "--guided", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "guided: guide trained in" in r.stdout
+    out = read_bundle(tmp_path / "g.exr")
+    m = out.meta
+    assert m["integrator"] == "guidedpath" and m["integrator_props"] == {"alpha": GUIDE_ALPHA}
+    g = m["guide"]
+    assert g["paths"] == 2**16 and g["passes"] == GUIDE_TRAINING["passes"] and g["nphi"] == GUIDE_TRAINING["nphi"]
+    assert g["records"] > 0 and 0 < g["train_s"] < m["wall_s"] - m["render_s"]
+    assert len(g["seeds"]) == g["passes"] and not set(g["seeds"]) & set(m["seeds"])
+    assert out.batches.shape[0] == 16
+    assert_agrees_with_path(small_room, small_room_ref, out.batches.astype(np.float64), failure_dir, "render_guided")
+
+
+def test_guided_render_refuses_a_seed_whose_batches_reuse_the_training_seeds(small_room):
+    """A base seed that gives batch 3 the first training seed: a one-line error before any training."""
+    from exporters.mitsuba.guided import train_seeds
+    from scene_ir.errors import SceneError
+
+    seed = (train_seeds(1)[0] - 3) * pow(100003, -1, 2**32) % 2**32
+    assert batch_seed(seed, 3) == train_seeds(1)[0]
+    opts = em.MitsubaOptions(integrator="guidedpath")
+    with pytest.raises(SceneError, match="training seed"):
+        em.render_reference(small_room, spp=16, seed=seed, options=opts, notice=lambda m: None)
+
+
+def test_guide_training_scales_with_the_render():
+    """A sixteenth of the render's samples per pass, within [2^15, 2^20]; a target-SE render counts as 64 spp."""
+    from exporters.mitsuba.options import GUIDE_TRAINING, MIN_GUIDE_PATHS, guide_training
+
+    assert guide_training(64 * 64, 256)["paths"] == 2**16
+    assert guide_training(16 * 16, 4)["paths"] == MIN_GUIDE_PATHS
+    assert guide_training(512 * 512, 4096)["paths"] == GUIDE_TRAINING["paths"] == 2**20
+    assert guide_training(128 * 128, None)["paths"] == 128 * 128 * 64 // 16
+    assert {k: v for k, v in guide_training(1, 1).items() if k != "paths"} == {
+        k: v for k, v in GUIDE_TRAINING.items() if k != "paths"
+    }
+
+
+@pytest.mark.slow
+def test_guided_target_se_reaches_its_target_and_records_the_guide(small_room):
+    """``--target-se`` with the guided integrator: the target is met and the sidecar keeps the guide's record
+    (2^15 paths per pass for 64², counted as 64 spp)."""
+    opts = em.MitsubaOptions(integrator="guidedpath", integrator_props=(("alpha", 0.7),))
+    r = em.render_reference(small_room, options=opts, target_se=0.02, batches=4, notice=lambda m: None)
+    m = r.meta.to_json()
+    assert m["achieved_patch_rel_se"] <= 0.02 and m["guide"]["paths"] == 2**15 and m["guide"]["records"] > 0
+    assert not set(m["guide"]["seeds"]) & set(m["seeds"])

@@ -46,7 +46,9 @@ class ReferenceMeta(JsonRecord):
     width, height
         Image size, pixels.
     load_s, batch_s, wall_s
-        Scene load time, every batch's render time, and the whole call's time (s).
+        Scene load time, every batch's render time, and the whole call's time (s; a guide's training included).
+    guide
+        A guided render's guide (``render --guided``): its training settings, seeds, size and ``train_s``; else None.
     """
 
     versions: dict[str, str]
@@ -67,6 +69,7 @@ class ReferenceMeta(JsonRecord):
     target: TargetSE | None = None
     achieved_patch_rel_se: float | None = None
     target_rounds_spp_per_batch: list[int] | None = None
+    guide: dict[str, Any] | None = None
     renderer: str = "mitsuba"
 
     @property
@@ -91,6 +94,7 @@ class ReferenceMeta(JsonRecord):
             **(self.target.to_json() if self.target else {"target_se": None}),
             "achieved_patch_rel_se": self.achieved_patch_rel_se,
             "target_rounds_spp_per_batch": self.target_rounds_spp_per_batch,
+            **({"guide": self.guide} if self.guide is not None else {}),
             "width": self.width,
             "height": self.height,
             "load_s": self.load_s,

@@ -19,6 +19,10 @@ __all__ = [
     "PILOT_SPP",
     "MAX_SPP",
     "MIN_TARGET_BATCHES",
+    "GUIDED_INTEGRATOR",
+    "GUIDE_ALPHA",
+    "GUIDE_TRAINING",
+    "guide_training",
     "MitsubaOptions",
     "TargetSE",
 ]
@@ -41,7 +45,34 @@ MAX_SPP = 2**20
 #: ``--target-se`` grows at least this many equal batches (fewer make the SE that drives it too noisy).
 MIN_TARGET_BATCHES = 4
 
+#: ``render --guided`` (#20): the guided path tracer (:mod:`exporters.mitsuba.guided`), its α at every diffuse
+#: vertex, and its guide's training (:func:`exporters.mitsuba.guided.train_guide` arguments; ``paths`` is the
+#: most per pass, see :func:`guide_training`). At 128² these measured best of those tried: the per-pixel
+#: variance 1.44× below ``path`` at equal spp (docs/bench/guided.md).
+GUIDED_INTEGRATOR = "guidedpath"
+GUIDE_ALPHA = 0.7
+GUIDE_TRAINING: dict[str, int | float] = {
+    "passes": 4,
+    "paths": 2**20,
+    "voxels": 16,
+    "nz": 16,
+    "nphi": 32,
+    "floor": 0.05,
+}
+#: Fewest training paths per pass (a small render's guide is coarse, and still unbiased).
+MIN_GUIDE_PATHS = 2**15
+
 IntegratorProp = tuple[str, int | float | bool]
+
+
+def guide_training(pixels: int, spp: int | None) -> dict[str, int | float]:
+    """:data:`GUIDE_TRAINING` for a render of ``pixels`` pixels at ``spp`` samples each: each pass traces a
+    sixteenth of the render's samples, so the 4 passes cost about a quarter of the render, within
+    [:data:`MIN_GUIDE_PATHS`, ``GUIDE_TRAINING["paths"]``]. ``spp`` None (a ``--target-se`` render, whose
+    samples are not known before it ends) counts as 64 spp: the most from 128² up."""
+    most = int(GUIDE_TRAINING["paths"])
+    paths = min(most, max(MIN_GUIDE_PATHS, pixels * (64 if spp is None else spp) // 16))
+    return {**GUIDE_TRAINING, "paths": paths}
 
 
 @dataclass(frozen=True)

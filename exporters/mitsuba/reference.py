@@ -16,11 +16,11 @@ from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Scene
 from scene_ir.raycast import id_map
 from scene_ir.result import RenderResult
-from scene_ir.stats import PATCH_ROLES, Batches, legend, patch_rel_se, pixel_stats, region_stats
+from scene_ir.stats import PATCH_ROLES, Batches, batch_seed, legend, patch_rel_se, pixel_stats, region_stats
 
 from .limits import warn_limits
 from .meta import ReferenceMeta
-from .options import MAX_SPP, MIN_TARGET_BATCHES, MitsubaOptions, TargetSE
+from .options import GUIDED_INTEGRATOR, MAX_SPP, MIN_TARGET_BATCHES, MitsubaOptions, TargetSE, guide_training
 from .session import MitsubaSession
 from .variant import resolve_variant
 
@@ -67,6 +67,10 @@ def render_reference(
     :func:`_render_to_target`); reaching its ``max_spp`` or ``max_time_s``
     first raises :class:`SceneError`.
 
+    With ``options.integrator`` ``guidedpath`` (``render --guided``) a guide is
+    trained first on seeds of its own (:func:`_set_guide`), then every batch
+    uses it; its record is the sidecar's ``guide``.
+
     Parameters
     ----------
     options
@@ -104,8 +108,12 @@ def render_reference(
     t0 = time.perf_counter()
     with MitsubaSession.of_scene(rscene, opts, spp=per_batch) as session:
         t_load = time.perf_counter() - t0
+        guide = None
+        if session.options.integrator == GUIDED_INTEGRATOR:
+            guide = _set_guide(session, scene, seed, None if target else per_batch * batches, batches, target)
         out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress)
     run = {
+        "guide": guide,
         "spp_requested": spp,
         "seed": seed,
         "frame": frame,
@@ -115,6 +123,27 @@ def render_reference(
         "load_s": t_load,
     }
     return _result(scene, session, out, run, t0)
+
+
+def _set_guide(
+    session: MitsubaSession, scene: Scene, seed: int, spp: int | None, batches: int, target: TargetSE | None
+) -> dict:
+    """Train the guide of ``session``'s ``guidedpath`` integrator (:func:`exporters.mitsuba.options.guide_training`
+    for ``spp``; None: a target-SE render) and set it; returns its sidecar record. Its seeds must be none of the
+    batch seeds the render can use, so that the batches stay independent of the guide and of each other."""
+    from .guided import train_guide, train_seeds
+
+    settings = guide_training(scene.camera.width * scene.camera.height, spp)
+    seeds = train_seeds(int(settings["passes"]))
+    used = batches if target is None else max(batches, MIN_TARGET_BATCHES) + target.max_spp // target.pilot_spp
+    clash = set(seeds) & {batch_seed(seed, b) for b in range(used)}
+    if clash:
+        raise SceneError(
+            "render --guided", f"seed {seed} gives a batch the guide's training seed {min(clash)}: use another --seed"
+        )
+    table = train_guide(session.mitsuba_scene, seeds=seeds, **settings)
+    session.mitsuba_scene.integrator().set_guide(table)
+    return {**settings, **table.meta, "voxel_grid": list(table.res)}
 
 
 def _result(scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: float) -> RenderResult:

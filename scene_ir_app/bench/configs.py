@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from exporters.mitsuba import MitsubaOptions, MitsubaSession, choose_variant, to_mitsuba_dict
+from exporters.mitsuba.options import GUIDE_TRAINING
 from scene_ir.errors import SceneError
 from scene_ir.ir import Diffuse, Rectangle, Scene
 from scene_ir.scenefile import dumps, loads
@@ -386,9 +387,9 @@ def _mono(name: str, note: str, **changes: Any) -> MitsubaConfig:
     return MitsubaConfig(name, DEFAULT.overridden(**changes), note=note)
 
 
-#: Training of the guided tiers (:func:`exporters.mitsuba.guided.train_guide` arguments): the fine guide
-#: (16 × 32 bins, 4 passes of 2^20 paths) and the first session's coarse one (8 × 16 bins, 3 × 2^18).
-FINE_GUIDE = (("passes", 4), ("paths", 2**20), ("voxels", 16), ("nz", 16), ("nphi", 32), ("floor", 0.05))
+#: Training of the guided tiers (:func:`exporters.mitsuba.guided.train_guide` arguments): the fine guide of
+#: ``render --guided`` (16 × 32 bins, 4 passes of 2^20 paths) and the first session's coarse one (8 × 16, 3 × 2^18).
+FINE_GUIDE = tuple(GUIDE_TRAINING.items())
 COARSE_GUIDE = (("passes", 3), ("paths", 2**18), ("voxels", 16), ("nz", 8), ("nphi", 16), ("floor", 0.1))
 
 CONFIGS: list[Config] = [

@@ -147,7 +147,8 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def _plot(path: Path, result: dict[str, Any]) -> None:
-    """Relative MSE against time, log-log: every configuration, the published one and the default highlighted."""
+    """Relative MSE against time, log-log: every configuration, the published one and the default highlighted; a
+    guided tier's time includes its guide's training (its ``setup_s``), drawn with triangles."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -158,9 +159,20 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
     for r in result["rows"]:
         by.setdefault(r["config"], []).append(r)
     for name, rs in by.items():
-        t = [r["time_s"] for r in rs]
+        setup = result["summary"].get(name, {}).get("setup_s") or result.get("configs", {}).get(name, {}).get("setup_s")
+        t = [r["time_s"] + (setup or 0.0) for r in rs]
         e = [max(r["rel_mse"], 1e-12) for r in rs]
-        if name == "published":
+        if setup:
+            biased = rs[0]["biased"]
+            ax.plot(
+                t,
+                e,
+                "^--" if biased else "^-",
+                ms=7,
+                lw=2,
+                label=f"{name} (training included{', biased' if biased else ''})",
+            )
+        elif name == "published":
             ax.plot(t, e, "o-", color="k", lw=3, label=name + " (highlighted)", zorder=5)
         elif name == "llvm_mono_env0":
             ax.plot(t, e, "o-", color="#e07000", lw=3, label=name + " (the default)", zorder=4)
@@ -183,7 +195,7 @@ def _plot(path: Path, result: dict[str, Any]) -> None:
         ax.axhline(tgt, color="k", ls=":", lw=1, label="published @ 4096 spp")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("render time, s (JIT excluded)")
+    ax.set_xlabel("render time, s (JIT excluded; guided: training included)")
     ax.set_ylabel("relative MSE vs converged published image")
     ax.set_title(f"{result['scene']} {result['width']}x{result['height']}, {result['machine']['cores']} cores")
     ax.grid(True, which="both", alpha=0.3)
