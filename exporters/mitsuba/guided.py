@@ -34,10 +34,21 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from scene_ir.errors import SceneError
+
 from .guide import GuideTable
 from .pathsteps import mis, register_integrator, roulette
 
-__all__ = ["INTEGRATOR", "TRAIN_SEED_BASE", "DEFAULT_ALPHA", "register", "DrGuide", "train_guide", "train_seeds"]
+__all__ = [
+    "INTEGRATOR",
+    "TRAIN_SEED_BASE",
+    "DEFAULT_ALPHA",
+    "register",
+    "DrGuide",
+    "train_guide",
+    "train_seeds",
+    "set_trained_guide",
+]
 
 #: The integrator's plugin name.
 INTEGRATOR = "guidedpath"
@@ -339,3 +350,16 @@ def train_guide(
     return GuideTable(
         table.bmin, table.bmax, table.res, nz, nphi, table.prob, {**table.meta, "train_s": time.perf_counter() - t0}
     )
+
+
+def set_trained_guide(scene: Any, batch_seeds: Any, where: str, **train: Any) -> GuideTable:
+    """Train a guide for the loaded ``scene``'s ``guidedpath`` integrator (:func:`train_guide` with ``train``, on
+    :func:`train_seeds`) and set it. Refused (:class:`SceneError` naming ``where``) when one of ``batch_seeds``,
+    the render's, is a training seed: the batches must stay independent of the guide and of each other."""
+    seeds = train_seeds(int(train.get("passes", 4)))
+    clash = set(seeds) & set(batch_seeds)
+    if clash:
+        raise SceneError(where, f"batch seed {min(clash)} is one of the guide's training seeds: use another base seed")
+    table = train_guide(scene, seeds=seeds, **train)
+    scene.integrator().set_guide(table)
+    return table

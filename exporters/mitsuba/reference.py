@@ -131,18 +131,12 @@ def _set_guide(
     """Train the guide of ``session``'s ``guidedpath`` integrator (:func:`exporters.mitsuba.options.guide_training`
     for ``spp``; None: a target-SE render) and set it; returns its sidecar record. Its seeds must be none of the
     batch seeds the render can use, so that the batches stay independent of the guide and of each other."""
-    from .guided import train_guide, train_seeds
+    from .guided import set_trained_guide
 
     settings = guide_training(scene.camera.width * scene.camera.height, spp)
-    seeds = train_seeds(int(settings["passes"]))
     used = batches if target is None else max(batches, MIN_TARGET_BATCHES) + target.max_spp // target.pilot_spp
-    clash = set(seeds) & {batch_seed(seed, b) for b in range(used)}
-    if clash:
-        raise SceneError(
-            "render --guided", f"seed {seed} gives a batch the guide's training seed {min(clash)}: use another --seed"
-        )
-    table = train_guide(session.mitsuba_scene, seeds=seeds, **settings)
-    session.mitsuba_scene.integrator().set_guide(table)
+    seeds = (batch_seed(seed, b) for b in range(used))
+    table = set_trained_guide(session.mitsuba_scene, seeds, "render --guided", **settings)
     return {**settings, **table.meta, "voxel_grid": list(table.res)}
 
 

@@ -312,15 +312,12 @@ class ViewerConfig(_Deterministic):
 def _train_guide(session: MitsubaSession, train: dict[str, Any], job: Job, per_rung: int) -> dict[str, Any]:
     """Train a guide for ``session``'s ``guidedpath`` integrator and set it: ``setup_s`` (training time, its
     kernel compile included) and the guide's record. Its seeds must be none of the ladder's batch seeds."""
-    from exporters.mitsuba.guided import train_guide, train_seeds
+    from exporters.mitsuba.guided import set_trained_guide
     from scene_ir.stats import batch_seed
 
-    seeds = train_seeds(int(train.get("passes", 4)))
-    if {batch_seed(job.seed, b) for b in range(len(job.ladder) * per_rung)} & set(seeds):
-        raise SceneError("bench guide", "training seeds overlap the batch seeds")
+    seeds = (batch_seed(job.seed, b) for b in range(len(job.ladder) * per_rung))
     ts = time.perf_counter()
-    table = train_guide(session.mitsuba_scene, seeds=seeds, **train)
-    session.mitsuba_scene.integrator().set_guide(table)
+    table = set_trained_guide(session.mitsuba_scene, seeds, "bench guide", **train)
     return {"setup_s": time.perf_counter() - ts, "guide": {k: v for k, v in table.meta.items() if k != "seeds"}}
 
 

@@ -11,18 +11,12 @@ import numpy as np
 
 from scene_ir import snyder2005
 from scene_ir.bundle import read_bundle
-from scene_ir.raycast import id_map
-from scene_ir.stats import interior, region_masks
+from tests.test_guided import room_regions
 
 scene = snyder2005(width=512, height=512)
 ref = np.load(sys.argv[1])
-ids, _ = id_map(scene)
-regs = region_masks(scene, ids, interior(ids, 2))
-keep = [
-    n
-    for n, r in regs.items()
-    if r.mask.sum() >= 4 and (r.role in ("wall", "standard_patch", "comparison_patch") or n == "spheres")
-]
+regs = room_regions(scene)
+keep = list(regs)
 for exr in sys.argv[2:]:
     img = read_bundle(exr)
     den, raw = img.meta["regions"], img.meta["raw_regions"]

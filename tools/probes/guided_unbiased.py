@@ -11,9 +11,8 @@ import exporters.mitsuba as em
 from exporters.mitsuba.guided import train_guide, train_seeds
 from exporters.mitsuba.options import GUIDE_ALPHA, GUIDE_TRAINING
 from scene_ir import snyder2005
-from scene_ir.raycast import id_map
-from scene_ir.stats import batch_seed, interior, mean_se, region_masks
-from tests.test_guided import away_from_lamps
+from scene_ir.stats import batch_seed, mean_se
+from tests.test_guided import away_from_lamps, room_regions
 
 N, SPP = int(sys.argv[1]), int(sys.argv[2])
 nosph = len(sys.argv) > 3
@@ -21,12 +20,7 @@ scene = snyder2005(width=N, height=N, spp=SPP, spheres=not nosph)
 em.choose_variant("auto", notice=lambda m: None)
 import mitsuba as mi  # noqa: E402  (after the variant is chosen)
 
-ids, _ = id_map(scene)
-regions = {
-    n: r
-    for n, r in region_masks(scene, ids, interior(ids, 2)).items()
-    if r.mask.sum() >= 4 and (r.role in ("wall", "standard_patch", "comparison_patch") or n == "spheres")
-}
+regions = room_regions(scene)
 
 
 def batches(integrator, seed, props=None, table=None):
@@ -47,12 +41,9 @@ def batches(integrator, seed, props=None, table=None):
 
 
 ref, _, tref, _ = batches("path", 101)
-out = {}
-for label, integ, props, table, seed in (("guided", "guidedpath", {"alpha": GUIDE_ALPHA}, "train", 202),):
-    b, tt, tr, table = batches(integ, seed, props, table)
-    out[label] = (b, tt, tr)
-    wb, _, twr, _ = batches("guidedpath", 303, {"alpha": GUIDE_ALPHA}, away_from_lamps(scene, table))
-    out["wrong_guide"] = (wb, 0.0, twr)
+gb, tt, tr, table = batches("guidedpath", 202, {"alpha": GUIDE_ALPHA}, "train")
+wb, _, twr, _ = batches("guidedpath", 303, {"alpha": GUIDE_ALPHA}, away_from_lamps(scene, table))
+out = {"guided": (gb, tt, tr), "wrong_guide": (wb, 0.0, twr)}
 for label, (b, tt, tr) in out.items():
     row = {
         "estimator": label,
