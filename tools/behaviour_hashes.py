@@ -26,7 +26,7 @@ from scene_ir.ir import PointLight, replace
 from scene_ir.scenefile import save
 from scene_ir.snyder2005 import snyder2005
 
-VOLATILE = ("_s", "time", "version", "date", "path", "cache", "host", "platform", "threads", "duration")
+VOLATILE = ("_s", "created", "file", "time", "version", "date", "path", "cache", "host", "platform", "threads", "duration")
 
 
 def scenes() -> dict[str, object]:
