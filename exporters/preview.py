@@ -59,7 +59,7 @@ from scene_ir.ir import (
     not_supported,
     replace,
 )
-from scene_ir.raycast import SURFACES, camera_rays, clip_range, has_surface
+from scene_ir.raycast import camera_rays, clip_range, has_surface
 from scene_ir.records import Approximation, JsonRecord
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
@@ -77,6 +77,8 @@ __all__ = [
 ]
 
 BAKE = BakeSettings()  # the light bake's resolution (scene_ir.bake)
+#: The tier's name in refusals.
+TIER = "the preview"
 SPHERE_SEGMENTS = (96, 48)  # raster silhouette of spheres (shading uses the exact sphere)
 REFLECTION_BOUNCES = 2
 
@@ -299,8 +301,8 @@ def _hit_points(scene: Scene, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for k in np.unique(flat[flat > 0]):
         m = flat == k
         obj = scene.objects[k - 1]
-        if not isinstance(obj, SURFACES):
-            raise not_supported(obj)
+        if not has_surface(obj):
+            raise not_supported(obj, TIER)
         t[m] = obj.hit_distance(o, dirs[m])  # rectangles: the plane; spheres: closest approach on a near miss
     return o + np.nan_to_num(t, posinf=0.0, neginf=0.0)[:, None] * dirs, dirs
 

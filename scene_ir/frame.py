@@ -15,11 +15,12 @@ record it, so the user sees what was done.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
-from .ir import DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, Vec3, not_supported, replace
+from .ir import Scene, replace
+from .irbase import moved_point, not_supported
 from .raycast import has_surface
 from .tol import tol
 
@@ -66,44 +67,27 @@ def transform(scene: Scene, offset: tuple[float, float, float], scale: float) ->
     the result is the same image.
     """
     off = np.asarray(offset, dtype=np.float64)
-
-    def pt(p: Sequence[float]) -> Vec3:
-        return tuple(float(x) for x in (np.asarray(p, dtype=np.float64) - off) * scale)  # type: ignore[return-value]
-
-    def vec(p):
-        return tuple(float(x) * scale for x in p)
-
-    shapes = []
-    for o in scene.shapes:
-        if isinstance(o, Rectangle):
-            shapes.append(replace(o, center=pt(o.center), u=vec(o.u), v=vec(o.v)))
-        elif isinstance(o, Sphere):
-            shapes.append(replace(o, center=pt(o.center), radius=o.radius * scale))
-        else:
-            raise not_supported(o)
-    lights = [_moved_light(lt, pt, scale) for lt in scene.lights]
+    shapes = tuple(_moved(o, off, scale) for o in scene.shapes)
+    lights = tuple(_moved(lt, off, scale) for lt in scene.lights)
     cam = scene.camera
     rig = cam.stereo  # a rig's lengths scale with the scene; shift_x is a fraction of the image and stays
     if rig is not None:
         rig = replace(rig, interocular=rig.interocular * scale, screen_distance=rig.screen_distance * scale)
-    cam = replace(cam, origin=pt(cam.origin), target=pt(cam.target), stereo=rig)
+    cam = replace(
+        cam, origin=moved_point(cam.origin, off, scale), target=moved_point(cam.target, off, scale), stereo=rig
+    )
     alt = scene.reflected_lighting
     if alt is not None:
-        alt = replace(alt, lights=tuple(_moved_light(lt, pt, scale) for lt in alt.lights))
-    return replace(scene, shapes=tuple(shapes), lights=tuple(lights), camera=cam, reflected_lighting=alt)
+        alt = replace(alt, lights=tuple(_moved(lt, off, scale) for lt in alt.lights))
+    return replace(scene, shapes=shapes, lights=lights, camera=cam, reflected_lighting=alt)
 
 
-def _moved_light(
-    lt: SphereLight | PointLight | DirectionalLight, pt: Callable[[Sequence[float]], Vec3], scale: float
-) -> SphereLight | PointLight | DirectionalLight:
-    """One light under p -> (p − offset)·scale: sphere centre and radius, point position and intensity·scale²."""
-    if isinstance(lt, SphereLight):
-        return replace(lt, center=pt(lt.center), radius=lt.radius * scale)
-    if isinstance(lt, PointLight):
-        return replace(lt, position=pt(lt.position), intensity=lt.intensity * scale * scale)
-    if isinstance(lt, DirectionalLight):
-        return lt  # direction and irradiance do not depend on position or scale
-    raise not_supported(lt)
+def _moved(obj: Any, offset: np.ndarray, scale: float) -> Any:
+    """One shape or light under p -> (p − offset)·scale: its own ``moved`` (refused when it has none)."""
+    move = getattr(obj, "moved", None)
+    if move is None:
+        raise not_supported(obj, "re-framing")
+    return move(offset, scale)
 
 
 def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | None:
@@ -122,26 +106,22 @@ def render_frame(scene: Scene) -> tuple[tuple[float, float, float], float] | Non
 
 
 def smallest_gap(scene: Scene) -> tuple[float, str, str] | None:
-    """Smallest distance between two parallel, overlapping rectangles' planes (and their names), or None.
+    """Smallest distance between two parallel, overlapping planar shapes' planes (and their names), or None.
 
     Coplanar pairs (distance 0) are not gaps and are skipped.
     """
-    rects = [o for o in scene.shapes if isinstance(o, Rectangle)]
+    planes = [(o.name, pl) for o in scene.shapes if (pl := o.plane()) is not None]
     best: tuple[float, str, str] | None = None
-    for i, a in enumerate(rects):
-        na, ca = a.frame.normal, a.frame.center
-        ra = math.hypot(math.sqrt(sum(x * x for x in a.u)), math.sqrt(sum(x * x for x in a.v)))
-        for b in rects[i + 1 :]:
-            nb, cb = b.frame.normal, b.frame.center
+    for i, (na_, (ca, na, ra)) in enumerate(planes):
+        for nb_, (cb, nb, rb) in planes[i + 1 :]:
             if abs(float(na @ nb)) < 1 - tol.parallel:
                 continue
             d = cb - ca
             gap = abs(float(d @ na))
             if gap == 0.0:
                 continue
-            rb = math.hypot(math.sqrt(sum(x * x for x in b.u)), math.sqrt(sum(x * x for x in b.v)))
             if np.linalg.norm(d - (d @ na) * na) > ra + rb:
                 continue  # side by side, not facing each other
             if best is None or gap < best[0]:
-                best = (gap, a.name, b.name)
+                best = (gap, na_, nb_)
     return best

@@ -45,10 +45,13 @@ from .irbase import (
     _norm,
     cached,
     format_validation_error,
+    moved_point,
     not_supported,
+    replace,
+    scaled,
 )
 from .lights import DirectionalLight, Light, PointLight, SphereLight, UniformEnvironment
-from .surfaces import RectangleGeometry, SphereGeometry
+from .surfaces import DiskGeometry, RectangleGeometry, SphereGeometry
 from .tol import tol
 
 __all__ = [
@@ -59,6 +62,7 @@ __all__ = [
     "Camera",
     "Diffuse",
     "DirectionalLight",
+    "Disk",
     "IRModel",
     "Light",
     "Name",
@@ -142,9 +146,17 @@ class Diffuse(IRModel):
         arr.setflags(write=False)
         return arr
 
+    #: No mirror-like (delta) reflection: nothing sees the lamps in it.
+    specular: ClassVar[bool] = False
+
     @property
     def is_uniform(self) -> bool:
         return self.checks is None
+
+    @property
+    def cells(self) -> tuple[int, int]:
+        """(rows, cols) of the check grid; (1, 1) if uniform."""
+        return self.grid.shape
 
 
 class Plastic(IRModel):
@@ -176,6 +188,12 @@ class Plastic(IRModel):
             )
         return self
 
+    #: One material over the whole surface: no check grid.
+    is_uniform: ClassVar[bool] = True
+    #: The coat reflects like a mirror: small lamps show in it.
+    specular: ClassVar[bool] = True
+    cells: ClassVar[tuple[int, int]] = (1, 1)
+
     @property
     def eta(self) -> float:
         """Relative index of refraction int_ior / ext_ior."""
@@ -202,6 +220,7 @@ class Rectangle(_Named, RectangleGeometry):
     """
 
     _kind: ClassVar[str] = "rectangle"
+    has_surface: ClassVar[bool] = True
     type: Literal["rectangle"] = "rectangle"
     center: Vec3
     u: Vec3
@@ -243,11 +262,18 @@ class Rectangle(_Named, RectangleGeometry):
         """Area in square scene units, 4·|u|·|v|."""
         return 4.0 * _norm(self.u) * _norm(self.v)
 
+    def moved(self, offset: Any, scale: float) -> Rectangle:
+        """This rectangle under p → (p − offset)·scale (lengths ×scale)."""
+        return replace(
+            self, center=moved_point(self.center, offset, scale), u=scaled(self.u, scale), v=scaled(self.v, scale)
+        )
+
 
 class Sphere(_Named, SphereGeometry):
     """Sphere of ``radius`` (scene units) around ``center``; material uniform."""
 
     _kind: ClassVar[str] = "sphere"
+    has_surface: ClassVar[bool] = True
     type: Literal["sphere"] = "sphere"
     center: Vec3
     radius: float
@@ -259,12 +285,55 @@ class Sphere(_Named, SphereGeometry):
         self._finite("radius", self.radius)
         if self.radius <= 0.0:
             raise self._fail(f"radius must be > 0 (got {self.radius})")
-        if isinstance(self.material, Diffuse) and not self.material.is_uniform:
+        if not getattr(self.material, "is_uniform", True):
             raise self._fail("material: a check grid needs a rectangle; use a uniform reflectance")
         return self
 
+    def moved(self, offset: Any, scale: float) -> Sphere:
+        """This sphere under p → (p − offset)·scale (radius ×scale)."""
+        return replace(self, center=moved_point(self.center, offset, scale), radius=self.radius * scale)
 
-Shape = Annotated[Rectangle | Sphere, Field(discriminator="type")]
+
+class Disk(_Named, DiskGeometry):
+    """Flat circular patch of ``radius`` (scene units) around ``center``, its front face towards ``normal``.
+
+    ``normal`` may have any non-zero length (it is normalised). Local coordinates (s, t), in units of the
+    radius along two in-plane axes (:class:`scene_ir.surfaces.DiskFrame`), address center + r·(s·e1 + t·e2),
+    s² + t² ≤ 1. The material is uniform (a check grid needs a rectangle). Mitsuba's ``disk``.
+    """
+
+    _kind: ClassVar[str] = "disk"
+    has_surface: ClassVar[bool] = True
+    type: Literal["disk"] = "disk"
+    center: Vec3
+    normal: Vec3
+    radius: float
+    material: Material
+
+    @model_validator(mode="after")
+    def _check(self) -> Disk:
+        for f in ("center", "normal", "radius"):
+            self._finite(f, getattr(self, f))
+        if _norm(self.normal) == 0.0:
+            raise self._fail("normal is the zero vector")
+        if self.radius <= 0.0:
+            raise self._fail(f"radius must be > 0 (got {self.radius})")
+        if not getattr(self.material, "is_uniform", True):
+            raise self._fail("material: a check grid needs a rectangle; use a uniform reflectance")
+        return self
+
+    @property
+    def unit_normal(self) -> Vec3:
+        """``normal`` normalised: the front face's direction."""
+        n = self.frame.normal
+        return (float(n[0]), float(n[1]), float(n[2]))
+
+    def moved(self, offset: Any, scale: float) -> Disk:
+        """This disk under p → (p − offset)·scale (radius ×scale, normal kept)."""
+        return replace(self, center=moved_point(self.center, offset, scale), radius=self.radius * scale)
+
+
+Shape = Annotated[Rectangle | Sphere | Disk, Field(discriminator="type")]
 
 
 # --------------------------------------------------------------------------- scene
@@ -343,11 +412,11 @@ class Scene(IRModel):
         return f"scene '{self.name}'"
 
     @property
-    def objects(self) -> tuple[Rectangle | Sphere | SphereLight | PointLight | DirectionalLight, ...]:
+    def objects(self) -> tuple[Rectangle | Sphere | Disk | SphereLight | PointLight | DirectionalLight, ...]:
         """Shapes then lights, in file order: the order of ids in id maps (id = index + 1)."""
         return tuple(self.shapes) + tuple(self.lights)
 
-    def get(self, name: str) -> Rectangle | Sphere | SphereLight:
+    def get(self, name: str) -> Rectangle | Sphere | Disk | SphereLight | PointLight | DirectionalLight:
         """The object called ``name``."""
         for obj in self.objects:
             if obj.name == name:
@@ -356,10 +425,3 @@ class Scene(IRModel):
 
     def by_role(self, role: str) -> tuple[Rectangle | Sphere | SphereLight, ...]:
         return tuple(o for o in self.objects if o.role == role)
-
-
-def replace(obj: IRModel, **changes: Any) -> IRModel:
-    """A copy of ``obj`` with ``changes`` applied, validated again."""
-    data = {name: getattr(obj, name) for name in type(obj).model_fields}
-    data.update(changes)
-    return type(obj)(**data)

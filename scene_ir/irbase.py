@@ -12,6 +12,7 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Annotated, Any, ClassVar, Literal, Self, TypeVar
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from pydantic_core import PydanticCustomError
 
@@ -27,7 +28,10 @@ __all__ = [
     "Vec3",
     "cached",
     "format_validation_error",
+    "moved_point",
     "not_supported",
+    "replace",
+    "scaled",
 ]
 
 FORMAT_NAME = "scene-ir"
@@ -46,6 +50,7 @@ _TYPE_TAGS = (
     "plastic",
     "rectangle",
     "sphere",
+    "disk",
     "sphere_light",
     "point_light",
     "directional_light",
@@ -87,12 +92,27 @@ def format_validation_error(exc: ValidationError, data: Any) -> str:
     return ": ".join(parts + [msg])
 
 
-def not_supported(obj: object) -> SceneError:
-    """The error a branch raises for an object type it does not handle (never guess: a new kind must be added).
+def not_supported(obj: object, tier: str | None = None, kind: object = None) -> SceneError:
+    """The error a tier raises for a kind it does not handle (never guess: a new kind must be added).
 
-    Returns (does not raise) ``SceneError(<obj's label>, "<type> is not supported here")``.
+    Returns (does not raise) one line naming the object, its kind and the tier:
+    ``SceneError(<obj's label>, "<kind> is not supported by <tier>")``. ``kind`` is the part of ``obj``
+    that is not supported (e.g. its material; default ``obj`` itself), named by its class; without a
+    tier the message ends "is not supported here".
     """
-    return SceneError(getattr(obj, "label", type(obj).__name__), f"{type(obj).__name__} is not supported here")
+    what = type(obj if kind is None else kind).__name__
+    where = f"by {tier}" if tier else "here"
+    return SceneError(getattr(obj, "label", type(obj).__name__), f"{what} is not supported {where}")
+
+
+def moved_point(p: tuple[float, ...], offset: Any, scale: float) -> Vec3:
+    """The point ``p`` under p → (p − offset)·scale, as a tuple of floats (float64 arithmetic)."""
+    return tuple(float(x) for x in (np.asarray(p, dtype=np.float64) - np.asarray(offset, dtype=np.float64)) * scale)  # type: ignore[return-value]
+
+
+def scaled(v: tuple[float, ...], scale: float) -> Vec3:
+    """The vector ``v`` (a length-carrying direction, e.g. a half-edge) times ``scale``."""
+    return tuple(float(x) * scale for x in v)  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------- caches on frozen models
@@ -143,6 +163,8 @@ class IRModel(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", strict=False)
     _kind: ClassVar[str] = "object"
+    #: True for objects a ray can hit (shapes, sphere lights); their geometry is in :mod:`scene_ir.surfaces`.
+    has_surface: ClassVar[bool] = False
 
     def __init__(self, **data: Any) -> None:
         try:
@@ -200,3 +222,10 @@ def _norm(a: Vec3) -> float:
 
 def _cross(a: Vec3, b: Vec3) -> Vec3:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def replace(obj: IRModel, **changes: Any) -> IRModel:
+    """A copy of ``obj`` with ``changes`` applied, validated again."""
+    data = {name: getattr(obj, name) for name in type(obj).model_fields}
+    data.update(changes)
+    return type(obj)(**data)

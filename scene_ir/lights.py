@@ -9,11 +9,11 @@ gives it the sphere's ray geometry); point and directional lights have none.
 from __future__ import annotations
 
 import math
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
-from .irbase import IRModel, Role, Vec3, _Named, _norm
+from .irbase import IRModel, Role, Vec3, _Named, _norm, moved_point, replace
 from .surfaces import SphereGeometry
 
 __all__ = ["DirectionalLight", "Light", "PointLight", "SphereLight", "UniformEnvironment"]
@@ -26,6 +26,7 @@ class SphereLight(_Named, SphereGeometry):
     it acts as a point light of intensity π·radius²·radiance."""
 
     _kind: ClassVar[str] = "sphere light"
+    has_surface: ClassVar[bool] = True
     type: Literal["sphere_light"] = "sphere_light"
     role: Role | None = "light"
     center: Vec3
@@ -47,6 +48,10 @@ class SphereLight(_Named, SphereGeometry):
     def intensity(self) -> float:
         """Equivalent point-light intensity π·r²·L (W·sr⁻¹ up to the scene's scale)."""
         return math.pi * self.radius**2 * self.radiance
+
+    def moved(self, offset: Any, scale: float) -> SphereLight:
+        """This light under p → (p − offset)·scale: centre moved, radius ×scale, radiance kept."""
+        return replace(self, center=moved_point(self.center, offset, scale), radius=self.radius * scale)
 
 
 class PointLight(_Named):
@@ -71,6 +76,12 @@ class PointLight(_Named):
             raise self._fail(f"intensity must be >= 0 (got {self.intensity})")
         return self
 
+    def moved(self, offset: Any, scale: float) -> PointLight:
+        """This light under p → (p − offset)·scale: position moved, intensity ×scale² (its irradiance kept)."""
+        return replace(
+            self, position=moved_point(self.position, offset, scale), intensity=self.intensity * scale * scale
+        )
+
 
 class DirectionalLight(_Named):
     """Collimated light from infinitely far away, travelling along ``direction`` (any non-zero length).
@@ -94,6 +105,10 @@ class DirectionalLight(_Named):
             raise self._fail("direction is the zero vector")
         if self.irradiance < 0.0:
             raise self._fail(f"irradiance must be >= 0 (got {self.irradiance})")
+        return self
+
+    def moved(self, offset: Any, scale: float) -> DirectionalLight:
+        """This light under p → (p − offset)·scale: itself (direction and irradiance do not depend on either)."""
         return self
 
     @property

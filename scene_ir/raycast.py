@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ir import Camera, DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from .ir import Camera, Scene, not_supported
 from .tol import tol
 
 __all__ = [
@@ -26,26 +26,22 @@ __all__ = [
     "occluded",
 ]
 
-#: Objects with a surface: each has its own ray geometry (``intersect``, ``intersect_bundle``, ``hit_distance``,
-#: ``normal_at``, ``corners``; :mod:`scene_ir.surfaces`).
-SURFACES = (Rectangle, Sphere, SphereLight)
-#: Objects without a surface (punctual and directional lights): no ray hits them, no pixel shows them.
-NO_SURFACE = (PointLight, DirectionalLight)
-
 
 def has_surface(obj: object) -> bool:
-    """True for objects a ray can hit (rectangles, spheres, sphere lights); False for point and directional lights.
+    """True for objects a ray can hit (shapes and sphere lights); False for point and directional lights.
+
+    Every IR object says so itself (``has_surface``); each object with a surface has its own ray geometry
+    (``intersect``, ``intersect_bundle``, ``hit_distance``, ``normal_at``, ``corners``; :mod:`scene_ir.surfaces`).
 
     Raises
     ------
     SceneError
-        For a type this module does not know.
+        For anything that is not an IR object.
     """
-    if isinstance(obj, SURFACES):
-        return True
-    if isinstance(obj, NO_SURFACE):
-        return False
-    raise not_supported(obj)
+    flag = getattr(type(obj), "has_surface", None)
+    if not isinstance(flag, bool):
+        raise not_supported(obj)
+    return flag
 
 
 def camera_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +159,8 @@ def cell_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np
     Returns ``(ids, cells)``: ``ids`` as :func:`id_map`; ``cells`` (H, W)
     int64 the cell index ``row · cols + col`` of the rectangle's check grid
     (row 0 at the −v edge, column 0 at the −u edge; 0 for a uniform
-    rectangle), −1 where the pixel sees a sphere or nothing.
+    rectangle), −1 where the pixel sees another shape (no check grid) or nothing
+    (each shape's ``check_cells``).
     """
     cam = camera or scene.camera
     o, d = camera_rays(cam)
@@ -171,12 +168,10 @@ def cell_map(scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np
     cells = np.full(ids.shape, -1, dtype=np.int64)
     for k in np.unique(ids[ids > 0]):
         obj = scene.objects[k - 1]
-        if not isinstance(obj, Rectangle):
-            continue
         m = ids == k
-        rows, cols = obj.material.grid.shape
-        i, j = obj.cell_of(o + t[m][:, None] * d[m], rows, cols)
-        cells[m] = i * cols + j
+        cell = obj.check_cells(o + t[m][:, None] * d[m])
+        if cell is not None:
+            cells[m] = cell
     return ids, cells
 
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
 from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
-from .raycast import SURFACES, intersect
+from .raycast import has_surface, intersect
 from .tol import tol
 from .views import reflected_scene
 
@@ -73,8 +73,8 @@ def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.nda
     for k in np.unique(ids[ids > 0]):
         m = ids == k
         obj = scene.objects[k - 1]
-        if not isinstance(obj, SURFACES):
-            raise not_supported(obj)
+        if not has_surface(obj):
+            raise not_supported(obj, "shading")
         n[m] = obj.normal_at(points[m])
     return n
 

@@ -34,14 +34,16 @@ Objects without a surface (point and directional lights) have none of this;
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from .irbase import cached
+from .mesh import ShapeMesh, cell_grid, unit_disk, unit_sphere
 from .tol import tol
 
-__all__ = ["RectangleFrame", "RectangleGeometry", "SphereFrame", "SphereGeometry"]
+__all__ = ["DiskFrame", "DiskGeometry", "RectangleFrame", "RectangleGeometry", "SphereFrame", "SphereGeometry"]
 
 #: Local coordinates of a rectangle's corners, counter-clockwise seen from the front: (−1, −1), (1, −1), (1, 1), (−1, 1).
 _CORNER_S = np.array([-1.0, 1.0, 1.0, -1.0])
@@ -134,6 +136,44 @@ class RectangleGeometry:
         """The four corners (4, 3), counter-clockwise seen from the front: c − u − v, c + u − v, c + u + v, c − u + v."""
         return self.world(_CORNER_S, _CORNER_T)
 
+    @property
+    def to_world(self) -> np.ndarray:
+        """4×4 float64 matrix of the unit square [−1, 1]² (z = 0) onto the rectangle: columns u, v, normal, centre."""
+        f = self.frame
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = f.u, f.v, f.normal, f.center
+        return m
+
+    def check_cells(self, points: np.ndarray) -> np.ndarray:
+        """Flat index row · cols + col of the material's check cell under each point (0 for a uniform material)."""
+        rows, cols = self.material.cells  # type: ignore[attr-defined]
+        i, j = self.cell_of(points, rows, cols)
+        return i * cols + j
+
+    def plane(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(centre, unit normal, radius of the circle around the shape in its plane): planar shapes have one."""
+        f = self.frame
+        return f.center, f.normal, float(np.hypot(np.sqrt(f.uu), np.sqrt(f.vv)))
+
+    def uv(self, points: np.ndarray) -> np.ndarray:
+        """Texture coordinates (..., 2) of world ``points``: ((s + 1)/2, (t + 1)/2), Mitsuba's rectangle uv."""
+        s, t = self.local(points)
+        return np.stack([(s + 1) / 2, (t + 1) / 2], axis=-1)
+
+    def mesh(self, subdiv: int = 1, cells: tuple[int, int] = (1, 1)) -> ShapeMesh:
+        """The rectangle as ``cells`` (rows, cols) check cells of ``subdiv`` × ``subdiv`` sub-quads each.
+
+        Every cell has its own (subdiv + 1)² vertices (:func:`scene_ir.mesh.cell_grid`), so per-cell values
+        may jump at check edges; the world positions are :meth:`world` of the local (s, t).
+        """
+        st, cell, tri = cell_grid(cells[0], cells[1], subdiv)
+        pos = np.concatenate([st, np.zeros((len(st), 1))], axis=1)
+        nrm = np.tile(np.array([0.0, 0.0, 1.0]), (len(st), 1))
+        world = self.world(st[:, 0], st[:, 1])
+        return ShapeMesh(
+            pos, nrm, tri, (st + 1) / 2, cell, self.to_world, world, np.tile(self.frame.normal, (len(st), 1))
+        )
+
     def normal_at(self, points: np.ndarray) -> np.ndarray:
         """The front normal at every point (..., 3) (a new, writable array)."""
         return np.broadcast_to(self.frame.normal, np.shape(points)).copy()
@@ -185,6 +225,48 @@ class SphereGeometry:
         f = self.frame
         return f.center + _CUBE * f.radius
 
+    def check_cells(self, points: np.ndarray) -> None:
+        """None: a sphere has no check grid."""
+        return None
+
+    def plane(self) -> None:
+        """None: a sphere is not planar."""
+        return None
+
+    @property
+    def area(self) -> float:
+        """Surface area 4πr² (square scene units)."""
+        return 4.0 * math.pi * self.frame.r2
+
+    @property
+    def to_world(self) -> np.ndarray:
+        """4×4 float64 matrix of the unit sphere onto this one: translate(centre) · scale(radius)."""
+        f = self.frame
+        m = np.diag([f.radius, f.radius, f.radius, 1.0])
+        m[:3, 3] = f.center
+        return m
+
+    def uv(self, points: np.ndarray) -> np.ndarray:
+        """(longitude, latitude) texture coordinates (..., 2) in [0, 1]² of points on the sphere (the UV mesh's)."""
+        d = self.normal_at(points)
+        lon = np.mod(np.arctan2(-d[..., 2], d[..., 0]), 2 * math.pi) / (2 * math.pi)
+        return np.stack([lon, np.arccos(np.clip(d[..., 1], -1, 1)) / math.pi], axis=-1)
+
+    def mesh(self, segments: tuple[int, int] = (64, 32)) -> ShapeMesh:
+        """The UV sphere of ``segments`` (longitude, latitude) (:func:`scene_ir.mesh.unit_sphere`).
+
+        Local positions are the float32 vertices of the unit mesh; normals and world positions come from
+        those renormalised in float64, so the world vertices lie on the sphere to float64 rounding.
+        """
+        unit32, tri = unit_sphere(*segments)
+        local = unit32.astype(np.float64)
+        nrm = local / np.linalg.norm(local, axis=1, keepdims=True)
+        n_lon, n_lat = segments
+        jj, ii = np.meshgrid(np.arange(n_lon + 1), np.arange(n_lat + 1))
+        uv = np.stack([jj.ravel() / n_lon, ii.ravel() / n_lat], axis=-1)
+        cells = np.zeros(len(local), dtype=np.int64)
+        return ShapeMesh(local, nrm, tri, uv, cells, self.to_world, self.point_at(nrm), nrm)
+
     def normal_at(self, points: np.ndarray) -> np.ndarray:
         """Unit outward normals at ``points`` (..., 3) on (or near) the sphere."""
         d = points - self.frame.center
@@ -216,3 +298,118 @@ class SphereGeometry:
         b = np.einsum("pkj,pj->pk", d, oc)
         disc, t = _near_root(b, (np.einsum("pj,pj->p", oc, oc) - f.r2)[:, None])
         return np.where((disc >= 0) & (t > 0), t, np.inf)
+
+
+class DiskFrame:
+    """A disk's geometry in float64 (scene units), read-only: ``center``, unit ``normal``, unit in-plane axes ``e1``,
+    ``e2`` (e1 × e2 = normal), ``radius`` and ``r2`` = radius²."""
+
+    __slots__ = ("center", "normal", "e1", "e2", "radius", "r2")
+
+    def __init__(self, center: Sequence[float], normal: Sequence[float], radius: float):
+        n = np.array(normal, dtype=np.float64)
+        n /= np.linalg.norm(n)
+        # e1: the world axis least aligned with the normal, made perpendicular (deterministic, well conditioned)
+        a = np.eye(3)[int(np.argmin(np.abs(n)))]
+        e1 = a - (a @ n) * n
+        e1 /= np.linalg.norm(e1)
+        self.center, self.normal, self.e1 = _readonly(center), _readonly(n), _readonly(e1)
+        self.e2 = _readonly(np.cross(n, e1))
+        self.radius, self.r2 = radius, radius**2
+
+
+class DiskGeometry:
+    """Geometry of a flat disk of ``radius`` around ``center`` facing ``normal`` (a mixin).
+
+    Local coordinates (s, t) are the point's offsets along ``e1`` and ``e2`` in units of the radius, so the
+    disk is s² + t² ≤ 1 (the local frame of Mitsuba's ``disk``).
+    """
+
+    @cached
+    def frame(self) -> DiskFrame:
+        """The disk's float64 geometry (:class:`DiskFrame`), computed once."""
+        return DiskFrame(self.center, self.normal, self.radius)  # type: ignore[attr-defined]
+
+    def check_cells(self, points: np.ndarray) -> None:
+        """None: a disk has no check grid."""
+        return None
+
+    def plane(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(centre, unit normal, radius)."""
+        f = self.frame
+        return f.center, f.normal, float(f.radius)
+
+    @property
+    def area(self) -> float:
+        """Area πr² (square scene units)."""
+        return math.pi * self.frame.r2
+
+    @property
+    def to_world(self) -> np.ndarray:
+        """4×4 float64 matrix of the unit disk (z = 0, normal +z) onto this one: columns r·e1, r·e2, normal, centre."""
+        f = self.frame
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = f.radius * f.e1, f.radius * f.e2, f.normal, f.center
+        return m
+
+    def local(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Local coordinates (s, t) of world ``points`` (..., 3), in units of the radius."""
+        f = self.frame
+        q = np.asarray(points, dtype=np.float64) - f.center
+        return (q @ f.e1) / f.radius, (q @ f.e2) / f.radius
+
+    def world(self, s: np.ndarray | Sequence[float], t: np.ndarray | Sequence[float]) -> np.ndarray:
+        """World points (..., 3) at local coordinates ``s``, ``t``: center + radius·(s·e1 + t·e2)."""
+        f = self.frame
+        s, t = np.asarray(s, dtype=np.float64), np.asarray(t, dtype=np.float64)
+        return f.center + f.radius * (s[..., None] * f.e1 + t[..., None] * f.e2)
+
+    @property
+    def corners(self) -> np.ndarray:
+        """The four corners (4, 3) of the square c ± r·e1 ± r·e2 that holds the disk."""
+        return self.world(_CORNER_S, _CORNER_T)
+
+    def uv(self, points: np.ndarray) -> np.ndarray:
+        """Texture coordinates (..., 2): ((s + 1)/2, (t + 1)/2) of the local coordinates."""
+        s, t = self.local(points)
+        return np.stack([(s + 1) / 2, (t + 1) / 2], axis=-1)
+
+    def normal_at(self, points: np.ndarray) -> np.ndarray:
+        """The front normal at every point (..., 3) (a new, writable array)."""
+        return np.broadcast_to(self.frame.normal, np.shape(points)).copy()
+
+    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Signed distance along rays to the disk's plane, ignoring its rim (±inf or nan when parallel)."""
+        f = self.frame
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return ((f.center - o) @ f.normal) / (d @ f.normal)
+
+    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the disk; inf where missed."""
+        t = self.hit_distance(o, d)
+        with np.errstate(invalid="ignore", over="ignore"):
+            s, q = self.local(o + t[..., None] * d)
+            ok = (s * s + q * q <= (1 + tol.edge) ** 2) & (t > 0) & np.isfinite(t)
+        return np.where(ok, t, np.inf)
+
+    def intersect_bundle(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """:meth:`intersect` for K rays from each of P origins: ``o`` (P, 3), unit ``d`` (P, K, 3); returns (P, K)."""
+        return self.intersect(o[:, None, :], d)
+
+    def mesh(self, segments: int = 64, rings: int = 8) -> ShapeMesh:
+        """The disk as ``rings`` rings of ``segments`` quads (:func:`scene_ir.mesh.unit_disk`); the rim is exact at
+        the vertices, so the mesh's area is short by about 2π²/(3·segments²) of πr²."""
+        local, tri = unit_disk(segments, rings)
+        nrm = np.tile(np.array([0.0, 0.0, 1.0]), (len(local), 1))
+        world = self.world(local[:, 0], local[:, 1])
+        cells = np.zeros(len(local), dtype=np.int64)
+        return ShapeMesh(
+            local,
+            nrm,
+            tri,
+            (local[:, :2] + 1) / 2,
+            cells,
+            self.to_world,
+            world,
+            np.tile(self.frame.normal, (len(local), 1)),
+        )

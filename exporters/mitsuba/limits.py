@@ -7,10 +7,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
 from scene_ir.frame import smallest_gap
-from scene_ir.ir import DirectionalLight, Plastic, PointLight, Scene, SphereLight
+from scene_ir.ir import DirectionalLight, PointLight, Scene, SphereLight
+from scene_ir.kinds import dispatch
 from scene_ir.tol import tol
 
 __all__ = ["RAY_OFFSET_PER_UNIT", "FLOAT32_CONE_PRECISION", "TINY_LIGHT_NOTICE", "ray_offset", "warn_limits"]
@@ -40,25 +40,34 @@ def warn_limits(scene: Scene, rscene: Scene, batches: int, notice: Callable[[str
         )
     _, diag, _ = scene_extent(scene)
     for light in scene.lights:
-        if isinstance(light, (PointLight, DirectionalLight)):
-            continue  # delta lights: no cone to sample
-        if not isinstance(light, SphereLight):
-            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
-        # Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps
-        # ~ulp(1)/(that) relative precision in the solid angle (measured in tests/hard/test_lights.py).
-        # d: the light's distance to what the camera looks at.
-        d = min(diag, float(np.linalg.norm(np.subtract(light.center, scene.camera.target))))
-        ratio = light.radius / max(d, light.radius)
-        err = FLOAT32_CONE_PRECISION / max(ratio**2, tol.tiny)
-        if err > TINY_LIGHT_NOTICE:
-            notice(
-                f"notice: light '{light.name}' subtends only {ratio:.2g} rad from the camera target: Mitsuba's "
-                f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
-                "with the same pi r^2 L gives the same light to far surfaces"
-            )
-    spheres_lit = any(isinstance(lt, SphereLight) for lt in scene.lights)  # point/directional: no mirror image
-    if batches < 16 and spheres_lit and any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
+        _cone_notice(light, scene, diag, notice)
+    spheres_lit = any(lt.has_surface for lt in scene.lights)  # point/directional: no mirror image
+    if batches < 16 and spheres_lit and any(o.material.specular for o in scene.shapes):
         notice(
             f"notice: {batches} batches: smooth plastic shapes reflect the small lights, and the rare bright "
             "caustic paths make standard errors from few batches optimistic (docs/hard_cases.md); use 16 or more"
+        )
+
+
+_cone_notice = dispatch("the Mitsuba reference's limits")
+
+
+@_cone_notice.register
+def _(light: PointLight | DirectionalLight, scene: Scene, diag: float, notice: Callable[[str], None]) -> None:
+    """Delta lights: no cone to sample."""
+
+
+@_cone_notice.register
+def _(light: SphereLight, scene: Scene, diag: float, notice: Callable[[str], None]) -> None:
+    """Mitsuba samples a sphere light's cone in float32: 1 − cos(theta_max) ≈ (r/d)²/2 keeps ~ulp(1)/(that)
+    relative precision in the solid angle (measured in tests/hard/test_lights.py); d: the light's distance to
+    what the camera looks at."""
+    d = min(diag, float(np.linalg.norm(np.subtract(light.center, scene.camera.target))))
+    ratio = light.radius / max(d, light.radius)
+    err = FLOAT32_CONE_PRECISION / max(ratio**2, tol.tiny)
+    if err > TINY_LIGHT_NOTICE:
+        notice(
+            f"notice: light '{light.name}' subtends only {ratio:.2g} rad from the camera target: Mitsuba's "
+            f"float32 cone sampling makes its irradiance uncertain by about {err:.1%}; a larger radius "
+            "with the same pi r^2 L gives the same light to far surfaces"
         )

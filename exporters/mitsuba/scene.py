@@ -36,7 +36,8 @@ import numpy as np
 
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
-from scene_ir.ir import Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.ir import Diffuse, DirectionalLight, Disk, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.kinds import dispatch
 from scene_ir.views import reflected_scene
 
 from .options import MitsubaOptions
@@ -138,7 +139,7 @@ def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str,
             else 1.0,
         }
     for obj in scene.shapes:
-        d[obj.name] = _shape_entry(obj, None, textures.get(obj.name))
+        d[obj.name] = _shape_entry(obj, textures.get(obj.name))
     powers = [lamp_power(scene, lt) for lt in scene.lights]
     top = max(powers, default=0.0)
     for light, power in zip(scene.lights, powers, strict=True):
@@ -171,24 +172,26 @@ def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str
     }
 
 
-def _rect_to_world(r: Rectangle) -> list[list[float]]:
-    """4×4 matrix taking Mitsuba's rectangle ([−1, 1]² in z=0, normal +z) onto c ± u ± v."""
-    m = np.eye(4)
-    m[:3, 0] = r.u
-    m[:3, 1] = r.v
-    m[:3, 2] = r.normal
-    m[:3, 3] = r.center
-    return m.tolist()
+#: The tier's name in refusals.
+TIER = "the Mitsuba reference"
+_bsdf = dispatch(TIER, owner=1)
+_shape_geometry = dispatch(TIER)
+_light_entry = dispatch(TIER)
+_lamp_power = dispatch(TIER)
 
 
-def _bsdf(mat: Diffuse | Plastic, texture: str | None) -> dict[str, Any]:
-    if isinstance(mat, Plastic):
-        return {
-            "type": "plastic",
-            "diffuse_reflectance": {"type": "rgb", "value": float(mat.diffuse_reflectance)},
-            "int_ior": float(mat.int_ior),
-            "ext_ior": float(mat.ext_ior),
-        }
+@_bsdf.register
+def _(mat: Plastic, obj: Any, texture: str | None) -> dict[str, Any]:
+    return {
+        "type": "plastic",
+        "diffuse_reflectance": {"type": "rgb", "value": float(mat.diffuse_reflectance)},
+        "int_ior": float(mat.int_ior),
+        "ext_ior": float(mat.ext_ior),
+    }
+
+
+@_bsdf.register
+def _(mat: Diffuse, obj: Any, texture: str | None) -> dict[str, Any]:
     if mat.is_uniform:
         refl: Any = {"type": "rgb", "value": float(mat.reflectance)}
     else:
@@ -203,52 +206,66 @@ def _bsdf(mat: Diffuse | Plastic, texture: str | None) -> dict[str, Any]:
     return {"type": "twosided", "bsdf": d} if mat.two_sided else d
 
 
-def _shape_entry(obj: Rectangle | Sphere, _unused: None = None, texture: str | None = None) -> dict[str, Any]:
-    """The Mitsuba shape of a rectangle or sphere, with its BSDF.
+@_shape_geometry.register
+def _(obj: Rectangle) -> dict[str, Any]:
+    # Mitsuba's rectangle is [−1, 1]² in z=0 with normal +z: the shape's own local frame
+    return {"type": "rectangle", "to_world": {"matrix": obj.to_world.tolist()}}
 
-    ``texture``: file of the check grid (None: the array itself). The second
-    argument is unused; it keeps the old ``(obj, mi, texture)`` calls working.
-    """
-    if isinstance(obj, Rectangle):
-        entry: dict[str, Any] = {"type": "rectangle", "to_world": {"matrix": _rect_to_world(obj)}}
-    elif isinstance(obj, Sphere):
-        entry = {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
-    else:
-        raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
-    entry["bsdf"] = _bsdf(obj.material, texture)
+
+@_shape_geometry.register
+def _(obj: Sphere) -> dict[str, Any]:
+    return {"type": "sphere", "center": [float(x) for x in obj.center], "radius": float(obj.radius)}
+
+
+@_shape_geometry.register
+def _(obj: Disk) -> dict[str, Any]:
+    # Mitsuba's disk is the unit disk in z=0 with normal +z: the shape's own local frame
+    return {"type": "disk", "to_world": {"matrix": obj.to_world.tolist()}}
+
+
+def _shape_entry(obj: Rectangle | Sphere | Disk, texture: str | None = None) -> dict[str, Any]:
+    """The Mitsuba shape of a shape, with its BSDF. ``texture``: file of the check grid (None: the array itself)."""
+    entry = _shape_geometry(obj)
+    entry["bsdf"] = _bsdf(obj.material, obj, texture)
     return entry
 
 
-def _light_entry(light: Light, weight: float | None) -> dict[str, Any]:
-    """The Mitsuba object of one light: an emitting black sphere, a ``point`` or a ``directional`` emitter.
-
-    ``weight``: emitter-sampling weight (None: Mitsuba's default 1).
-    """
-    if isinstance(light, SphereLight):
-        emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
-        out = {
-            "type": "sphere",
-            "center": [float(x) for x in light.center],
-            "radius": float(light.radius),
-            "emitter": emitter,
-            "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
-        }
-    elif isinstance(light, PointLight):
-        emitter = out = {
-            "type": "point",
-            "position": [float(x) for x in light.position],
-            "intensity": {"type": "rgb", "value": float(light.intensity)},
-        }
-    elif isinstance(light, DirectionalLight):
-        emitter = out = {
-            "type": "directional",
-            "direction": [float(x) for x in light.unit_direction],
-            "irradiance": {"type": "rgb", "value": float(light.irradiance)},
-        }
-    else:
-        raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+@_light_entry.register
+def _(light: SphereLight, weight: float | None) -> dict[str, Any]:
+    """An emitting black sphere; ``weight``: emitter-sampling weight (None: Mitsuba's default 1)."""
+    emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
     if weight is not None:
         emitter["sampling_weight"] = float(weight)
+    return {
+        "type": "sphere",
+        "center": [float(x) for x in light.center],
+        "radius": float(light.radius),
+        "emitter": emitter,
+        "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
+    }
+
+
+@_light_entry.register
+def _(light: PointLight, weight: float | None) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "type": "point",
+        "position": [float(x) for x in light.position],
+        "intensity": {"type": "rgb", "value": float(light.intensity)},
+    }
+    if weight is not None:
+        out["sampling_weight"] = float(weight)
+    return out
+
+
+@_light_entry.register
+def _(light: DirectionalLight, weight: float | None) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "type": "directional",
+        "direction": [float(x) for x in light.unit_direction],
+        "irradiance": {"type": "rgb", "value": float(light.irradiance)},
+    }
+    if weight is not None:
+        out["sampling_weight"] = float(weight)
     return out
 
 
@@ -258,14 +275,18 @@ def lamp_power(scene: Scene, light: Light) -> float:
     Sphere light 4π·πr²L; point light 4π·I; directional light E·πR², R the radius of the sphere around
     the scene's surfaces and camera (what Mitsuba's ``directional`` emitter spreads its power over).
     """
-    if isinstance(light, SphereLight):
-        return 4.0 * math.pi * light.intensity
-    if isinstance(light, PointLight):
-        return 4.0 * math.pi * light.intensity
-    if isinstance(light, DirectionalLight):
-        _, diag, _ = scene_extent(scene)
-        return light.irradiance * math.pi * (diag / 2.0) ** 2
-    raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    return _lamp_power(light, scene)
+
+
+@_lamp_power.register
+def _(light: SphereLight | PointLight, scene: Scene) -> float:
+    return 4.0 * math.pi * light.intensity
+
+
+@_lamp_power.register
+def _(light: DirectionalLight, scene: Scene) -> float:
+    _, diag, _ = scene_extent(scene)
+    return light.irradiance * math.pi * (diag / 2.0) ** 2
 
 
 def _live_transform(value: dict[str, Any], mi: Any) -> Any:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.ir import Diffuse, Scene, replace
+from scene_ir.ir import Scene, replace
 from scene_ir.outputs import atomic_outputs
 from scene_ir.records import Approximation
 from scene_ir.views import reflected_approximations
@@ -35,7 +35,7 @@ def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None
     """
     path = Path(path)
     tex_dir = path.with_name(path.stem + "_textures")
-    grids = [s for s in scene.shapes if isinstance(s.material, Diffuse) and not s.material.is_uniform]
+    grids = [s for s in scene.shapes if not s.material.is_uniform]
     rel = {s.name: f"{tex_dir.name}/{s.name}.exr" for s in grids}
     plain = to_mitsuba_dict(replace(scene, reflected_lighting=None), textures=rel, **options)
     written: list[Path] = []

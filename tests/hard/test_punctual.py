@@ -418,8 +418,8 @@ def test_reframing_keeps_the_light(record, failure_dir):
 
 def test_unknown_objects_are_refused_not_taken_for_spheres():
     """The design review's request: a type a branch does not know raises SceneError naming it."""
-    with pytest.raises(SceneError, match="PointLight is not supported here"):
-        em._shape_entry(LAMP, None, None)
+    with pytest.raises(SceneError, match="PointLight is not supported by the Mitsuba reference"):
+        em._shape_entry(LAMP)
     with pytest.raises(SceneError, match="str is not supported here"):
         has_surface("a string")
     from scene_ir.bake.tessellation import _sphere_face
