@@ -46,7 +46,7 @@ from scene_ir.bake import Bake, BakeSettings, cached_bake
 from scene_ir.bake import bake as bake_light
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
-from scene_ir.geometry import camera_matrix, unit_sphere
+from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
     Camera,
     DirectionalLight,
@@ -59,8 +59,9 @@ from scene_ir.ir import (
     not_supported,
     replace,
 )
+from scene_ir.kinds import dispatch
 from scene_ir.raycast import camera_rays, clip_range, has_surface
-from scene_ir.records import Approximation, JsonRecord
+from scene_ir.records import Approximation, ApproximationRecord, JsonRecord
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
 from scene_ir.stats import legend, region_stats
@@ -83,9 +84,18 @@ SPHERE_SEGMENTS = (96, 48)  # raster silhouette of spheres (shading uses the exa
 REFLECTION_BOUNCES = 2
 
 
+#: What the preview does differently from the path-traced reference, registered per kind.
+RECORD = ApproximationRecord(TIER)
+
+
 def approximations(scene: Scene) -> list[Approximation]:
-    """What the preview does differently from the path-traced reference."""
-    out = [
+    """What the preview does differently from the path-traced reference (:data:`RECORD`)."""
+    return RECORD(scene)
+
+
+@RECORD.entry()
+def _pixels_and_direct(scene: Scene) -> list[Approximation]:
+    return [
         Approximation(
             "pixels",
             "pixels",
@@ -99,61 +109,14 @@ def approximations(scene: Scene) -> list[Approximation]:
             f"points on each light's cone) baked at {BAKE.subdiv}×{BAKE.subdiv} sub-quads per check and interpolated",
             "penumbrae and shadow edges blurred over one sub-quad",
         ),
-        *_punctual_approximations(scene),
-        Approximation(
-            "interreflection",
-            "interreflection and environment",
-            "diffuse radiosity solved to convergence on patches "
-            f"({BAKE.gather_per_check}×{BAKE.gather_per_check} per check, {BAKE.sphere_points} per sphere; "
-            f"{BAKE.hemi_samples} fixed cosine-weighted gather directions), interpolated within each check cell, "
-            f"with a final gather at the vertices of cells whose patches differ by more than {BAKE.refine:.0%}; "
-            "spheres reflect diffusely in the solve",
-            "up to a few percent where light changes fast, e.g. in cells at a wall's corner; up to 30% in "
-            "a few cells partly hidden behind a patch (docs/viewer.md)",
-        ),
     ]
-    if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
-        out.append(
-            Approximation(
-                "plastic-coat",
-                "plastic spheres",
-                f"mirror reflection traced per pixel ({REFLECTION_BOUNCES} bounces) × Fresnel for "
-                "the IR's index, plus the base ρ(1 − F_dr)(1 − F)/((1 − F_dr,int) η²) · E/π with the baked irradiance",
-                "per-pixel Fresnel without pixel-area averaging (about 1% at mid radius); beyond two bounces "
-                "a sphere shows only its base",
-            )
-        )
-    if scene.reflected_lighting is not None:
-        out.append(
-            Approximation(
-                "reflected-lighting",
-                f"{scene.reflected_lighting.label}",
-                f"the pixels of {', '.join(scene.reflected_lighting.objects)} are shaded in the reflected scene "
-                "(its lights, its own light bake), the rest in the scene's own",
-                "as for the shading above, in each scene",
-            )
-        )
-    if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
-        out.append(
-            Approximation(
-                "sphere-silhouettes",
-                "sphere silhouettes",
-                f"rasterized as {SPHERE_SEGMENTS[0]}×{SPHERE_SEGMENTS[1]} UV spheres (shading uses the exact sphere)",
-                "silhouette pixels may show what lies behind",
-            )
-        )
-    return out
 
 
-def _punctual_approximations(scene: Scene) -> list[Approximation]:
-    """Record entries for point and directional lights (none when the scene has neither)."""
-    kinds = [
-        k
-        for k, t in (("point", PointLight), ("directional", DirectionalLight))
-        if any(isinstance(lt, t) for lt in scene.lights)
-    ]
-    if not kinds:
-        return []
+@RECORD.entry(PointLight, DirectionalLight)
+def _punctual(scene: Scene, lights: list[Any]) -> list[Approximation]:
+    """Record entries for point and directional lights."""
+    present = {type(lt) for lt in lights}
+    kinds = [k for k, t in (("point", PointLight), ("directional", DirectionalLight)) if t in present]
     return [
         Approximation(
             "punctual-direct",
@@ -171,6 +134,63 @@ def _punctual_approximations(scene: Scene) -> list[Approximation]:
             "as in the reference)",
             "as for interreflection and environment below",
         ),
+    ]
+
+
+@RECORD.entry()
+def _interreflection(scene: Scene) -> list[Approximation]:
+    return [
+        Approximation(
+            "interreflection",
+            "interreflection and environment",
+            "diffuse radiosity solved to convergence on patches "
+            f"({BAKE.gather_per_check}×{BAKE.gather_per_check} per check, {BAKE.sphere_points} per sphere; "
+            f"{BAKE.hemi_samples} fixed cosine-weighted gather directions), interpolated within each check cell, "
+            f"with a final gather at the vertices of cells whose patches differ by more than {BAKE.refine:.0%}; "
+            "spheres reflect diffusely in the solve",
+            "up to a few percent where light changes fast, e.g. in cells at a wall's corner; up to 30% in "
+            "a few cells partly hidden behind a patch (docs/viewer.md)",
+        )
+    ]
+
+
+@RECORD.entry(Plastic)
+def _plastic_coat(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "plastic-coat",
+            "plastic spheres",
+            f"mirror reflection traced per pixel ({REFLECTION_BOUNCES} bounces) × Fresnel for "
+            "the IR's index, plus the base ρ(1 − F_dr)(1 − F)/((1 − F_dr,int) η²) · E/π with the baked irradiance",
+            "per-pixel Fresnel without pixel-area averaging (about 1% at mid radius); beyond two bounces "
+            "a sphere shows only its base",
+        )
+    ]
+
+
+@RECORD.entry(scene=lambda s: s.reflected_lighting is not None)
+def _reflected(scene: Scene) -> list[Approximation]:
+    alt = scene.reflected_lighting
+    return [
+        Approximation(
+            "reflected-lighting",
+            f"{alt.label}",
+            f"the pixels of {', '.join(alt.objects)} are shaded in the reflected scene "
+            "(its lights, its own light bake), the rest in the scene's own",
+            "as for the shading above, in each scene",
+        )
+    ]
+
+
+@RECORD.entry(Sphere, SphereLight)
+def _silhouettes(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "sphere-silhouettes",
+            "sphere silhouettes",
+            f"rasterized as {SPHERE_SEGMENTS[0]}×{SPHERE_SEGMENTS[1]} UV spheres (shading uses the exact sphere)",
+            "silhouette pixels may show what lies behind",
+        )
     ]
 
 
@@ -209,18 +229,17 @@ def _pyrender() -> Any:
     return pyrender
 
 
+#: The mesh each shape kind is rasterized with (its silhouette; shading uses the exact shape).
+_raster_mesh = dispatch(TIER)
+_raster_mesh.register(Rectangle, lambda obj: obj.mesh())  # two triangles
+_raster_mesh.register(Sphere | SphereLight, lambda obj: obj.mesh(SPHERE_SEGMENTS))
+
+
 def _object_mesh(pr: Any, obj: Any) -> Any:
     """Triangles of one object, both windings (visible from either side)."""
-    if isinstance(obj, Rectangle):
-        pos = obj.corners  # counter-clockwise seen from the front
-        tri = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
-    elif isinstance(obj, (Sphere, SphereLight)):
-        unit, tri = unit_sphere(*SPHERE_SEGMENTS)
-        pos = obj.point_at(unit.astype(np.float64))
-    else:
-        raise not_supported(obj)
-    tri = np.concatenate([tri, tri[:, ::-1]])
-    prim = pr.Primitive(positions=pos.astype(np.float32), indices=tri.astype(np.uint32), mode=4)
+    mesh = _raster_mesh(obj)
+    tri = np.concatenate([mesh.triangles, mesh.triangles[:, ::-1]])
+    prim = pr.Primitive(positions=mesh.world.astype(np.float32), indices=tri.astype(np.uint32), mode=4)
     return pr.Mesh(primitives=[prim])
 
 

@@ -14,11 +14,11 @@ reads the dicts works unchanged; it cannot be passed to ``json.dumps`` as is.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["JsonRecord", "Approximation", "RegionStat", "LegendEntry", "records_json"]
+__all__ = ["JsonRecord", "Approximation", "ApproximationRecord", "RegionStat", "LegendEntry", "records_json"]
 
 
 class JsonRecord(Mapping[str, Any]):
@@ -76,6 +76,49 @@ class Approximation(JsonRecord):
     def line(self) -> str:
         """One line for people: ``item: approximation (error)``."""
         return f"{self.item}: {self.approximation}" + (f" ({self.error})" if self.error is not None else "")
+
+
+Entry = Callable[..., Sequence[Approximation]]
+
+
+class ApproximationRecord:
+    """One tier's approximations record: entries registered per IR kind, collected for a scene in one order.
+
+    A tier makes one (``RECORD = ApproximationRecord("the preview")``) and registers what it approximates:
+    ``@RECORD.entry()`` for what it always does (``fn(scene)``), ``@RECORD.entry(Plastic)`` for a kind
+    (``fn(scene, objects)``, called only when the scene has objects or materials of that kind, with them),
+    and ``@RECORD.entry(scene=lambda s: ...)`` for a scene-level condition. ``RECORD(scene)`` returns the
+    entries in registration order; that list goes into the sidecar or the file's metadata.
+    """
+
+    def __init__(self, tier: str) -> None:
+        self.tier = tier
+        self._entries: list[tuple[tuple[type, ...] | None, Callable[[Any], bool] | None, Entry]] = []
+
+    def entry(self, *kinds: type, scene: Callable[[Any], bool] | None = None) -> Callable[[Entry], Entry]:
+        """Register ``fn``: always (no kinds), for objects of ``kinds``, or when ``scene(s)`` is true."""
+
+        def add(fn: Entry) -> Entry:
+            self._entries.append((kinds or None, scene, fn))
+            return fn
+
+        return add
+
+    @staticmethod
+    def _of_kinds(scene: Any, kinds: tuple[type, ...]) -> list[Any]:
+        """Objects of the scene (shapes, lights and shapes' materials) whose type is one of ``kinds``."""
+        return [o for o in scene.objects if type(o) in kinds or type(getattr(o, "material", None)) in kinds]
+
+    def __call__(self, scene: Any) -> list[Approximation]:
+        out: list[Approximation] = []
+        for kinds, when, fn in self._entries:
+            if kinds is not None:
+                objs = self._of_kinds(scene, kinds)
+                if objs:
+                    out.extend(fn(scene, objs))
+            elif when is None or when(scene):
+                out.extend(fn(scene))
+        return out
 
 
 @dataclass(frozen=True)
