@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from scene_ir import Diffuse, Plastic, Rectangle, SceneError, Sphere, snyder2005
+from scene_ir.ir import SphereLight
+from scene_ir.scenefile import scene_hash
 from scene_ir.snyder2005 import WALLS
 
 SPEC = {  # name: c, u, v, rows, cols, two_sided  (docs/snyder2005.md, "The room")
@@ -112,3 +114,60 @@ def test_parameters():
 def test_bad_standard_depth(depth):
     with pytest.raises(SceneError, match="standard_depth"):
         snyder2005(standard_depth=depth)
+
+
+#: scene_hash of snyder2005(**kwargs), recorded before the builder was split into room, checks, spheres and
+#: lamps (commit 7aadde8): the split must build the same scene files, bit for bit.
+_OTHER_LAMP = SphereLight(name="other", center=(0.0, 2.0, -1.0), radius=0.5, radiance=4.0)
+RECORDED = {
+    "default": ({}, "7eab605db128b4bce24ae6d36f5b0b804138b9772a8270d0c603f98d4be2bdba"),
+    "nospheres": ({"spheres": False}, "4b2ebdf30e9fa4727dacf0590c7fc9d156f4f099890db8e66f1bee2968685b70"),
+    "conflict": ({"conflict": True}, "e59c0d73c2e8d38230e586e9edae0621b2a2ad224f7fe0e8acaeacb23eba1c92"),
+    "stereo": (
+        {"interocular": 0.065, "screen_distance": 6.0},
+        "0e6c9a701a34b45bc9e81e41b2047e678f20eac686eb5ff90a2f075b2260ff4d",
+    ),
+    "seed7-depth3-count5": (
+        {"seed": 7, "standard_depth": -3.0, "sphere_count": 5},
+        "3bf9e01a25022b8889ec7de51c95ce2096f7548b6a3aebb182b475aad80746bc",
+    ),
+    "count13-radius-radiances-image": (
+        {
+            "sphere_count": 13,
+            "sphere_radius": 0.3,
+            "light_radiance": 2.0,
+            "ambient_radiance": 0.1,
+            "width": 64,
+            "height": 48,
+            "spp": 16,
+            "render_seed": 3,
+        },
+        "c83efbd7fb976efb71fb942858fb0d56739db1971b5e8668ebc0ecb94f2ed966",
+    ),
+    "count0": ({"sphere_count": 0}, "a9b9bc33aed594194afe8fdf589839fdba0214095a83441c155e24b8205c9e9d"),
+    "conflict-own-lamp-ambient-seed": (
+        {
+            "conflict": True,
+            "conflict_ambient": 0.2,
+            "seed": 123,
+            "standard_depth": -6.25,
+            "conflict_lights": (_OTHER_LAMP,),
+        },
+        "99ba6eb04d45d429739a2c183d70e47d161535d5aadb4a8ef1ce3c11f6af4993",
+    ),
+    "conflict-dark-stereo-count3": (
+        {"conflict": True, "conflict_ambient": 0.0, "interocular": 0.1, "screen_distance": 11.0, "sphere_count": 3},
+        "93e5923cabadd3cc1830d7b34f46163006e1f9b8266df5fa9f9e01f8d5e8d69d",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(RECORDED))
+def test_built_scene_is_the_recorded_one(case):
+    kwargs, recorded = RECORDED[case]
+    assert scene_hash(snyder2005(**kwargs)) == recorded
+
+
+def test_recorded_cases_differ():
+    """Each recorded case builds another scene, so each hash checks a different path through the builder."""
+    assert len({h for _, h in RECORDED.values()}) == len(RECORDED)
