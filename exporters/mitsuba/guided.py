@@ -37,7 +37,7 @@ import numpy as np
 from scene_ir.errors import SceneError
 
 from .guide import GuideTable
-from .pathsteps import mis, register_integrator, roulette
+from .pathsteps import emission, lum, mis, register_integrator, roulette
 
 __all__ = [
     "INTEGRATOR",
@@ -62,11 +62,6 @@ TRAIN_SEED_BASE = 0xF000_0000
 def train_seeds(passes: int) -> list[int]:
     """The sampler seeds of ``passes`` training passes."""
     return [TRAIN_SEED_BASE + k for k in range(passes)]
-
-
-def _lum(s: Any) -> Any:
-    """Luminance of a spectrum of the active variant (mono: its one channel)."""
-    return mi.luminance(s) if mi.is_rgb else s[0]
 
 
 class DrGuide:
@@ -209,9 +204,7 @@ class GuidedPathMethods:
         while active:
             si = scene.ray_intersect(ray, active)
             valid |= (depth == 0) & si.is_valid()
-            ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
-            w = dr.select(delta_prev, 1.0, mis(pdf_prev, scene.pdf_emitter_direction(si_prev, ds, ~delta_prev)))
-            L += dr.select(active, beta * w * ds.emitter.eval(si, active), 0.0)
+            L += dr.select(active, emission(scene, None, False, si, si_prev, pdf_prev, delta_prev, active, beta), 0.0)
             active &= si.is_valid() & (depth + 1 < self.max_depth)
             bsdf = si.bsdf(ray)
             g = guided_vertex(bsdf, active) & (depth < self.guide_depth) & (alpha > 0)
@@ -258,27 +251,26 @@ def _trace_records(scene: Any, guide: DrGuide, alpha: float, seed: int, paths: i
     d = mi.UInt32(0)
     while active & (d < depth):
         si = scene.ray_intersect(ray, active)
-        ds = mi.DirectionSample3f(scene, si=si, ref=si_prev)
-        w = dr.select(delta_prev, 1.0, mis(pdf_prev, scene.pdf_emitter_direction(si_prev, ds, ~delta_prev)))
-        c = dr.select(active & (d > 0), _lum(beta * w * ds.emitter.eval(si, active)), 0.0)
+        light = emission(scene, None, False, si, si_prev, pdf_prev, delta_prev, active, beta)
+        c = dr.select(active & (d > 0), lum(light), 0.0)
         active &= si.is_valid()
         bsdf = si.bsdf(ray)
         g = guided_vertex(bsdf, active) & (alpha > 0)
         cell = guide.cell(si)
-        c += _lum(beta * nee_mixed(scene, sampler, si, bsdf, active, guide, cell, g, alpha))
+        c += lum(beta * nee_mixed(scene, sampler, si, bsdf, active, guide, cell, g, alpha))
         si_prev = si
         wo, weight, pdf_prev, _eta, delta_prev = mixture_sample(sampler, si, bsdf, active, guide, cell, g, alpha)
         beta_next = beta * weight
         cos = dr.abs(dr.dot(wo, si.n))
-        ok = guided_vertex(bsdf, active) & (_lum(beta_next) > 0) & (pdf_prev > 0)
-        factor = dr.select(ok, cos / (pdf_prev * _lum(beta_next)), 0.0)
+        ok = guided_vertex(bsdf, active) & (lum(beta_next) > 0) & (pdf_prev > 0)
+        factor = dr.select(ok, cos / (pdf_prev * lum(beta_next)), 0.0)
         idx = lane + d
         dr.scatter(contrib, c, idx)
         dr.scatter(cells, cell, idx)
         dr.scatter(bins, guide.bin_of(wo), idx)
         dr.scatter(factors, factor, idx)
         beta = beta_next
-        active &= _lum(beta) != 0
+        active &= lum(beta) != 0
         ray = si.spawn_ray(wo)
         d += 1
     return contrib, cells, bins, factors

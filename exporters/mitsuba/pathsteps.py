@@ -1,7 +1,8 @@
 """The steps of Mitsuba's ``path`` estimator, written once for our Python/Dr.Jit integrators.
 
 ``stimuluspath`` (:mod:`.stimulus`) and the bench's ``splitpath`` (``scene_ir_app.integrators``) are that
-estimator with additions; they share its power heuristic, its one-emitter next-event estimation and
+estimator with additions, and ``guidedpath`` (:mod:`.guided`) is it with a guided mixture at diffuse vertices;
+they share its power heuristic, its emitter-hit step, luminance, its one-emitter next-event estimation and
 its scattering step (BSDF sample, throughput, Russian roulette). The functions are plain Dr.Jit code, called
 from inside the integrators' ``@dr.syntax`` loops; they draw the sampler's numbers in the order ``path`` does.
 
@@ -18,7 +19,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-__all__ = ["mis", "hit", "emission", "nee_one", "scatter", "roulette", "register_integrator"]
+__all__ = ["lum", "mis", "hit", "emission", "nee_one", "scatter", "roulette", "register_integrator"]
 
 #: (plugin name, variant) -> the class registered for it.
 _REGISTERED: dict[tuple[str, str], type] = {}
@@ -39,6 +40,11 @@ def register_integrator(plugin: str, methods: type, class_name: str) -> type:
     return _REGISTERED[key]
 
 
+def lum(s: Any) -> Any:
+    """Luminance of a spectrum of the active variant (mono: its one channel)."""
+    return mi.luminance(s) if mi.is_rgb else s[0]
+
+
 def mis(a: Any, b: Any) -> Any:
     """Power-heuristic weight of a sample of density ``a`` against a strategy of density ``b``."""
     a2, b2 = dr.square(a), dr.square(b)
@@ -54,15 +60,26 @@ def hit(scene: Any, alt: Any, in_alt: Any, ray: Any, active: Any) -> Any:
 
 
 def emission(
-    scene: Any, alt: Any, in_alt: Any, si: Any, si_prev: Any, pdf_prev: Any, delta_prev: Any, active: Any
+    scene: Any,
+    alt: Any,
+    in_alt: Any,
+    si: Any,
+    si_prev: Any,
+    pdf_prev: Any,
+    delta_prev: Any,
+    active: Any,
+    beta: Any = None,
 ) -> Any:
     """Radiance emitted at ``si`` towards the previous vertex (the environment where the ray escaped), MIS-weighted
-    against the next-event estimate made at ``si_prev``: BSDF density ``pdf_prev``, or weight 1 after a delta lobe."""
+    against the next-event estimate made at ``si_prev``: BSDF density ``pdf_prev``, or weight 1 after a delta lobe.
+
+    With a throughput ``beta`` it returns ``beta · w · Le`` multiplied in that order (``guidedpath``'s rounding),
+    without it ``w · Le`` (``stimuluspath`` multiplies by its throughput after)."""
 
     def one(sc: Any, mask: Any) -> Any:
         ds = mi.DirectionSample3f(sc, si=si, ref=si_prev)
         w = dr.select(delta_prev, 1.0, mis(pdf_prev, sc.pdf_emitter_direction(si_prev, ds, mask & ~delta_prev)))
-        return w * ds.emitter.eval(si, mask)
+        return (w if beta is None else beta * w) * ds.emitter.eval(si, mask)
 
     if alt is None:
         return one(scene, active)

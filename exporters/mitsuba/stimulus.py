@@ -30,7 +30,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from .pathsteps import emission, hit, nee_one, register_integrator, scatter
+from .pathsteps import emission, hit, lum, nee_one, register_integrator, scatter
 
 __all__ = ["INTEGRATOR", "CHANNELS", "register"]
 
@@ -38,11 +38,6 @@ __all__ = ["INTEGRATOR", "CHANNELS", "register"]
 INTEGRATOR = "stimuluspath"
 #: AOV names: light of the paths with k = 0, 1, 2 and ≥ 3 diffuse reflections off the comparison patch.
 CHANNELS = ("C0", "C1", "C2", "C3")
-
-
-def lum(s: Any) -> Any:
-    """Luminance of a spectrum of the active variant (mono: its one channel)."""
-    return mi.luminance(s) if mi.is_rgb else s[0]
 
 
 def add_binned(c: tuple, k: Any, value: Any) -> tuple:
