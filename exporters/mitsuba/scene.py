@@ -85,7 +85,6 @@ def to_mitsuba_dict(
         ``light_weights="power"``, ``integrator="prb"``.
     """
     opts = (options or MitsubaOptions()).overridden(**overrides)
-    cam = scene.camera
     hints = scene.render
     d: dict[str, Any] = {
         "type": "scene",
@@ -95,35 +94,42 @@ def to_mitsuba_dict(
             "rr_depth": int(opts.rr_depth),
             **dict(opts.integrator_props),
         },
-        "sensor": {
-            "type": "perspective",
-            "fov": float(cam.fov_deg),
-            "fov_axis": cam.fov_axis,
-            "near_clip": NEAR_CLIP,
-            "to_world": {
-                "look_at": {
-                    "origin": [float(x) for x in cam.origin],
-                    "target": [float(x) for x in cam.target],
-                    "up": [float(x) for x in cam.up],
-                }
-            },
-            "film": {
-                "type": "hdrfilm",
-                "width": int(cam.width),
-                "height": int(cam.height),
-                "pixel_format": "luminance",
-                "component_format": "float32",
-                "rfilter": {"type": opts.rfilter},
-            },
-            "sampler": {"type": opts.sampler, "sample_count": int(hints.spp if spp is None else spp)},
-        },
+        "sensor": _sensor(scene, opts, int(hints.spp if spp is None else spp)),
     }
-    if cam.shift_x != 0.0:  # an off-axis eye: the same fraction of the film width (left out when 0)
-        d["sensor"]["principal_point_offset_x"] = float(cam.shift_x)
     d.update(_emitters_and_shapes(scene, opts, textures or {}))
     if scene.reflected_lighting is not None:
         d["integrator"].update(_reflected_props(scene, opts, textures or {}))
     return d
+
+
+def _sensor(scene: Scene, opts: MitsubaOptions, spp: int) -> dict[str, Any]:
+    """The perspective sensor of the scene's camera, with its film and sampler."""
+    cam = scene.camera
+    sensor: dict[str, Any] = {
+        "type": "perspective",
+        "fov": float(cam.fov_deg),
+        "fov_axis": cam.fov_axis,
+        "near_clip": NEAR_CLIP,
+        "to_world": {
+            "look_at": {
+                "origin": [float(x) for x in cam.origin],
+                "target": [float(x) for x in cam.target],
+                "up": [float(x) for x in cam.up],
+            }
+        },
+        "film": {
+            "type": "hdrfilm",
+            "width": int(cam.width),
+            "height": int(cam.height),
+            "pixel_format": "luminance",
+            "component_format": "float32",
+            "rfilter": {"type": opts.rfilter},
+        },
+        "sampler": {"type": opts.sampler, "sample_count": spp},
+    }
+    if cam.shift_x != 0.0:  # an off-axis eye: the same fraction of the film width (left out when 0)
+        sensor["principal_point_offset_x"] = float(cam.shift_x)
+    return sensor
 
 
 def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str, str]) -> dict[str, Any]:
