@@ -15,20 +15,24 @@ import math
 import numpy as np
 
 from .errors import SceneError
-from .ir import Diffuse, Rectangle, Scene
+from .ir import Diffuse, Scene
 
 __all__ = ["comparison_patch", "check_albedo", "synthesize", "synthesize_batches"]
 
 
 def comparison_patch(scene: Scene) -> tuple[str, float]:
-    """Name and albedo α₀ of the scene's one comparison patch (a uniform diffuse rectangle, α₀ > 0)."""
+    """Name and albedo α₀ of the scene's one comparison patch (a shape of uniform Diffuse material, α₀ > 0).
+
+    Any shape will do: the split by reflections off the patch only needs its albedo to scale every
+    reflection the same way, which a uniform Lambertian material does whatever its shape.
+    """
     patches = [o for o in scene.objects if o.role == "comparison_patch"]
     if len(patches) != 1:
         raise SceneError("comparison response", f"needs one object of role comparison_patch (found {len(patches)})")
     p = patches[0]
     mat = getattr(p, "material", None)
-    if not isinstance(p, Rectangle) or not isinstance(mat, Diffuse) or not mat.is_uniform:
-        raise SceneError(p.label, "the comparison patch must be a rectangle of uniform Diffuse material")
+    if not isinstance(mat, Diffuse) or not mat.is_uniform:
+        raise SceneError(p.label, "the comparison patch must be a shape of uniform Diffuse material")
     albedo = float(mat.reflectance)
     if not albedo > 0:
         raise SceneError(p.label, f"the comparison patch's albedo must be > 0 to scale it (got {albedo:g})")

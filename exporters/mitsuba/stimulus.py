@@ -4,7 +4,7 @@ Both are optional; with neither it is ``path`` (next-event estimation and BSDF s
 power heuristic, Russian roulette from ``rr_depth``), in Python on Dr.Jit (:mod:`.pathsteps`).
 
 **The comparison patch at any albedo** (property ``patch``: the id of the comparison patch's shape).
-Observers adjust the albedo α of the comparison patch (a uniform diffuse rectangle) until it matches the
+Observers adjust the albedo α of the comparison patch (a shape of uniform diffuse material) until it matches the
 standard. A path that reflects k times off that patch carries the factor α₀^k of its albedo α₀ in the
 rendered scene, and nothing else in its sampling depends on α (a diffuse BSDF is sampled by the cosine,
 whatever its albedo; Russian roulette divides by its own probability). So with C_k the light of the
