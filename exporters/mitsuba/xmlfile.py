@@ -17,7 +17,7 @@ import numpy as np
 
 from scene_ir.ir import Scene, replace
 from scene_ir.outputs import atomic_outputs
-from scene_ir.records import Approximation
+from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.views import reflected_approximations
 
 from .scene import to_live, to_mitsuba_dict
@@ -48,30 +48,19 @@ def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None
     return written
 
 
+#: What the XML file does differently from the IR, registered per kind (:class:`ApproximationRecord`).
+RECORD = ApproximationRecord("Mitsuba XML")
+
+
 def write(scene: Scene, path: str | os.PathLike[str]) -> list[Approximation]:
     """Write the Mitsuba XML scene (see :func:`write_xml`); returns the approximations record."""
     write_xml(scene, path)
-    return [
-        *_reflected_approximation(scene),
-        Approximation(
-            "check-grids",
-            "check grids",
-            "float32 EXR textures beside the XML (Mitsuba's precision)",
-            "float32 rounding, relative error < 6e-8",
-        ),
-        Approximation(
-            "transforms",
-            "transforms",
-            "Mitsuba stores transforms as float32",
-            "float32 rounding",
-        ),
-    ]
+    return RECORD(scene)
 
 
+@RECORD.entry(scene=lambda s: s.reflected_lighting is not None)
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
-    """The record's entry for a scene with reflected lighting (none without)."""
-    if scene.reflected_lighting is None:
-        return []
+    """The record's entry for a scene with reflected lighting."""
     return reflected_approximations(
         scene,
         "left out: Mitsuba's XML names built-in plugins only, and the stimuluspath integrator that renders it "
@@ -79,6 +68,19 @@ def _reflected_approximation(scene: Scene) -> list[Approximation]:
         f"{', '.join(scene.reflected_lighting.objects)} reflect the scene's own lighting in this file; "
         "`scene-ir render` of the scene file renders the reflected lighting exactly",
     )
+
+
+@RECORD.entry()
+def _float32(scene: Scene) -> list[Approximation]:
+    return [
+        Approximation(
+            "check-grids",
+            "check grids",
+            "float32 EXR textures beside the XML (Mitsuba's precision)",
+            "float32 rounding, relative error < 6e-8",
+        ),
+        Approximation("transforms", "transforms", "Mitsuba stores transforms as float32", "float32 rounding"),
+    ]
 
 
 def _write_exr_mi(mi: Any, arr: np.ndarray, p: Path) -> None:
