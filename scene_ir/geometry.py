@@ -12,6 +12,7 @@ import numpy as np
 from .errors import SceneError
 from .ir import Camera, Rectangle
 from .mesh import grid_quads, sphere_tessellation_error, unit_sphere
+from .surfaces import grid_cell
 from .tol import tol
 
 __all__ = [
@@ -44,8 +45,7 @@ def grid_from_cells(points: np.ndarray, centres: np.ndarray, values: np.ndarray,
     cols = len(np.unique(np.round(points[:, 0], 5))) - 1
     rows = len(np.unique(np.round(points[:, 1], 5))) - 1
     grid = np.full((rows, cols), np.nan)
-    j = np.clip(np.floor((centres[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
-    i = np.clip(np.floor((centres[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
+    i, j = grid_cell(centres[:, 0], centres[:, 1], rows, cols)
     grid[i, j] = values
     if np.isnan(grid).any():
         raise SceneError(where, "check grid has cells without faces")

@@ -43,7 +43,15 @@ from .irbase import cached
 from .mesh import ShapeMesh, cell_grid, unit_disk, unit_sphere
 from .tol import tol
 
-__all__ = ["DiskFrame", "DiskGeometry", "RectangleFrame", "RectangleGeometry", "SphereFrame", "SphereGeometry"]
+__all__ = [
+    "grid_cell",
+    "DiskFrame",
+    "DiskGeometry",
+    "RectangleFrame",
+    "RectangleGeometry",
+    "SphereFrame",
+    "SphereGeometry",
+]
 
 #: Local coordinates of a rectangle's corners, counter-clockwise seen from the front: (−1, −1), (1, −1), (1, 1), (−1, 1).
 _CORNER_S = np.array([-1.0, 1.0, 1.0, -1.0])
@@ -83,6 +91,16 @@ class SphereFrame:
         self.center = _readonly(center)
         self.radius = radius
         self.r2 = radius**2
+
+
+def grid_cell(s: np.ndarray, t: np.ndarray, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
+    """(row, column) int64 of the cell of a rows × cols grid over [−1, 1]² that holds local (s, t), clamped to the grid.
+
+    Row 0 lies at t = −1, column 0 at s = −1 (a check grid's layout). The one formula for "which check".
+    """
+    j = np.clip(np.floor((np.asarray(s) + 1) / 2 * cols), 0, cols - 1).astype(np.int64)
+    i = np.clip(np.floor((np.asarray(t) + 1) / 2 * rows), 0, rows - 1).astype(np.int64)
+    return i, j
 
 
 def _inside(s: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -127,9 +145,7 @@ class RectangleGeometry:
         Row 0 lies at the −v edge, column 0 at the −u edge (a check grid's layout).
         """
         s, t = self.local(points)
-        j = np.clip(np.floor((s + 1) / 2 * cols), 0, cols - 1).astype(np.int64)
-        i = np.clip(np.floor((t + 1) / 2 * rows), 0, rows - 1).astype(np.int64)
-        return i, j
+        return grid_cell(s, t, rows, cols)
 
     @property
     def corners(self) -> np.ndarray:
