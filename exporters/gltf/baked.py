@@ -15,6 +15,7 @@ from scene_ir.ir import Plastic, Rectangle, Scene
 from scene_ir.records import Approximation
 from scene_ir.shade import plastic_base_factor
 from scene_ir.tol import tol
+from scene_ir.viewer_contract import VIEWER_CONTRACT_VERSION, BakedDocumentExtras, FaceExtras, FaceKind
 
 from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SPHERE_SEGMENTS
 from .container import encode_glb, encode_gltf
@@ -50,17 +51,24 @@ def _baked_face(b: _Builder, face: Any, name: str, offset: float = 0.0) -> None:
     )
     mesh = b.mesh(name, attrs, idx, material)
     b.custom_attributes.append((mesh, "_RADIANCE", radiance))
-    extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind}
-    if face.kind == "plastic":
+    b.node(name=name, mesh=mesh, extras={"scene_ir": _face_extras(face)})
+
+
+def _face_extras(face: Any) -> dict[str, Any]:
+    """The node's ``extras.scene_ir`` (:class:`scene_ir.viewer_contract.FaceExtras`, checked here): object,
+    role and face kind; a plastic face adds the coat's relative index, centre and radius (scene units)."""
+    extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind.value}
+    if face.kind is FaceKind.PLASTIC:
         obj = face.obj
         extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center), "radius": obj.radius}
-    b.node(name=name, mesh=mesh, extras={"scene_ir": extras})
+    FaceExtras.model_validate(extras)
+    return extras
 
 
 def _baked_radiance(face: Any) -> np.ndarray:
     """Per-vertex linear radiance of a baked face; for plastic, the base under the coat before its
     view-dependent factor (1 − F(θ_o)): ρ/(1 − F_dr,int)(1 − F_dr,ext)/η² · E/π (as the preview shades it)."""
-    if face.kind != "plastic":
+    if face.kind is not FaceKind.PLASTIC:
         return face.radiance
     return plastic_base_factor(face.obj.material) * (face.direct + face.environment + face.indirect) / math.pi
 
@@ -131,11 +139,11 @@ def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
     b = _Builder(SPHERE_SEGMENTS)
     eps = sheet_offset(scene)
     for face in bake.faces:
-        if face.kind == "black":
+        if face.kind is FaceKind.BLACK:
             continue
         rect = isinstance(face.obj, Rectangle)
         back = rect and face is bake.faces_of(face.index)[1]
-        two = rect and all(f.kind != "black" for f in bake.faces_of(face.index))
+        two = rect and all(f.kind is not FaceKind.BLACK for f in bake.faces_of(face.index))
         _baked_face(b, face, f"{face.obj.name}.back" if back else face.obj.name, eps if two else 0.0)
     b.camera(scene)
     g = b.finish(scene)
@@ -146,6 +154,8 @@ def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
         "clamped to [0, 1] in COLOR_0",
     }
     meta["approximations"] = [a.to_json() for a in baked_approximations(scene, bake)]
+    meta["viewer_contract"] = VIEWER_CONTRACT_VERSION
+    BakedDocumentExtras.model_validate(meta)
     doc = json.loads(g.to_json())
     for mesh, name, acc in b.custom_attributes:  # application-specific attributes (leading underscore)
         doc["meshes"][mesh]["primitives"][0]["attributes"][name] = acc

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 from ..ir import Rectangle, Sphere, SphereLight
 
-__all__ = ["Bake", "BakeSettings", "BakedFace"]
+__all__ = ["Bake", "BakeSettings", "BakedFace", "FaceKind"]
 
 
 @dataclass(frozen=True)
@@ -27,17 +28,30 @@ class BakeSettings:
     refine: float = 0.3
 
 
+class FaceKind(StrEnum):
+    """What a baked face is, for the bake's solve and for a viewer (the viewer contract's face kinds).
+
+    A member equals its string value (``FaceKind.PLASTIC == "plastic"``), so code comparing strings works.
+    """
+
+    DIFFUSE = "diffuse"  # Lambertian reflector (an object's front, or both sides when two-sided)
+    PLASTIC = "plastic"  # a plastic sphere: its diffuse base is baked; the coat's mirror reflection is not
+    EMITTER = "emitter"  # a sphere light's surface (``albedo`` holds its emitted radiance)
+    BLACK = "black"  # the back of a one-sided rectangle: emits and reflects nothing
+
+
 @dataclass
 class BakedFace:
     """One drawable face: vertices, normals, triangles, albedo and the light arriving at each vertex.
 
-    ``kind`` is 'diffuse', 'plastic', 'emitter' (``albedo`` then holds the
-    emitted radiance) or 'black' (the back of a one-sided rectangle).
+    ``kind`` is a :class:`FaceKind` (a string of one of its values is converted; any other raises
+    ``ValueError``): diffuse, plastic, emitter (``albedo`` then holds the emitted radiance) or black (the
+    back of a one-sided rectangle).
     """
 
     obj: Rectangle | Sphere | SphereLight
     index: int  # object id (1-based)
-    kind: str
+    kind: FaceKind
     positions: np.ndarray  # (N, 3)
     normals: np.ndarray  # (N, 3)
     triangles: np.ndarray  # (M, 3) uint32, counter-clockwise seen from the normal's side
@@ -48,6 +62,9 @@ class BakedFace:
     direct: np.ndarray | None = None  # (N,) irradiance from the lights
     environment: np.ndarray | None = None  # (N,) irradiance from the environment
     indirect: np.ndarray | None = None  # (N,) irradiance from other surfaces
+
+    def __post_init__(self) -> None:
+        self.kind = FaceKind(self.kind)  # call sites pass plain strings; an unknown one raises ValueError
 
     @property
     def incident(self) -> np.ndarray:

@@ -1,0 +1,168 @@
+"""The viewer's contract: what ``viewer.json`` and a baked glTF's ``extras`` hold for the three.js page.
+
+Three parties read or write these: :func:`exporters.gltf.to_gltf_baked` (the glb's extras),
+``scene_ir_app.view`` (the page's ``viewer.json``) and ``scene_ir_app/viewer/contract.js`` (the page, which
+checks both before it uses them). The models here are the one definition; :func:`contract_schema` is
+their JSON schema, written beside every site as :data:`SCHEMA_FILE`, and the page validates against that
+file. Change a field: bump :data:`VIEWER_CONTRACT_VERSION` and ``CONTRACT_VERSION`` in ``contract.js``
+(tests/test_viewer_contract.py checks they agree).
+
+Units: lengths in scene units, radiance in the scene's radiance units, angles nowhere (the page gets
+clip planes and window shifts, not fields of view).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, SerializerFunctionWrapHandler, model_serializer
+
+from .bake.faces import FaceKind
+
+__all__ = [
+    "MODE_NAMES",
+    "SCHEMA_FILE",
+    "VIEWER_CONTRACT_VERSION",
+    "BakedDocumentExtras",
+    "FaceExtras",
+    "FaceKind",
+    "ViewerConfig",
+    "contract_schema",
+]
+
+#: The contract's version: ``viewer.json``'s ``contract_version`` and the baked glb's
+#: ``extras.scene_ir.viewer_contract``. The page refuses any other.
+VIEWER_CONTRACT_VERSION = 1
+#: The schema's file name in a site (beside ``viewer.json``).
+SCHEMA_FILE = "viewer-contract.schema.json"
+#: The page's display modes (see ``scene_ir_app.view.MODES``).
+Mode = Literal["mono", "left", "right", "side-by-side", "cross-eyed", "anaglyph"]
+MODE_NAMES: tuple[str, ...] = Mode.__args__  # type: ignore[attr-defined]
+Vec3 = tuple[float, float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ViewGeometry(_Strict):
+    """One view's camera relative to the head camera: offset along its right axis (scene units), window
+    shift (fraction of the width) and the IR's clip planes for it (scene units)."""
+
+    offset: float
+    shift_x: float
+    near: float
+    far: float
+
+
+class Lamp(_Strict):
+    """A sphere light the mirror spheres trace exactly: centre, radius (scene units) and radiance."""
+
+    center: Vec3
+    radius: float = Field(ge=0)
+    radiance: float
+
+
+class Reflected(_Strict):
+    """The second baked room of a scene with reflected lighting."""
+
+    glb: str
+    name: str
+    objects: list[str]
+    lamps: list[Lamp]
+
+
+class ReferenceFiles(_Strict):
+    """One view's reference: raw little-endian float32 files (row 0 at the top) of luminance and 1 SE."""
+
+    luminance: str
+    stderr: str
+
+
+class Reference(_Strict):
+    """The reference images given with ``--ref``, per view (``mono``, or ``left`` and ``right``)."""
+
+    name: str
+    views: dict[str, ReferenceFiles]
+
+
+class ApproximationEntry(_Strict):
+    """One entry of the approximations record, as :meth:`scene_ir.records.Approximation.to_json` writes it."""
+
+    item: str
+    approximation: str
+    error: str | None = None  # left out of the JSON when None
+
+    @model_serializer(mode="wrap")
+    def _drop_no_error(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        out = handler(self)
+        if out.get("error") is None:
+            out.pop("error", None)
+        return out
+
+
+class ViewerConfig(_Strict):
+    """``viewer.json``: everything the page is told besides the glb (sizes in pixels, lengths in scene units)."""
+
+    contract_version: Literal[VIEWER_CONTRACT_VERSION]
+    glb: str
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    camera_target: Vec3
+    cube_size: int = Field(gt=0)  # texels per cube-map face
+    bounces: int = Field(ge=0)  # mirror bounces between spheres
+    environment: float  # uniform environment radiance (0: none)
+    views: dict[str, ViewGeometry]
+    snapshot_views: list[str]
+    modes: list[Mode]
+    default_mode: Mode
+    lamps: list[Lamp]
+    reflected: Reflected | None
+    approximations: list[ApproximationEntry]
+    reference: Reference | None
+
+
+class PlasticExtras(_Strict):
+    """What the page needs to add a plastic sphere's coat: relative index, centre and radius (scene units)."""
+
+    eta: float = Field(gt=0)
+    center: Vec3
+    radius: float = Field(gt=0)
+
+
+class FaceExtras(_Strict):
+    """A baked mesh node's ``extras.scene_ir``: its object, role and :class:`FaceKind` (plastic: the coat)."""
+
+    object: str
+    role: str | None
+    face: FaceKind
+    plastic: PlasticExtras | None = None
+
+
+class BakedDocumentExtras(BaseModel):
+    """The baked document's ``extras.scene_ir``: the contract version, the bake and the approximations
+    record (the plain export's other keys ride along unchecked)."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+
+    viewer_contract: Literal[VIEWER_CONTRACT_VERSION]
+    baked: dict[str, Any]
+    approximations: list[ApproximationEntry]
+
+
+def contract_schema() -> dict[str, Any]:
+    """The JSON schema (draft 2020-12) of the contract: ``$defs`` holds every model, and ``properties``
+    names the three documents: ``config`` (viewer.json), ``face_extras`` (each baked mesh node's
+    ``extras.scene_ir``) and ``document_extras`` (the baked document's ``extras.scene_ir``)."""
+    from pydantic.json_schema import models_json_schema
+
+    roots = {"config": ViewerConfig, "face_extras": FaceExtras, "document_extras": BakedDocumentExtras}
+    refs, top = models_json_schema([(m, "validation") for m in roots.values()], ref_template="#/$defs/{model}")
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "scene-ir viewer contract",
+        "contract_version": VIEWER_CONTRACT_VERSION,
+        "type": "object",
+        "properties": {k: refs[(m, "validation")] for k, m in roots.items()},
+        "$defs": top["$defs"],
+    }
