@@ -1,0 +1,97 @@
+"""The viewer's approximations record: the bake's, plus what the page itself draws differently."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from scene_ir.ir import Scene
+from scene_ir.records import Approximation
+
+from .common import BOUNCES, CUBE_SIZE, main_room
+
+
+def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -> list[Approximation]:
+    """What the viewer shows differently from the path-traced reference: the bake's record, plus the page's."""
+    from exporters.gltf import baked_approximations
+
+    room = main_room(scene)
+    out = [a for a in baked_approximations(room, bake) if a.key != "plastic-coat"]  # the page shows the coat
+    out += [
+        Approximation(
+            "plastic-coat",
+            "plastic spheres (viewer)",
+            f"Fresnel mirror reflection (the IR's relative index) of cube maps ({CUBE_SIZE}² per "
+            f"face) rendered from each sphere's centre over the baked room, {BOUNCES} bounces between spheres; "
+            "the reflected ray starts on the true sphere and is corrected for parallax with the cube map's "
+            "distances; the room's sphere lights are left out of the cube maps and traced exactly (ray-sphere); "
+            "base under the coat from the bake",
+            "a few % per sphere where the reflected scene lies close to the sphere (docs/viewer.md)",
+        ),
+        Approximation(
+            "pixels",
+            "pixels",
+            "one sample at each pixel centre, no reconstruction filter (the reference uses Mitsuba's Gaussian)",
+            "edge pixels differ; region interiors do not",
+        ),
+    ]
+    return out + _reflected_approximations(scene) + _stereo_approximations(scene) + _punctual_approximations(room, bake)
+
+
+def _reflected_approximations(scene: Scene) -> list[Approximation]:
+    """How the viewer draws ``reflected_lighting`` (none when the scene has none)."""
+    alt = scene.reflected_lighting
+    if alt is None:
+        return []
+    lights = ", ".join(lt.name for lt in alt.lights) or "no lights"
+    env = "no environment" if alt.environment is None else f"environment {alt.environment.radiance:g}"
+    return [
+        Approximation(
+            "reflected-lighting",
+            f"{alt.label} on {', '.join(alt.objects)} (viewer)",
+            "a second light bake, of the reflected scene (the same shapes lit by "
+            f"{lights}; {env}), shipped as reflected.glb: those objects are drawn from it (a plastic's base "
+            "under the coat too), and their cube maps are rendered over that room alone (three.js layers), "
+            "where its own lamps are visible emitters; every other surface, and every other cube map, draws "
+            "the scene's own bake",
+            "the same as the bake's and the coat's entries above, in the reflected room; a pixel is "
+            "assigned to one room by its first surface, exactly as the IR defines it",
+        )
+    ]
+
+
+def _stereo_approximations(scene: Scene) -> list[Approximation]:
+    """How the viewer shows a stereo rig (none for a single camera)."""
+    if scene.camera.stereo is None:
+        return []
+    return [
+        Approximation(
+            "stereo-display",
+            "stereo pair (viewer)",
+            "each eye is its own off-axis camera (window shifted by its shift_x, as the IR's ray caster); "
+            "side-by-side puts the left image on the left (parallel fusion; cross-eyed mode swaps them); "
+            "the anaglyph is red = left eye's linear luminance, green = blue = right eye's, then sRGB-encoded "
+            "for the canvas like every mode (no tone map)",
+            "none in the float frames (the snapshot reads each eye's); what an anaglyph shows each eye "
+            "depends on the glasses' filters and the display",
+        )
+    ]
+
+
+def _punctual_approximations(scene: Scene, bake: Any) -> list[Approximation]:
+    """The record entry for point and directional lights (none when the scene has neither)."""
+    from scene_ir.ir import DirectionalLight, PointLight
+
+    if not any(isinstance(lt, (PointLight, DirectionalLight)) for lt in scene.lights):
+        return []
+    k = bake.settings.subdiv
+    return [
+        Approximation(
+            "punctual-lights",
+            "point and directional lights (viewer)",
+            "their direct light is the bake's: I·cosθ/d² or E·cosθ exact at each vertex with one "
+            f"shadow ray there, interpolated linearly over {k}×{k} sub-quads per check; the lights themselves are "
+            "invisible (no surface), also in the sphere reflections",
+            "hard shadow edges blurred over one sub-quad; I·cosθ/d² is not linear, so the interpolation "
+            "errs most on walls close to a point light",
+        )
+    ]
