@@ -50,6 +50,27 @@ def test_vertex_colours_are_the_bakes_radiance(baked, small_room):
     assert doc["extras"]["scene_ir"]["baked"]["settings"]["subdiv"] == b.settings.subdiv
 
 
+def test_baked_extras_validate_against_the_viewer_contract_schema(baked):
+    """Every mesh node's extras.scene_ir and the document's, against the schema the site writes."""
+    import jsonschema
+
+    from scene_ir.viewer_contract import VIEWER_CONTRACT_VERSION, FaceKind, contract_schema
+
+    schema = contract_schema()
+    doc, _ = gltf.decode(baked[0].read_bytes())
+    extras = doc["extras"]["scene_ir"]
+    assert extras["viewer_contract"] == VIEWER_CONTRACT_VERSION
+    jsonschema.validate(extras, {**schema, "$ref": "#/$defs/BakedDocumentExtras"})
+    faces = [n["extras"]["scene_ir"] for n in doc["nodes"] if "mesh" in n]
+    for face in faces:
+        jsonschema.validate(face, {**schema, "$ref": "#/$defs/FaceExtras"})
+    assert {f["face"] for f in faces} == {"diffuse", "plastic", "emitter"}  # black backs are left out
+    assert all(("plastic" in f) == (f["face"] == FaceKind.PLASTIC) for f in faces)
+    bad = {**faces[0], "face": "glossy"}  # the schema can fail: a kind that is not a FaceKind
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, {**schema, "$ref": "#/$defs/FaceExtras"})
+
+
 def test_two_sided_sheets_are_apart_and_face_outwards_one_sided_faces_stay(baked, small_room):
     """Cycles ignores back-face culling: coplanar front and back sheets z-fought (+1000%); now they are 2ε apart."""
     path, b = baked
