@@ -127,6 +127,46 @@ def test_page_without_webgl2_says_so(small_room):
 
 
 @pytest.mark.browser
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"contract_version": 0}, "viewer.json has contract version 0, but this page reads version 1"),
+        ({"width": "<drop>"}, "viewer.json: missing key 'width'"),
+        ({"lamps": [{"center": [0, 1], "radius": 0.5, "radiance": 1}]}, "lamps[0].center: has 2 items"),
+    ],
+    ids=["wrong-version", "missing-key", "wrong-type"],
+)
+def test_page_refuses_a_config_that_breaks_the_contract(viewer, change, message):
+    """The page checks viewer.json before it uses it: one error, on the page, in the console and the API."""
+    files = dict(viewer[1])
+    config = json.loads(files["viewer.json"])
+    config.update(change)
+    config = {k: v for k, v in config.items() if v != "<drop>"}
+    files["viewer.json"] = json.dumps(config).encode()
+    rep = view.snapshot_served(view.serve(files), frames=1)
+    assert rep["error"] and rep["error"].startswith("viewer contract: ") and message in rep["error"], rep["error"]
+    assert rep["message"] == rep["error"]
+    assert rep["console"] == [{"type": "error", "text": rep["error"]}], rep["console"]
+    assert "views" not in rep  # no frame was read back
+
+
+@pytest.mark.browser
+def test_page_refuses_a_glb_that_breaks_the_contract(viewer):
+    """A baked glb whose face kind is not a FaceKind (or whose contract version is another) is refused."""
+    from exporters.gltf import decode, encode_glb
+
+    files = dict(viewer[1])
+    doc, binary = decode(files["scene.glb"])
+    node = next(n for n in doc["nodes"] if "mesh" in n)
+    node["extras"]["scene_ir"]["face"] = "glossy"
+    files["scene.glb"] = encode_glb(doc, binary)
+    rep = view.snapshot_served(view.serve(files), frames=1)
+    want = f"viewer contract: scene.glb: node '{node['name']}' extras.scene_ir.face is \"glossy\", not one of"
+    assert rep["error"] and rep["error"].startswith(want), rep["error"]
+    assert rep["console"] == [{"type": "error", "text": rep["error"]}], rep["console"]
+
+
+@pytest.mark.browser
 def test_static_site_works_from_a_plain_web_server(tmp_path, viewer, small_room):
     """`scene-ir site` writes a folder that Python's own static server serves: the same frame, exactly."""
     scene_file = tmp_path / "room.json"
