@@ -8,8 +8,10 @@ import copy
 import pytest
 
 from exporters import gltf, usd
-from scene_ir import SceneError, snyder2005
+from exporters.gltf.container import encode_glb
+from scene_ir import Camera, Diffuse, Rectangle, Scene, SceneError, UniformEnvironment, snyder2005
 from scene_ir.recognize import ImportOptions, ImportRefused
+from tests.helpers import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -103,3 +105,126 @@ def test_usd_spot_lights_light_filters_and_other_light_types_are_refused(tmp_pat
     UsdLux.RectLight.Define(stage, "/World/panel")
     with pytest.raises(ImportRefused, match=r"prim </World/panel>: a RectLight"):
         usd.import_usd(stage)
+
+
+# --------------------------------------------------------------------------- broken files from elsewhere
+
+
+def _quad_glb_parts():
+    """A minimal one-quad scene as (document, binary)."""
+    floor = Rectangle(name="floor", center=(0, 0, -3), u=(1, 0, 0), v=(0, 1, 0), material=Diffuse(reflectance=0.5))
+    cam = Camera(origin=(0, 0, 1), target=(0, 0, -3), up=(0, 1, 0), fov_deg=40, width=16, height=16)
+    return gltf.to_gltf(Scene(name="quad", shapes=(floor,), environment=UniformEnvironment(radiance=1.0), camera=cam))
+
+
+def _index_view_into_vertices(doc):
+    prim = doc["meshes"][0]["primitives"][0]
+    doc["accessors"][prim["indices"]]["bufferView"] = doc["accessors"][prim["attributes"]["POSITION"]]["bufferView"]
+    return r"accessors\[2\]: indices has index \d+, the mesh has 4 vertices"
+
+
+def _zero_yfov(doc):
+    doc["cameras"][0]["perspective"]["yfov"] = 0
+    return r"cameras\[0\]: perspective.yfov 0 is not in \(0, 3.14159\)"
+
+
+@pytest.mark.parametrize("breakage", [_index_view_into_vertices, _zero_yfov], ids=["index_view", "yfov_0"])
+def test_broken_glb_is_refused_in_one_line_by_the_cli(tmp_path, breakage):
+    """Two crashes found on a minimal one-quad GLB (an IndexError and a TypeError, exit 1): now exit 2, one line."""
+    import re
+
+    doc, binary = _quad_glb_parts()
+    d = copy.deepcopy(doc)
+    pattern = breakage(d)
+    src = tmp_path / "broken.glb"
+    src.write_bytes(encode_glb(d, binary))
+    out = tmp_path / "out.json"
+    r = run_cli("import", src, "-o", out)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"error: {src}: "), r.stderr
+    assert re.search(pattern, lines[0]), lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.glb"]
+    # the unbroken file imports: the error is the breakage's
+    good = tmp_path / "good.glb"
+    good.write_bytes(encode_glb(doc, binary))
+    assert gltf.read(good).get("floor").type == "rectangle"
+
+
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (
+            lambda d: d["accessors"][0].__setitem__("count", 40),
+            r"accessors\[0\]: count 40 needs 480 bytes, buffer view 0 has 48",
+        ),
+        (
+            lambda d: d["bufferViews"][1].__setitem__("byteLength", 4000),
+            r"bufferViews\[1\]: bytes 48..4048 lie outside buffer 0",
+        ),
+        (lambda d: d["accessors"][2].__setitem__("componentType", 9999), r"accessors\[2\]: componentType 9999"),
+        (
+            lambda d: d["nodes"][0].__setitem__("children", [7]),
+            r"nodes\[0\]: children\[0\] 7 is out of range: the file has 3 nodes",
+        ),
+        (
+            lambda d: d["nodes"][0]["matrix"].__setitem__(0, float("nan")),
+            r"nodes\[0\]: matrix\[0\] nan is not a finite number",
+        ),
+        (
+            lambda d: d["cameras"][0]["perspective"].__setitem__("znear", -1),
+            r"cameras\[0\]: perspective.znear -1 is not in \(0, inf\)",
+        ),
+        (
+            lambda d: d["meshes"][0]["primitives"][0]["attributes"].__setitem__("NORMAL", 2),
+            r"attributes.NORMAL: accessor 2 is SCALAR",
+        ),
+    ],
+)
+def test_broken_gltf_documents_name_object_and_field(edit, message):
+    doc, binary = _quad_glb_parts()
+    d = copy.deepcopy(doc)
+    edit(d)
+    with pytest.raises(SceneError, match=message):
+        gltf.import_gltf(d, binary)
+
+
+def test_non_finite_vertex_data_is_refused():
+    import struct
+
+    doc, binary = _quad_glb_parts()
+    bad = struct.pack("<f", float("nan")) + binary[4:]
+    with pytest.raises(SceneError, match=r"accessors\[0\]: its data has 1 NaN or infinite values"):
+        gltf.import_gltf(doc, bad)
+
+
+def _usda(tmp_path, edit):
+    p = tmp_path / "q.usda"
+    floor = Rectangle(name="floor", center=(0, 0, -3), u=(1, 0, 0), v=(0, 1, 0), material=Diffuse(reflectance=0.5))
+    cam = Camera(origin=(0, 0, 1), target=(0, 0, -3), up=(0, 1, 0), fov_deg=40, width=16, height=16)
+    usd.write(Scene(name="quad", shapes=(floor,), environment=UniformEnvironment(radiance=1.0), camera=cam), p)
+    text = p.read_text()
+    assert edit(text) != text, "the edit must find its line"
+    p.write_text(edit(text))
+    return p
+
+
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (lambda t: t.replace("float focalLength = 50", "float focalLength = 0"), r"focalLength 0 is not in \(0, inf\)"),
+        (lambda t: t.replace("metersPerUnit = 1", "metersPerUnit = 0"), r"stage: metersPerUnit 0 is not in \(0, inf\)"),
+        (
+            lambda t: t.replace("int[] faceVertexIndices = [0, 1, 2, 3]", "int[] faceVertexIndices = [0, 1, 2, 9]"),
+            r"prim </World/floor>: faceVertexIndices has index 9, the mesh has 4 vertices",
+        ),
+        (
+            lambda t: t.replace("int[] faceVertexIndices = [0, 1, 2, 3]", "int[] faceVertexIndices = [0, 1, 2]"),
+            r"prim </World/floor>: faceVertexCounts sum to 4, faceVertexIndices has 3",
+        ),
+    ],
+)
+def test_broken_usd_names_prim_and_field(tmp_path, edit, message):
+    p = _usda(tmp_path, edit)
+    with pytest.raises(SceneError, match=message):
+        usd.read(p)

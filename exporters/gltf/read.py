@@ -35,15 +35,17 @@ from scene_ir.recognize import (
     Texture,
     recognize,
 )
+from scene_ir.recognize.checks_input import check_matrix, finite_array, indices_below
 from scene_ir.sandbox import inside_folder
 
+from .check import COMPONENTS as _COMP
+from .check import NUM as _NUM
+from .check import WRAP as _WRAP
+from .check import as_list, check_document
 from .container import decode
 
 __all__ = ["from_gltf", "read", "source_of"]
 
-_COMP = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-_NUM = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-_WRAP = {10497: "repeat", 33071: "clamp", 33648: "mirror"}
 #: Material extensions that change the look and that the IR has no model for.
 _UNSUPPORTED = (
     "KHR_materials_transmission",
@@ -58,21 +60,34 @@ _UNSUPPORTED = (
 )
 
 
+def _data_uri(uri: str, where: str) -> bytes:
+    try:
+        return base64.b64decode(uri.split(",", 1)[1], validate=True)
+    except (IndexError, ValueError):
+        raise SceneError(where, "uri is not a base64 data URI") from None
+
+
 class _Doc:
     """The document with its buffers resolved (buffer 0 from the GLB, others by URI beside the file)."""
 
     def __init__(self, doc: dict[str, Any], binary: bytes, base_dir: Path, source: str) -> None:
         self.doc, self.source, self.base_dir = doc, source, base_dir
-        self.buffers = []
-        for i, b in enumerate(doc.get("buffers") or []):
-            uri = b.get("uri")
-            if not uri:
-                self.buffers.append(binary)
-            elif uri.startswith("data:"):
-                self.buffers.append(base64.b64decode(uri.split(",", 1)[1]))
-            else:
-                self.buffers.append(inside_folder(uri, base_dir, f"{source}: buffers[{i}].uri").read_bytes())
+        self.buffers = [self._buffer(i, b, binary) for i, b in enumerate(as_list(doc, "buffers"))]
         self.images: dict[int, np.ndarray] = {}
+        check_document(doc, self.buffers)
+
+    def _buffer(self, i: int, b: dict[str, Any], binary: bytes) -> bytes:
+        uri = b.get("uri")
+        if not uri:
+            return binary
+        if not isinstance(uri, str):
+            raise SceneError(f"buffers[{i}]", f"uri {uri!r} is not a string")
+        if uri.startswith("data:"):
+            return _data_uri(uri, f"buffers[{i}]")
+        try:
+            return inside_folder(uri, self.base_dir, f"{self.source}: buffers[{i}].uri").read_bytes()
+        except OSError as exc:
+            raise SceneError(f"buffers[{i}]", f"uri {uri!r}: {exc.strerror or exc}") from None
 
     def view_bytes(self, index: int) -> bytes:
         v = self.doc["bufferViews"][index]
@@ -80,6 +95,7 @@ class _Doc:
         return self.buffers[v.get("buffer", 0)][start : start + v["byteLength"]]
 
     def accessor(self, index: int) -> np.ndarray:
+        """The accessor's values, (count, components); checked by :func:`_check_accessor` beforehand."""
         acc = self.doc["accessors"][index]
         if "sparse" in acc:
             raise SceneError(f"accessors[{index}]", "sparse accessors are not read")
@@ -93,19 +109,25 @@ class _Doc:
         arr = np.ndarray((count, n), dtype=dt, buffer=buf, offset=start, strides=(stride, dt.itemsize)).copy()
         if acc.get("normalized") and dt.kind in "iu":
             arr = np.maximum(arr / float(np.iinfo(dt).max), -1.0)
-        return arr
+        return finite_array(arr, f"accessors[{index}]", "its data") if dt.kind == "f" else arr
 
     def image(self, index: int) -> np.ndarray:
         if index not in self.images:
             import imageio.v3 as iio
 
             img = self.doc["images"][index]
+            uri = img.get("uri")
             if "bufferView" in img:
                 data = self.view_bytes(img["bufferView"])
-            elif img.get("uri", "").startswith("data:"):
-                data = base64.b64decode(img["uri"].split(",", 1)[1])
+            elif not isinstance(uri, str) or not uri:
+                raise SceneError(f"images[{index}]", "has neither a bufferView nor a uri")
+            elif uri.startswith("data:"):
+                data = _data_uri(uri, f"images[{index}]")
             else:
-                data = inside_folder(img["uri"], self.base_dir, f"{self.source}: images[{index}].uri").read_bytes()
+                try:
+                    data = inside_folder(uri, self.base_dir, f"{self.source}: images[{index}].uri").read_bytes()
+                except OSError as exc:
+                    raise SceneError(f"images[{index}]", f"uri {uri!r}: {exc.strerror or exc}") from None
             try:
                 codes = np.asarray(iio.imread(data))
             except Exception as exc:  # imageio raises many types for undecodable data
@@ -140,7 +162,7 @@ def _walk(doc: dict[str, Any]):
             raise SceneError(f"nodes[{ni}]", "node graph has a cycle or a shared node")
         seen.add(ni)
         node = doc["nodes"][ni]
-        m = parent @ _node_matrix(node)
+        m = finite_array(parent @ _node_matrix(node), f"nodes[{ni}]", "world transform")
         yield ni, node, m, up
         for child in reversed(node.get("children", [])):
             stack.append((child, m, ni))
@@ -207,7 +229,10 @@ def _material(d: _Doc, index: int | None) -> tuple[SourceMaterial, int, np.ndarr
 
 def _triangles(d: _Doc, prim: dict[str, Any], count: int, where: str) -> np.ndarray:
     idx = d.accessor(prim["indices"]).reshape(-1).astype(np.int64) if "indices" in prim else np.arange(count)
+    indices_below(idx, count, f"accessors[{prim.get('indices')}]" if "indices" in prim else where, "indices")
     mode = prim.get("mode", 4)
+    if mode in (4, 5, 6) and (len(idx) < 3 or (mode == 4 and len(idx) % 3)):
+        raise SceneError(where, f"{len(idx)} vertex indices do not make triangles (mode {mode})")
     if mode == 4:
         return idx.reshape(-1, 3)
     if mode == 5:  # strip: every other triangle flips
@@ -253,7 +278,7 @@ def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int |
         label = f"node '{name}'" + (f" primitive {k}" if len(prims) > 1 else "")
         attrs = prim["attributes"]
         local = d.accessor(attrs["POSITION"]).astype(np.float64)
-        pos = local @ m[:3, :3].T + m[:3, 3]
+        pos = finite_array(local @ m[:3, :3].T + m[:3, 3], label, "world positions")
         tri = _triangles(d, prim, len(pos), label)
         tri = tri[:, [0, 2, 1]] if flip else tri
         material, uv_set, xf = _material(d, prim.get("material"))
@@ -298,7 +323,7 @@ def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight
         refusal = f"light type {kind!r} is not glTF 2.0's"
     if "range" in lt:
         notes.append(f"range {lt['range']:g} ignored (a physical light has no cut-off)")
-    fwd = -m[:3, 2] / np.linalg.norm(m[:3, 2])
+    fwd = -check_matrix(m, node_label, "world transform")[:3, 2] / np.linalg.norm(m[:3, 2])
     return SourceLight(
         label,
         name,
@@ -307,7 +332,7 @@ def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight
         tuple(lt.get("color", [1.0, 1.0, 1.0])),
         tuple(m[:3, 3]),
         tuple(fwd),
-        role=_role(node.get("extras") or {}),
+        role=_role(node["extras"] if isinstance(node.get("extras"), dict) else {}),
         notes=tuple(notes),
         refusal=refusal,
     )
@@ -320,7 +345,7 @@ def _camera(d: _Doc, node: dict[str, Any], ni: int, m: np.ndarray) -> SourceCame
         return SourceCamera(label, m, refusal=f"a {cam.get('type')} camera (scene-ir has perspective cameras)")
     p = cam["perspective"]
     mm = m.copy()
-    mm[:3, :3] /= np.linalg.norm(mm[:3, :3], axis=0)
+    mm[:3, :3] /= np.linalg.norm(check_matrix(mm, label, "world transform")[:3, :3], axis=0)
     extras = node.get("extras") if isinstance(node.get("extras"), dict) else {}
     eye = (extras.get("scene_ir") or {}).get("eye") if isinstance(extras.get("scene_ir"), dict) else None
     return SourceCamera(
@@ -390,7 +415,7 @@ def import_gltf(
         src = source_of(doc, binary, source, base_dir)
     except SceneError as exc:
         raise SceneError(source, str(exc)) from None
-    except (KeyError, IndexError, TypeError, ValueError) as exc:
+    except (KeyError, IndexError, TypeError, ValueError, ArithmeticError) as exc:
         raise SceneError(source, f"unexpected glTF content ({type(exc).__name__}: {exc})") from None
     return recognize(src, options)
 
@@ -402,6 +427,9 @@ def read(path: str | Path, options: ImportOptions | None = None, report: bool = 
         data = p.read_bytes()
     except OSError as exc:
         raise SceneError(str(p), exc.strerror or str(exc)) from None
-    doc, binary = decode(data, str(p), p.parent)
+    try:
+        doc, binary = decode(data, str(p), p.parent)
+    except (OverflowError, AttributeError, RecursionError) as exc:  # pygltflib's and the document's own types
+        raise SceneError(str(p), f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})") from None
     scene, rep = import_gltf(doc, binary, str(p), options, p.parent)
     return (scene, rep) if report else scene

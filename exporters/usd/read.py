@@ -35,6 +35,7 @@ from scene_ir.recognize import (
     SourceScene,
     recognize,
 )
+from scene_ir.recognize.checks_input import check_matrix, check_meta, finite_array, indices_below, number, numbers
 from scene_ir.sandbox import inside_folder, silenced_stderr
 
 from .common import SPHERE_SEGMENTS, _pxr
@@ -55,7 +56,9 @@ class _Stage:
         self.stage, self.source, self.folder = stage, source, folder
         self.cache = UsdGeom.XformCache(Usd.TimeCode.Default())
         up = UsdGeom.GetStageUpAxis(stage)
-        self.k = float(UsdGeom.GetStageMetersPerUnit(stage))
+        self.k = number(UsdGeom.GetStageMetersPerUnit(stage), "stage", "metersPerUnit", lo=0.0, lo_open=True)
+        if up not in ("Y", "Z"):
+            raise SceneError("stage", f"upAxis {up!r} is not 'Y' or 'Z'")
         axes = np.eye(3) if up == "Y" else np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])
         self.root = np.eye(4)
         self.root[:3, :3] = self.k * axes
@@ -65,9 +68,12 @@ class _Stage:
         if not stage.HasAuthoredMetadata("metersPerUnit"):
             self.notes.append(("stage", "metersPerUnit not authored: USD's fallback 0.01 (centimetres) applies"))
 
-    def world(self, prim: Any) -> np.ndarray:
-        """Prim-to-IR-world matrix (column vectors, metres, +y up)."""
-        return self.root @ np.array(self.cache.GetLocalToWorldTransform(prim), dtype=np.float64).T
+    def world(self, prim: Any, frame: bool = False) -> np.ndarray:
+        """Prim-to-IR-world matrix (column vectors, metres, +y up); finite, and with no axis scaled to zero
+        where ``frame`` (a camera's or a light's)."""
+        m = self.root @ np.array(self.cache.GetLocalToWorldTransform(prim), dtype=np.float64).T
+        where = f"prim <{prim.GetPath()}>"
+        return check_matrix(m, where, "world transform") if frame else finite_array(m, where, "world transform")
 
     def layer_dir(self, prim: Any) -> Path:
         layer = prim.GetPrimStack()[0].layer if prim.GetPrimStack() else self.stage.GetRootLayer()
@@ -105,11 +111,36 @@ def _primvar(prim: Any, name: str) -> tuple[np.ndarray, str] | None:
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
     if not pv or not pv.HasValue():
         return None
-    return np.asarray(pv.ComputeFlattened(), dtype=np.float64), str(pv.GetInterpolation())
+    values = _array(pv.ComputeFlattened(), f"prim <{prim.GetPath()}>", f"primvars:{name}", np.float64, 0)
+    return values, str(pv.GetInterpolation())
 
 
-def _per_corner(values: np.ndarray, interp: str, counts: np.ndarray, idx: np.ndarray, where: str) -> np.ndarray:
-    """A primitive variable expanded to one value per face corner."""
+def _array(value: Any, where: str, field: str, dtype: type, width: int | None = None) -> np.ndarray:
+    """An attribute's array value: 1-D (``width`` None), (N, width), or (N, any) (``width`` 0, a 1-D array as
+    (N, 1)); finite; SceneError naming the field."""
+    try:
+        arr = np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError, OverflowError):
+        arr = None
+    if width == 0 and arr is not None and arr.ndim == 1:
+        arr = arr[:, None]
+    if value is None or arr is None or arr.ndim != (1 if width is None else 2) or (width and arr.shape[1] != width):
+        shape = "numbers" if width is None else (f"{width}-vectors" if width else "vectors")
+        raise SceneError(where, f"{field} is not an array of {shape}")
+    return finite_array(arr, where, field)
+
+
+def _per_corner(
+    values: np.ndarray, interp: str, counts: np.ndarray, idx: np.ndarray, where: str, n_points: int, width: int
+) -> np.ndarray:
+    """A primitive variable (``width`` components or more) expanded to one value per face corner."""
+    need = {"constant": 1, "uniform": len(counts), "vertex": n_points, "varying": n_points, "faceVarying": len(idx)}
+    if values.shape[1] < width or (interp in need and len(values) != need[interp] and interp != "constant"):
+        raise SceneError(
+            where, f"a {interp} primvar of {values.shape} values, the mesh needs {need.get(interp)}x{width}"
+        )
+    if interp == "constant" and len(values) < 1:
+        raise SceneError(where, "a constant primvar without a value")
     if interp == "constant":
         return np.repeat(values[:1], len(idx), axis=0)
     if interp == "uniform":
@@ -125,11 +156,11 @@ def _topology(prim: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray
     """(points, face vertex counts, face vertex indices, a local scale matrix applied before the prim's
     transform, left-handed?, notes) of a Mesh or an implicit Sphere/Cube/Plane."""
     _, _, _, UsdGeom, *_ = _pxr()
-    t = prim.GetTypeName()
+    t, where = prim.GetTypeName(), f"prim <{prim.GetPath()}>"
     eye = np.eye(4)
     if t == "Sphere":  # the exact sphere: the unit tessellation under a scale of its radius
         pos, tri = unit_sphere(*SPHERE_SEGMENTS)
-        r = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get())
+        r = number(UsdGeom.Sphere(prim).GetRadiusAttr().Get(), where, "radius", lo=0.0, lo_open=True)
         return (
             pos.astype(np.float64),
             np.full(len(tri), 3),
@@ -139,13 +170,16 @@ def _topology(prim: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray
             [],
         )
     if t == "Cube":
-        s = float(UsdGeom.Cube(prim).GetSizeAttr().Get()) / 2
+        s = number(UsdGeom.Cube(prim).GetSizeAttr().Get(), where, "size", lo=0.0, lo_open=True) / 2
         pts = np.array([[x, y, z] for x in (-s, s) for y in (-s, s) for z in (-s, s)])
         faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
         return pts, np.full(6, 4), np.array(faces).reshape(-1), eye, False, []
     if t == "Plane":
         pl = UsdGeom.Plane(prim)
-        w, h, ax = float(pl.GetWidthAttr().Get()) / 2, float(pl.GetLengthAttr().Get()) / 2, str(pl.GetAxisAttr().Get())
+        w = number(pl.GetWidthAttr().Get(), where, "width", lo=0.0, lo_open=True) / 2
+        h, ax = number(pl.GetLengthAttr().Get(), where, "length", lo=0.0, lo_open=True) / 2, pl.GetAxisAttr().Get()
+        if ax not in ("X", "Y", "Z"):
+            raise SceneError(where, f"axis {ax!r} is not X, Y or Z")
         quad = {
             "Z": [[-w, -h, 0], [w, -h, 0], [w, h, 0], [-w, h, 0]],
             "Y": [[-w, 0, h], [w, 0, h], [w, 0, -h], [-w, 0, -h]],
@@ -153,11 +187,14 @@ def _topology(prim: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray
         }[ax]
         return np.array(quad, dtype=np.float64), np.array([4]), np.arange(4), eye, False, []
     mesh = UsdGeom.Mesh(prim)
-    pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
-    counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
-    idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get(), dtype=np.int64)
+    pts = _array(mesh.GetPointsAttr().Get(), where, "points", np.float64, 3)
+    counts = _array(mesh.GetFaceVertexCountsAttr().Get(), where, "faceVertexCounts", np.int64)
+    idx = _array(mesh.GetFaceVertexIndicesAttr().Get(), where, "faceVertexIndices", np.int64)
+    if counts.sum() != len(idx) or (counts < 0).any():
+        raise SceneError(where, f"faceVertexCounts sum to {counts.sum()}, faceVertexIndices has {len(idx)}")
+    indices_below(idx, len(pts), where, "faceVertexIndices")
     if mesh.GetHoleIndicesAttr().Get():
-        raise SceneError(f"prim <{prim.GetPath()}>", "has holeIndices (faces cut out), not read")
+        raise SceneError(where, "has holeIndices (faces cut out), not read")
     notes = []
     if (mesh.GetSubdivisionSchemeAttr().Get() or "catmullClark") != "none" and prim.GetCustomDataByKey(
         "scene_ir:shape"
@@ -183,7 +220,7 @@ def _mesh(st: _Stage, prim: Any) -> SourceMesh:
     pts, counts, idx, scale, left, notes = _topology(prim)
     if len(counts) == 0 or (counts < 3).any():
         raise SceneError(where, "has no faces, or faces with fewer than 3 vertices")
-    m = st.world(prim) @ scale
+    m = finite_array(st.world(prim) @ scale, where, "world transform")
     local = pts[idx]
     tri = _fan(counts)
     if left != (np.linalg.det(m[:3, :3]) < 0):
@@ -196,13 +233,13 @@ def _mesh(st: _Stage, prim: Any) -> SourceMesh:
         sh.colour_primvar = "displayColor"
     if sh.colour_primvar:
         pv = _primvar(prim, sh.colour_primvar)
-        colours = None if pv is None else _per_corner(pv[0], pv[1], counts, idx, where)[:, :3]
+        colours = None if pv is None else _per_corner(*pv, counts, idx, where, len(pts), 3)[:, :3]
     uvs = None
     if material.base_texture is not None:
         pv = _primvar(prim, sh.st_name or "st")
         if pv is None:
             raise SceneError(where, f"its texture is read through primvar '{sh.st_name}', which it does not have")
-        st_ = _per_corner(pv[0], pv[1], counts, idx, where)
+        st_ = _per_corner(*pv, counts, idx, where, len(pts), 2)
         uvs = np.stack([st_[:, 0], 1.0 - st_[:, 1]], axis=1)  # USD st origin is the image's bottom-left
     two = bool(UsdGeom.Gprim(prim).GetDoubleSidedAttr().Get())
     material = replace(material, double_sided=two)
@@ -235,19 +272,24 @@ def _uniform_scale(lin: np.ndarray, where: str) -> float:
 
 def _emission(lt: Any, prim: Any) -> tuple[float, tuple[float, float, float]]:
     """(intensity · 2^exposure, colour); the exact float64 value of a scene-ir file rides along in customData."""
-    value = float(lt.GetIntensityAttr().Get()) * 2.0 ** float(lt.GetExposureAttr().Get() or 0.0)
+    where = f"prim <{prim.GetPath()}>"
+    exposure = number(lt.GetExposureAttr().Get() or 0.0, where, "inputs:exposure", lo=-1000.0, hi=1000.0)
+    value = number(lt.GetIntensityAttr().Get(), where, "inputs:intensity", lo=0.0) * 2.0**exposure
     exact = prim.GetCustomDataByKey("scene_ir:radiance")
-    if exact is not None and math.isclose(float(exact), value, rel_tol=1e-6):
+    if isinstance(exact, (int, float)) and math.isclose(float(exact), value, rel_tol=1e-6):
         value = float(exact)
     colour = lt.GetColorAttr().Get()
-    return value, (1.0, 1.0, 1.0) if colour is None else tuple(float(c) for c in colour)
+    return number(value, where, "intensity · 2^exposure"), (
+        (1.0, 1.0, 1.0) if colour is None else numbers(list(colour), 3, where, "inputs:color")
+    )
 
 
 def _sphere_light(st: _Stage, prim: Any, base: dict[str, Any], value: float) -> SourceLight:
     _, _, _, _, UsdLux, *_ = _pxr()
     sl = UsdLux.SphereLight(prim)
-    m = st.world(prim)
-    r_stage = float(sl.GetRadiusAttr().Get()) * _uniform_scale(m[:3, :3] / st.k, base["label"])
+    m = st.world(prim, frame=True)
+    radius = number(sl.GetRadiusAttr().Get(), base["label"], "inputs:radius", lo=0.0)
+    r_stage = radius * _uniform_scale(m[:3, :3] / st.k, base["label"])
     normalize = bool(sl.GetNormalizeAttr().Get())
     if sl.GetTreatAsPointAttr().Get() or r_stage == 0.0:
         j = value / 4.0 if normalize else math.pi * r_stage**2 * value
@@ -277,13 +319,13 @@ def _light_refusal(prim: Any, lt: Any) -> str | None:
     _, _, _, _, UsdLux, *_ = _pxr()
     if prim.HasAPI(UsdLux.ShapingAPI):
         cone = UsdLux.ShapingAPI(prim).GetShapingConeAngleAttr().Get()
-        if cone is not None and float(cone) < 180.0:
+        if cone is not None and number(cone, f"prim <{prim.GetPath()}>", "inputs:shaping:cone:angle") < 180.0:
             return f"a shaped (spot) light, cone angle {float(cone):g}° (scene-ir lights are isotropic)"
     if lt.GetFiltersRel().GetTargets():
         return "has light filters (not modelled)"
     for name in ("diffuse", "specular"):
         attr = prim.GetAttribute(f"inputs:{name}")
-        if attr and attr.HasAuthoredValue() and float(attr.Get()) != 1.0:
+        if attr and attr.HasAuthoredValue() and number(attr.Get(), f"prim <{prim.GetPath()}>", f"inputs:{name}") != 1.0:
             return (
                 f"inputs:{name} = {float(attr.Get()):g}: a light that lights some surfaces differently is not physical"
             )
@@ -306,7 +348,7 @@ def _light(st: _Stage, prim: Any) -> SourceLight:
     base["colour"] = colour
     notes: tuple[str, ...] = ()
     if lt.GetEnableColorTemperatureAttr().Get():
-        kelvin = float(lt.GetColorTemperatureAttr().Get())
+        kelvin = number(lt.GetColorTemperatureAttr().Get(), where, "inputs:colorTemperature", lo=1.0, hi=1e6)
         rgb = UsdLux.BlackbodyTemperatureAsRgb(kelvin)
         value *= 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]  # UsdLux normalises it to luminance 1
         notes = (
@@ -328,43 +370,53 @@ def _light(st: _Stage, prim: Any) -> SourceLight:
                 return SourceLight(**base, kind="environment", value=0.0, refusal=exc.what)
             base["colour"] = tuple(c * x for c, x in zip(colour, rgb, strict=True))
         return SourceLight(**base, kind="environment", value=value)
-    angle = float(UsdLux.DistantLight(prim).GetAngleAttr().Get() or 0.0)
+    angle = number(UsdLux.DistantLight(prim).GetAngleAttr().Get() or 0.0, where, "inputs:angle")
     half = math.radians(min(max(angle, 0.0), 360.0)) / 2
     size = 1.0 if angle == 0.0 or lt.GetNormalizeAttr().Get() else math.pi * math.sin(min(half, math.pi / 2)) ** 2
-    m = st.world(prim)
+    m = st.world(prim, frame=True)
     d = m[:3, :3] @ np.array([0.0, 0.0, -1.0])
     if angle > 0:
         base["notes"] += (f"angular diameter {angle:g}° read as collimated (its penumbra dropped)",)
     return SourceLight(**base, kind="directional", value=value * size, direction=tuple(d / np.linalg.norm(d)))
 
 
+#: A field of view, degrees: open interval (0, 180).
+_FOV = {"lo": 0.0, "hi": 180.0, "lo_open": True, "hi_open": True}
+
+
 def _camera(st: _Stage, prim: Any) -> SourceCamera:
     _, _, _, UsdGeom, *_ = _pxr()
     where = f"prim <{prim.GetPath()}>"
     cam = UsdGeom.Camera(prim)
-    m = st.world(prim)
+    m = st.world(prim, frame=True)
     m[:3, :3] /= np.linalg.norm(m[:3, :3], axis=0)
     if cam.GetProjectionAttr().Get() != "perspective":
         return SourceCamera(where, m, refusal="an orthographic camera (scene-ir has perspective cameras)")
-    off_v = float(cam.GetVerticalApertureOffsetAttr().Get() or 0)
+    off_v = number(cam.GetVerticalApertureOffsetAttr().Get() or 0.0, where, "verticalApertureOffset")
     if off_v:
         return SourceCamera(
             where, m, refusal=f"a vertical aperture offset ({off_v:g}); scene-ir windows shift only horizontally"
         )
-    f = float(cam.GetFocalLengthAttr().Get())
-    ha, va = float(cam.GetHorizontalApertureAttr().Get()), float(cam.GetVerticalApertureAttr().Get())
+    f = number(cam.GetFocalLengthAttr().Get(), where, "focalLength", lo=0.0, lo_open=True)
+    ha = number(cam.GetHorizontalApertureAttr().Get(), where, "horizontalAperture", lo=0.0, lo_open=True)
+    va = number(cam.GetVerticalApertureAttr().Get(), where, "verticalAperture", lo=0.0, lo_open=True)
+    off_h = number(cam.GetHorizontalApertureOffsetAttr().Get() or 0.0, where, "horizontalApertureOffset")
     clip = cam.GetClippingRangeAttr().Get()
+    if clip is not None:
+        near, far = numbers(list(clip), 2, where, "clippingRange")
+        if not 0.0 <= near < far:
+            raise SceneError(where, f"clippingRange ({near:g}, {far:g}) is not 0 <= near < far")
     eye = prim.GetCustomDataByKey("scene_ir:eye")
     return SourceCamera(
         where,
         m,
-        yfov_deg=math.degrees(2 * math.atan(va / (2 * f))),
-        xfov_deg=math.degrees(2 * math.atan(ha / (2 * f))),
+        yfov_deg=number(math.degrees(2 * math.atan(va / (2 * f))), where, "vertical fov (degrees)", **_FOV),
+        xfov_deg=number(math.degrees(2 * math.atan(ha / (2 * f))), where, "horizontal fov (degrees)", **_FOV),
         aspect=ha / va,
         near=None if clip is None else float(clip[0]) * st.k,
         far=None if clip is None else float(clip[1]) * st.k,
         # horizontalApertureOffset is in aperture units: the window shift as a fraction of the width
-        shift_x=float(cam.GetHorizontalApertureOffsetAttr().Get() or 0) / ha,
+        shift_x=off_h / ha,
         eye=eye if eye in ("left", "right") else None,
     )
 
@@ -402,7 +454,11 @@ def _classify_prim(st: _Stage, prim: Any, out: dict[str, list]) -> None:
 def source_of(stage: Any, source: str = "usd", folder: Path | None = None) -> SourceScene:
     """What the stage holds, in IR world space, for :func:`scene_ir.recognize.recognize`."""
     st = _Stage(stage, source, folder or Path("."))
-    meta = json.loads(stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}"))
+    text = stage.GetRootLayer().customLayerData.get("scene_ir:meta", "{}")
+    try:
+        meta = check_meta(json.loads(text), "customLayerData scene_ir:meta")
+    except (TypeError, ValueError):
+        raise SceneError("customLayerData scene_ir:meta", "is not a JSON string") from None
     out: dict[str, list] = {"meshes": [], "lights": [], "cameras": [], "refused": [], "ignored": []}
     _, _, Usd, *_ = _pxr()
     for prim in stage.Traverse(Usd.TraverseInstanceProxies()):  # instanced geometry too
@@ -433,7 +489,7 @@ def import_usd(
         src = source_of(stage, source, folder)
     except SceneError as exc:
         raise SceneError(source, str(exc)) from None
-    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError, ArithmeticError) as exc:
         raise SceneError(source, f"unexpected USD content ({type(exc).__name__}: {exc})") from None
     return recognize(src, options)
 
