@@ -23,7 +23,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ShapeMesh", "unit_sphere", "sphere_tessellation_error", "grid_quads", "cell_grid", "unit_disk"]
+__all__ = [
+    "ShapeMesh",
+    "unit_sphere",
+    "sphere_tessellation_error",
+    "disk_tessellation_error",
+    "grid_quads",
+    "cell_grid",
+    "unit_disk",
+]
 
 
 @dataclass(frozen=True)
@@ -82,6 +90,15 @@ def sphere_tessellation_error(n_lon: int, n_lat: int) -> float:
     pos, tri = unit_sphere(n_lon, n_lat)
     cen = pos[tri].astype(np.float64).mean(axis=1)
     return float(1.0 - np.linalg.norm(cen, axis=1).min())
+
+
+def disk_tessellation_error(segments: int, rings: int = 1) -> tuple[float, float]:
+    """How far :func:`unit_disk` falls short of the disk: (1 − its area / π, the largest gap between the rim's
+    chords and the circle as a fraction of the radius, 1 − cos(π/segments))."""
+    pos, tri = unit_disk(segments, rings)
+    p = pos[tri]
+    area = 0.5 * float(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
+    return 1.0 - area / math.pi, 1.0 - math.cos(math.pi / segments)
 
 
 def grid_quads(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -318,3 +318,59 @@ def test_srgb_codes_round_trip_exactly():
     codes = np.round(srgb_encode(lin) * 255)
     scene, _ = _scene(_textured_quad(_texture(codes.reshape(16, 16)), UV_UPRIGHT))
     assert scene.shapes[0].material.grid.shape == (16, 16)
+
+
+# --------------------------------------------------------------------------- disks
+
+
+def _disk_mesh(segments=64, rings=1, radius=0.5, center=(1.0, 2.0, 3.0), name="d", drop=None, scale_inner=None):
+    """A flat fan/ring mesh in the plane z = 3 (front +z), as another tool would tessellate a disk."""
+    from scene_ir.mesh import unit_disk
+
+    pos, tri = unit_disk(segments, rings)
+    if scale_inner is not None:  # move the innermost ring: an annulus-like shape keeps its rim
+        pos = pos.copy()
+        pos[1 : segments + 2, :2] *= scale_inner
+    if drop is not None:
+        tri = np.delete(tri, drop, axis=0)
+    p = np.asarray(center) + radius * pos
+    return SourceMesh(f"node '{name}'", name, p, tri, MATTE)
+
+
+@pytest.mark.parametrize(("segments", "rings"), [(16, 1), (64, 1), (48, 4)])
+def test_a_flat_fan_or_ring_mesh_is_the_disk_through_its_rim(segments, rings):
+    scene, rep = _scene(_disk_mesh(segments, rings))
+    (d,) = scene.shapes
+    assert d.type == "disk" and d.radius == 0.5 and d.center == (1.0, 2.0, 3.0)
+    assert d.unit_normal == pytest.approx((0.0, 0.0, 1.0), abs=1e-15)
+    short = 1 - math.sin(2 * math.pi / segments) * segments / (2 * math.pi)
+    (note,) = [a.approximation for a in rep.approximations if "tessellated disk" in a.approximation]
+    assert f"{short:.3%} smaller" in note and f"({segments} rim vertices)" in note
+
+
+def test_a_coarse_polygon_a_holed_fan_and_a_pie_with_a_slice_missing_are_not_disks():
+    with pytest.raises(ImportRefused, match="too coarse a disk"):
+        _scene(_disk_mesh(8))
+    with pytest.raises(ImportRefused, match="not one loop|off one circle"):
+        _scene(_disk_mesh(32, 2, drop=[3]))  # a hole at the centre: a second boundary
+    with pytest.raises(ImportRefused, match="off one circle"):
+        _scene(_disk_mesh(32, drop=[5]))  # a slice missing: the centre is on the boundary
+    # the rectangle's refusal is kept for what is not round either
+    with pytest.raises(ImportRefused, match="corners, not a rectangle, nor a disk"):
+        _scene(_quad([(-1, -1, 0), (1, -1, 0), (1.5, 0, 0), (1, 1, 0), (-1, 1, 0)], order=(0, 1, 2, 0, 2, 3, 0, 3, 4)))
+
+
+def test_a_disks_exact_record_is_used_only_when_the_mesh_is_that_disk():
+    base = _disk_mesh(64)
+    good = {"center": [1.0, 2.0, 3.0], "normal": [0.0, 0.0, 2.0], "radius": 0.5}
+    from dataclasses import replace as dc_replace
+
+    scene, rep = _scene(dc_replace(base, tagged="disk", exact=good))
+    (d,) = scene.shapes
+    assert (d.center, d.normal, d.radius) == ((1.0, 2.0, 3.0), (0.0, 0.0, 2.0), 0.5)
+    assert not [a for a in rep.approximations if "disk" in a.approximation]
+    for bad in ({**good, "radius": 0.6}, {**good, "normal": [0, 1, 0]}, {**good, "center": "x"}, {"radius": 1}, 7):
+        scene, rep = _scene(dc_replace(base, tagged="disk", exact=bad))
+        (d,) = scene.shapes
+        assert d.normal == (0.0, 0.0, 1.0) and d.radius == 0.5  # the mesh's own disk
+        assert [a for a in rep.approximations if "tessellated disk" in a.approximation]

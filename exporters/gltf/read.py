@@ -281,6 +281,7 @@ def _meshes(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray, parent: int |
                 tagged=extras.get("scene_ir", {}).get("type") if isinstance(extras.get("scene_ir"), dict) else None,
                 local=local,
                 notes=notes,
+                exact=extras.get("scene_ir", {}).get("disk") if isinstance(extras.get("scene_ir"), dict) else None,
             )
         )
     return out

@@ -12,6 +12,12 @@ Exactness:
 * Spheres and sphere lights share one unit UV-sphere mesh, placed by node
   ``translation`` (centre) and ``scale`` (radius): exact values, tessellated
   surface (the error is recorded).
+* Disks are the unit disk's polygon fan (``DISK_SEGMENTS``) under a node ``matrix`` with columns
+  radius·e1, radius·e2, the unit normal and the centre; the exact disk (centre, normal, radius) is in the
+  node's ``extras.scene_ir.disk`` (the polygon's area is short of πr², recorded).
+* Every mesh is the shape's own (``shape.mesh(...)`` at the resolutions of :mod:`.common`); which glTF
+  objects a shape, material or light becomes is registered per IR kind (:func:`scene_ir.kinds.dispatch`),
+  and an unregistered kind is refused in one line naming the object, its kind and the glTF export.
 * Point lights are ``KHR_lights_punctual`` point lights (intensity = the IR's
   intensity, candela) on a mesh-less node whose ``translation`` is the
   position; directional lights are ``KHR_lights_punctual`` directional lights
@@ -35,96 +41,228 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.errors import SceneError
-from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
-from scene_ir.ir import EYES, Diffuse, DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
+from scene_ir.geometry import camera_matrix, sphere_tessellation_error
+from scene_ir.ir import (
+    EYES,
+    Diffuse,
+    DirectionalLight,
+    Disk,
+    Plastic,
+    PointLight,
+    Rectangle,
+    Scene,
+    Sphere,
+    SphereLight,
+)
+from scene_ir.kinds import dispatch
+from scene_ir.mesh import ShapeMesh, disk_tessellation_error
 from scene_ir.raycast import clip_range
-from scene_ir.records import Approximation
+from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record
 from scene_ir.views import reflected_approximations
 
-from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, SPHERE_SEGMENTS, UINT32, _col_major, _gltf
+from .common import (
+    ARRAY_BUFFER,
+    DISK_SEGMENTS,
+    ELEMENT_ARRAY_BUFFER,
+    FLOAT,
+    SPHERE_SEGMENTS,
+    UINT32,
+    _col_major,
+    _gltf,
+)
 from .container import encode_glb, encode_gltf
 
-__all__ = ["approximations", "to_gltf", "to_gltf_document", "write"]
+__all__ = ["RECORD", "TIER", "approximations", "to_gltf", "to_gltf_document", "write"]
+
+#: The tier's name in refusals and in its approximations record.
+TIER = "the glTF export"
+#: What the glTF file cannot hold exactly, registered per IR kind (:func:`approximations` collects it).
+RECORD = ApproximationRecord(TIER)
+_node = dispatch(TIER)  # shape, builder -> its nodes and mesh
+_material = dispatch(TIER, owner=1)  # material, shape, pygltflib -> its glTF material
+_light = dispatch(TIER)  # light, builder -> its nodes and KHR_lights_punctual light
 
 
 def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[Approximation]:
-    """What the glTF file cannot hold exactly, and what was done instead."""
-    out: list[Approximation] = []
-    if any(
-        isinstance(s, Rectangle) and not s.material.is_uniform for s in scene.shapes if isinstance(s.material, Diffuse)
-    ):
-        out.append(
-            Approximation(
-                "check-grids",
-                "check grids",
-                "linear reflectances as float32 COLOR_0 (one quad per check)",
-                "float32 rounding, relative error < 6e-8",
-            )
+    """What the glTF file cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
+    out = RECORD(scene)
+    if segments == SPHERE_SEGMENTS:
+        return out
+    return [_sphere_tessellation(segments) if a.key == "sphere-tessellation" else a for a in out]
+
+
+@RECORD.entry(Diffuse)
+def _check_grids(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    if all(o.material.is_uniform for o in objs):
+        return []
+    return [
+        Approximation(
+            "check-grids",
+            "check grids",
+            "linear reflectances as float32 COLOR_0 (one quad per check)",
+            "float32 rounding, relative error < 6e-8",
         )
-    if any(isinstance(o, (Sphere, SphereLight)) for o in scene.objects):
-        err = sphere_tessellation_error(*segments)
-        out.append(
-            Approximation(
-                "sphere-tessellation",
-                "spheres",
-                f"UV sphere mesh, {segments[0]}x{segments[1]} segments; "
-                "centre and radius exact in node translation/scale",
-                f"surface up to {err:.3%} of the radius inside the true sphere",
-            )
+    ]
+
+
+def _sphere_tessellation(segments: tuple[int, int]) -> Approximation:
+    return Approximation(
+        "sphere-tessellation",
+        "spheres",
+        f"UV sphere mesh, {segments[0]}x{segments[1]} segments; centre and radius exact in node translation/scale",
+        f"surface up to {sphere_tessellation_error(*segments):.3%} of the radius inside the true sphere",
+    )
+
+
+@RECORD.entry(Sphere, SphereLight)
+def _spheres(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [_sphere_tessellation(SPHERE_SEGMENTS)]
+
+
+@RECORD.entry(Disk)
+def _disks(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    area, gap = disk_tessellation_error(*DISK_SEGMENTS)
+    return [
+        Approximation(
+            "disk-tessellation",
+            "disks",
+            f"polygon fan of {DISK_SEGMENTS[0]} triangles (rim vertices on the circle) under a node matrix; the "
+            "exact centre, normal and radius in the node's extras.scene_ir.disk",
+            f"area {area:.3%} short of pi*r^2; the rim's edges up to {gap:.3%} of the radius inside the circle",
         )
-    out += _light_approximations(scene)
-    if scene.environment is not None:
-        out.append(
-            Approximation(
-                "environment",
-                "environment",
-                "glTF has no ambient or environment light: uniform radiance "
-                f"{scene.environment.radiance} kept in extras.scene_ir.environment only",
-                "viewers show no ambient light",
-            )
+    ]
+
+
+_NO_SHADOWS = "viewers cast no shadows unless enabled, so lights hidden behind walls may light through them"
+
+
+@RECORD.entry(SphereLight)
+def _sphere_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "sphere-lights",
+            "sphere lights",
+            "emissive sphere (emissiveStrength = radiance, nits) plus "
+            "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
+            f"exact at distances where the whole sphere is visible; {_NO_SHADOWS}",
         )
-    if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
-        out.append(
-            Approximation(
-                "plastic",
-                "plastic",
-                "metallic 0, roughness 0, KHR_materials_ior = int_ior/ext_ior; ext_ior in extras",
-                "viewers' dielectric model (GGX at roughness 0) instead of Mitsuba's plastic",
-            )
+    ]
+
+
+@RECORD.entry(PointLight)
+def _point_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "point-lights",
+            "point lights",
+            "KHR_lights_punctual point light, intensity = the IR's intensity (candela), node "
+            "translation = position, no mesh (nothing sees it, as in the IR)",
+            f"values exact; {_NO_SHADOWS}",
         )
-    if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
-        out.append(
-            Approximation(
-                "one-sided",
-                "one-sided surfaces",
-                "doubleSided false: back faces are culled",
-                "seen from behind they vanish in rasterizers instead of showing black; path tracers that "
-                "ignore doubleSided (Blender Cycles) shade the back like the front, e.g. the back of the standard "
-                "patch white instead of black",
-            )
+    ]
+
+
+@RECORD.entry(DirectionalLight)
+def _directional_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "directional-lights",
+            "directional lights",
+            "KHR_lights_punctual directional light, intensity = the IR's irradiance (lux); "
+            "the node's rotation quaternion maps its local -Z onto the unit direction; no mesh",
+            f"direction to float64 rounding (~1e-16); {_NO_SHADOWS}",
         )
-    out.append(
+    ]
+
+
+@RECORD.entry(scene=lambda s: bool(s.lights))
+def _light_units(scene: Scene) -> list[Approximation]:
+    return [
+        Approximation(
+            "light-units",
+            "light units",
+            "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
+            "point-light intensity in candela (pi*r^2*L for sphere lights), directional-light intensity in lux; "
+            "no 683 lm/W conversion is implied",
+            "a reader that converts candela or lux to watts (Blender's glTF importer in its default "
+            "'Standard' lighting mode) makes the punctual lights about 683x dimmer than the emissive spheres; "
+            "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
+            "lights and path-trace the emissive spheres",
+        )
+    ]
+
+
+@RECORD.entry(scene=lambda s: s.environment is not None)
+def _environment(scene: Scene) -> list[Approximation]:
+    return [
+        Approximation(
+            "environment",
+            "environment",
+            "glTF has no ambient or environment light: uniform radiance "
+            f"{scene.environment.radiance} kept in extras.scene_ir.environment only",
+            "viewers show no ambient light",
+        )
+    ]
+
+
+@RECORD.entry(Plastic)
+def _plastic(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "plastic",
+            "plastic",
+            "metallic 0, roughness 0, KHR_materials_ior = int_ior/ext_ior; ext_ior in extras",
+            "viewers' dielectric model (GGX at roughness 0) instead of Mitsuba's plastic",
+        )
+    ]
+
+
+@RECORD.entry(Diffuse)
+def _one_sided(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    if all(o.material.two_sided for o in objs):
+        return []
+    return [
+        Approximation(
+            "one-sided",
+            "one-sided surfaces",
+            "doubleSided false: back faces are culled",
+            "seen from behind they vanish in rasterizers instead of showing black; path tracers that "
+            "ignore doubleSided (Blender Cycles) shade the back like the front, e.g. the back of the standard "
+            "patch white instead of black",
+        )
+    ]
+
+
+@RECORD.entry()
+def _diffuse_and_metadata(scene: Scene) -> list[Approximation]:
+    return [
         Approximation(
             "diffuse",
             "diffuse surfaces",
             "metallic 0, roughness 1, KHR_materials_specular specularFactor 0",
             "viewers without that extension add about 4% specular",
-        )
-    )
-    out.append(
+        ),
         Approximation(
             "metadata",
             "roles, render hints, image size, camera target distance",
             "kept in extras.scene_ir",
             "not used by viewers",
-        )
+        ),
+    ]
+
+
+@RECORD.entry()
+def _reflected_approximation(scene: Scene) -> list[Approximation]:
+    """The record's entry for a scene with reflected lighting (none without)."""
+    return reflected_approximations(
+        scene,
+        "glTF has no way to say that some objects reflect other lights: kept in the document extras "
+        "(scene_ir.reflected_lighting), read back by `scene-ir import`",
     )
-    out.extend(_reflected_approximation(scene))
-    return out + camera_approximations(scene)
 
 
+@RECORD.entry()
 def camera_approximations(scene: Scene) -> list[Approximation]:
     """The off-axis windows glTF's symmetric perspective cameras cannot hold: a stereo rig's eyes, a shifted camera."""
     cam = scene.camera
@@ -153,61 +291,12 @@ def camera_approximations(scene: Scene) -> list[Approximation]:
     return out
 
 
-def _light_approximations(scene: Scene) -> list[Approximation]:
-    """Record entries for the scene's lights, one per kind present, and the units they are written in."""
-    out: list[Approximation] = []
-    no_shadows = "viewers cast no shadows unless enabled, so lights hidden behind walls may light through them"
-    if any(isinstance(lt, SphereLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "sphere-lights",
-                "sphere lights",
-                "emissive sphere (emissiveStrength = radiance, nits) plus "
-                "a KHR_lights_punctual point light of intensity pi*r^2*L (candela) at the centre",
-                f"exact at distances where the whole sphere is visible; {no_shadows}",
-            )
-        )
-    if any(isinstance(lt, PointLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "point-lights",
-                "point lights",
-                "KHR_lights_punctual point light, intensity = the IR's intensity (candela), node "
-                "translation = position, no mesh (nothing sees it, as in the IR)",
-                f"values exact; {no_shadows}",
-            )
-        )
-    if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "directional-lights",
-                "directional lights",
-                "KHR_lights_punctual directional light, intensity = the IR's irradiance (lux); "
-                "the node's rotation quaternion maps its local -Z onto the unit direction; no mesh",
-                f"direction to float64 rounding (~1e-16); {no_shadows}",
-            )
-        )
-    if scene.lights:
-        out.append(
-            Approximation(
-                "light-units",
-                "light units",
-                "the scene's radiance units are written 1:1 as glTF's: emissiveStrength in nits, "
-                "point-light intensity in candela (pi*r^2*L for sphere lights), directional-light intensity in lux; "
-                "no 683 lm/W conversion is implied",
-                "a reader that converts candela or lux to watts (Blender's glTF importer in its default "
-                "'Standard' lighting mode) makes the punctual lights about 683x dimmer than the emissive spheres; "
-                "import without that conversion (Blender: lighting mode 'Unitless' or 'Raw') or drop the point "
-                "lights and path-trace the emissive spheres",
-            )
-        )
-    return out
-
-
-def _diffuse_material(G: Any, name: str, mat: Diffuse) -> Any:
+@_material.register
+def _diffuse_material(mat: Diffuse, obj: Any, G: Any) -> Any:
+    """Matte: metallic 0, roughness 1, no specular; checks multiply a white base (their COLOR_0)."""
     rho = 1.0 if not mat.is_uniform else float(mat.reflectance)
     return G.Material(
-        name=name,
+        name=obj.name,
         pbrMetallicRoughness=G.PbrMetallicRoughness(
             baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=1.0
         ),
@@ -216,10 +305,12 @@ def _diffuse_material(G: Any, name: str, mat: Diffuse) -> Any:
     )
 
 
-def _plastic_material(G: Any, name: str, mat: Plastic) -> Any:
+@_material.register
+def _plastic_material(mat: Plastic, obj: Any, G: Any) -> Any:
+    """A dark dielectric: base = the diffuse reflectance, metallic 0, roughness 0, KHR_materials_ior = η."""
     rho = float(mat.diffuse_reflectance)
     return G.Material(
-        name=name,
+        name=obj.name,
         pbrMetallicRoughness=G.PbrMetallicRoughness(
             baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=0.0
         ),
@@ -290,65 +381,24 @@ class _Builder:
             self.roots.append(len(self.doc.nodes) - 1)
         return len(self.doc.nodes) - 1
 
-    def sphere_mesh(self, name: str, material: Any) -> int:
-        """A mesh on the shared unit UV sphere (its accessors written once)."""
-        if self._sphere is None:
-            pos, tri = unit_sphere(*self.segments)
-            nrm = (pos / np.linalg.norm(pos, axis=1, keepdims=True)).astype(np.float32)
-            self._sphere = (
-                self.accessor(pos, "VEC3", ARRAY_BUFFER, True),
-                self.accessor(nrm, "VEC3", ARRAY_BUFFER),
-                self.accessor(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER),
-            )
-        p, n, i = self._sphere
-        return self.mesh(name, {"POSITION": p, "NORMAL": n}, i, material)
-
-    def rectangle(self, obj: Rectangle) -> None:
-        """Unit-square quads (one per check, linear COLOR_0) under an orthonormal frame node and a scale child."""
-        mat = obj.material
-        rows, cols = mat.grid.shape
-        pos, cell, tri = grid_quads(rows, cols)
-        nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (len(pos), 1))
+    def shape_mesh(self, m: ShapeMesh, colours: np.ndarray | None = None) -> tuple[dict[str, int], int]:
+        """Accessors of a shape's local mesh (float32 POSITION with min/max, NORMAL, optional COLOR_0) and its
+        indices."""
         attrs = {
-            "POSITION": self.accessor(pos, "VEC3", ARRAY_BUFFER, True),
-            "NORMAL": self.accessor(nrm, "VEC3", ARRAY_BUFFER),
+            "POSITION": self.accessor(m.positions.astype(np.float32), "VEC3", ARRAY_BUFFER, True),
+            "NORMAL": self.accessor(m.normals.astype(np.float32), "VEC3", ARRAY_BUFFER),
         }
-        if not mat.is_uniform:
-            col = np.repeat(mat.grid[cell[:, 0], cell[:, 1]][:, None], 3, axis=1).astype(np.float32)
-            attrs["COLOR_0"] = self.accessor(col, "VEC3", ARRAY_BUFFER)
-        idx = self.accessor(tri.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER)
-        mesh = self.mesh(obj.name, attrs, idx, _diffuse_material(self.G, obj.name, mat))
-        # Parent: rotation + translation (orthonormal, so every validator decomposes it
-        # into TRS); child: the half-edge lengths as an exact scale.
-        frame = rect_matrix(obj)
-        lu, lv = float(np.linalg.norm(obj.u)), float(np.linalg.norm(obj.v))
-        frame[:3, 0] /= lu
-        frame[:3, 1] /= lv
-        child = len(self.doc.nodes) + 1
-        self.node(name=obj.name, matrix=_col_major(frame), children=[child], extras=_object_extras(obj))
-        self.node(root=False, name=f"{obj.name}.quads", mesh=mesh, scale=[lu, lv, 1.0])
+        if colours is not None:
+            attrs["COLOR_0"] = self.accessor(colours.astype(np.float32), "VEC3", ARRAY_BUFFER)
+        return attrs, self.accessor(m.triangles.reshape(-1).astype(np.uint32), "SCALAR", ELEMENT_ARRAY_BUFFER)
 
-    def sphere(self, obj: Sphere) -> None:
-        mat = obj.material
-        material = (
-            _plastic_material(self.G, obj.name, mat)
-            if isinstance(mat, Plastic)
-            else _diffuse_material(self.G, obj.name, mat)
-        )
-        mesh = self.sphere_mesh(obj.name, material)
-        t, r = [float(x) for x in obj.center], float(obj.radius)
-        self.node(name=obj.name, mesh=mesh, translation=t, scale=[r] * 3, extras=_object_extras(obj))
-
-    def light(self, light: SphereLight | PointLight | DirectionalLight) -> None:
-        """A light: a sphere light (:meth:`sphere_light`), a point light or a directional light (mesh-less nodes)."""
-        if isinstance(light, SphereLight):
-            self.sphere_light(light)
-        elif isinstance(light, PointLight):
-            self.punctual(light, "point", light.intensity, translation=[float(x) for x in light.position])
-        elif isinstance(light, DirectionalLight):
-            self.punctual(light, "directional", light.irradiance, rotation=list(light.rotation_from_minus_z))
-        else:
-            raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    def sphere_mesh(self, obj: Sphere | SphereLight, material: Any) -> int:
+        """A mesh on the shared unit UV sphere (the shape's own mesh at ``segments``, its accessors written once)."""
+        if self._sphere is None:
+            attrs, idx = self.shape_mesh(obj.mesh(self.segments))
+            self._sphere = (attrs["POSITION"], attrs["NORMAL"], idx)
+        p, n, i = self._sphere
+        return self.mesh(obj.name, {"POSITION": p, "NORMAL": n}, i, material)
 
     def punctual(self, light: PointLight | DirectionalLight, kind: str, intensity: float, **place: Any) -> None:
         """A KHR_lights_punctual light of ``kind`` ('point': candela, 'directional': lux) on a node without a mesh."""
@@ -358,22 +408,6 @@ class _Builder:
             extensions={"KHR_lights_punctual": {"light": len(self.lights) - 1}},
             extras={"scene_ir": {"type": light.type, "role": light.role}},
             **place,
-        )
-
-    def sphere_light(self, light: SphereLight) -> None:
-        """An emissive sphere plus a KHR_lights_punctual point light of intensity π r² L at its centre."""
-        mesh = self.sphere_mesh(light.name, _emitter_material(self.G, light))
-        self.lights.append(
-            {"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity}
-        )
-        t, r = [float(x) for x in light.center], float(light.radius)
-        self.node(
-            name=light.name,
-            mesh=mesh,
-            translation=t,
-            scale=[r] * 3,
-            extensions={"KHR_lights_punctual": {"light": len(self.lights) - 1}},
-            extras={"scene_ir": {"type": "sphere_light", "role": light.role}},
         )
 
     def camera(self, scene: Scene) -> None:
@@ -413,7 +447,75 @@ class _Builder:
         return doc
 
 
-def _object_extras(obj: Rectangle | Sphere) -> dict[str, Any]:
+@_node.register
+def _(obj: Rectangle, b: _Builder) -> None:
+    """The shape's mesh (one quad per check, linear COLOR_0 for checks) under an orthonormal frame node and a
+    scale child."""
+    mat = obj.material
+    m = obj.mesh(1, mat.cells)
+    colours = None if mat.is_uniform else np.repeat(mat.grid.reshape(-1)[m.cells][:, None], 3, axis=1)
+    attrs, idx = b.shape_mesh(m, colours)
+    mesh = b.mesh(obj.name, attrs, idx, _material(mat, obj, b.G))
+    # Parent: rotation + translation (orthonormal, so every validator decomposes it
+    # into TRS); child: the half-edge lengths as an exact scale.
+    frame = obj.to_world.copy()
+    lu, lv = float(np.linalg.norm(obj.u)), float(np.linalg.norm(obj.v))
+    frame[:3, 0] /= lu
+    frame[:3, 1] /= lv
+    child = len(b.doc.nodes) + 1
+    b.node(name=obj.name, matrix=_col_major(frame), children=[child], extras=_object_extras(obj))
+    b.node(root=False, name=f"{obj.name}.quads", mesh=mesh, scale=[lu, lv, 1.0])
+
+
+@_node.register
+def _(obj: Sphere, b: _Builder) -> None:
+    mesh = b.sphere_mesh(obj, _material(obj.material, obj, b.G))
+    t, r = [float(x) for x in obj.center], float(obj.radius)
+    b.node(name=obj.name, mesh=mesh, translation=t, scale=[r] * 3, extras=_object_extras(obj))
+
+
+@_node.register
+def _(obj: Disk, b: _Builder) -> None:
+    """The unit disk's fan under the disk's ``to_world`` (rotation × scale (r, r, 1) + centre); the exact disk in
+    the node's extras."""
+    attrs, idx = b.shape_mesh(obj.mesh(*DISK_SEGMENTS))
+    mesh = b.mesh(obj.name, attrs, idx, _material(obj.material, obj, b.G))
+    extras = _object_extras(obj)
+    extras["scene_ir"]["disk"] = {
+        "center": [float(x) for x in obj.center],
+        "normal": [float(x) for x in obj.normal],
+        "radius": float(obj.radius),
+    }
+    b.node(name=obj.name, mesh=mesh, matrix=_col_major(obj.to_world), extras=extras)
+
+
+@_light.register
+def _(light: SphereLight, b: _Builder) -> None:
+    """An emissive sphere plus a KHR_lights_punctual point light of intensity π r² L at its centre."""
+    mesh = b.sphere_mesh(light, _emitter_material(b.G, light))
+    b.lights.append({"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity})
+    t, r = [float(x) for x in light.center], float(light.radius)
+    b.node(
+        name=light.name,
+        mesh=mesh,
+        translation=t,
+        scale=[r] * 3,
+        extensions={"KHR_lights_punctual": {"light": len(b.lights) - 1}},
+        extras={"scene_ir": {"type": "sphere_light", "role": light.role}},
+    )
+
+
+@_light.register
+def _(light: PointLight, b: _Builder) -> None:
+    b.punctual(light, "point", light.intensity, translation=[float(x) for x in light.position])
+
+
+@_light.register
+def _(light: DirectionalLight, b: _Builder) -> None:
+    b.punctual(light, "directional", light.irradiance, rotation=list(light.rotation_from_minus_z))
+
+
+def _object_extras(obj: Rectangle | Sphere | Disk) -> dict[str, Any]:
     return {"scene_ir": {"type": obj.type, "role": obj.role}}
 
 
@@ -429,17 +531,13 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
 
 
 def to_gltf_document(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Any:
-    """IR -> ``pygltflib.GLTF2`` (pure; its binary blob holds the buffer)."""
+    """IR -> ``pygltflib.GLTF2`` (pure; its binary blob holds the buffer); a kind glTF has no registration for is
+    refused in one line."""
     b = _Builder(segments)
     for obj in scene.shapes:
-        if isinstance(obj, Rectangle):
-            b.rectangle(obj)
-        elif isinstance(obj, Sphere):
-            b.sphere(obj)
-        else:
-            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+        _node(obj, b)
     for light in scene.lights:
-        b.light(light)
+        _light(light, b)
     b.camera(scene)
     return b.finish(scene)
 
@@ -460,12 +558,3 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
     with atomic_outputs() as outs:
         outs.write(path, lambda p: p.write_bytes(data))
     return approximations(scene)
-
-
-def _reflected_approximation(scene: Scene) -> list[Approximation]:
-    """The record's entry for a scene with reflected lighting (none without)."""
-    return reflected_approximations(
-        scene,
-        "glTF has no way to say that some objects reflect other lights: kept in the document extras "
-        "(scene_ir.reflected_lighting), read back by `scene-ir import`",
-    )

@@ -221,6 +221,7 @@ def _mesh(st: _Stage, prim: Any) -> SourceMesh:
         tagged=tag,
         local=local,
         notes=tuple(notes),
+        exact=prim.GetCustomDataByKey("scene_ir:disk"),
     )
 
 

@@ -1,4 +1,5 @@
-"""USD import, materials: a bound ``UsdPreviewSurface`` network → :class:`scene_ir.recognize.SourceMaterial`.
+"""USD materials: a bound ``UsdPreviewSurface`` network → :class:`scene_ir.recognize.SourceMaterial` (import), and
+the export's looks (:func:`preview_surface`).
 
 UsdPreviewSurface's own defaults apply to unauthored inputs (diffuseColor 0.18, roughness 0.5, metallic 0,
 ior 1.5, useSpecularWorkflow 0, specularColor 0, opacity 1). ``diffuseColor`` may be a value, a
@@ -19,7 +20,7 @@ from scene_ir.sandbox import inside_folder
 
 from .common import _pxr
 
-__all__ = ["Shading", "material_of", "uniform_image"]
+__all__ = ["Shading", "material_of", "preview_surface", "uniform_image"]
 
 _DEFAULTS = {
     "diffuseColor": (0.18, 0.18, 0.18),
@@ -197,3 +198,43 @@ def material_of(prim: Any, folder: Path, layer_dir: Path) -> tuple[SourceMateria
         exact=tuple(exact),
     )
     return out, sh
+
+
+def preview_surface(
+    stage: Any,
+    path: str,
+    reader_varname: str | None,
+    *,
+    diffuse: float | None,
+    roughness: float,
+    ior: float | None = None,
+    emissive: float | None = None,
+) -> Any:
+    """A ``UsdShade.Material`` at ``path`` whose UsdPreviewSurface has ``diffuse`` (or reads the colour primvar
+    ``reader_varname``), ``roughness``, metallic 0 and ``ior`` (None: matte, ior 1 and no specular colour), and
+    ``emissive`` radiance where given (float32 inputs). Used by the USD export (:mod:`.write`)."""
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
+    mat = UsdShade.Material.Define(stage, path)
+    sh = UsdShade.Shader.Define(stage, path + "/surface")
+    sh.CreateIdAttr("UsdPreviewSurface")
+    diff = sh.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+    if reader_varname:
+        rd = UsdShade.Shader.Define(stage, path + "/displayColor")
+        rd.CreateIdAttr("UsdPrimvarReader_float3")
+        rd.CreateInput("varname", Sdf.ValueTypeNames.String).Set(reader_varname)
+        out = rd.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+        diff.ConnectToSource(out)
+    else:
+        diff.Set(Gf.Vec3f(diffuse, diffuse, diffuse))
+    sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
+    sh.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+    sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(0)
+    # Matte: ior 1 gives F0 = ((ior - 1) / (ior + 1))^2 = 0, the spec's way of saying "no specular";
+    # specularColor 0 says the same to readers that use the specular workflow anyway.
+    sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(1.0 if ior is None else ior)
+    if ior is None:
+        sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
+    if emissive is not None:
+        sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(emissive, emissive, emissive))
+    mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
+    return mat

@@ -2,18 +2,19 @@
 
 Exactness:
 
-* Rectangles are meshes of one quad per check in the unit square
-  ([−1, 1]² in z = 0) placed by a double-precision ``xformOp:transform``
-  with columns u, v, normalize(u × v) and the centre, so the IR's float64
-  geometry is kept exactly. Per-check reflectances are uniform (per-face)
-  ``primvars:displayColor`` (float32), read by the UsdPreviewSurface through
-  a ``UsdPrimvarReader_float3``.
-* Spheres are triangle meshes of the unit UV sphere (``SPHERE_SEGMENTS``)
-  placed by a double ``xformOp:translate`` (the centre) and a uniform double
-  ``xformOp:scale`` (the radius), tagged ``scene_ir:shape = "sphere"``: the
-  IR's centre and radius are exact, and consumers that drop the material
-  binding of a ``UsdGeom.Sphere`` (Blender) keep it on a mesh. The importer
-  also reads ``UsdGeom.Sphere`` prims (files written before).
+* Rectangles are the shape's mesh, one quad per check in the unit square ([−1, 1]² in z = 0), placed by a
+  double ``xformOp:transform`` with columns u, v, normalize(u × v) and the centre: the IR's float64 geometry
+  exactly. Per-check reflectances are uniform (per-face) ``primvars:displayColor`` (float32), read by the
+  UsdPreviewSurface through a ``UsdPrimvarReader_float3``.
+* Spheres are the shape's unit UV-sphere mesh (``SPHERE_SEGMENTS``) under a double ``xformOp:translate``
+  (centre) and a uniform double ``xformOp:scale`` (radius), tagged ``scene_ir:shape = "sphere"``: exact centre
+  and radius, and consumers that drop a ``UsdGeom.Sphere``'s material binding (Blender) keep it on a mesh.
+  The importer also reads ``UsdGeom.Sphere`` prims (files written before).
+* Disks (USD has no disk prim) are the unit disk's fan (``DISK_SEGMENTS``) under a double transform (columns
+  r·e1, r·e2, normal, centre), tagged ``scene_ir:shape = "disk"``, the exact disk in customData
+  ``scene_ir:disk``; the fan's area is short of πr² (recorded).
+* What a shape, material or light becomes is registered per IR kind (:func:`scene_ir.kinds.dispatch`); an
+  unregistered kind is refused in one line naming the object, its kind and the USD export.
 * Sphere lights are emissive sphere meshes (the unit UV sphere under the exact
   translate and scale; UsdPreviewSurface black, no specular, ``emissiveColor``
   = radiance), tagged ``scene_ir:type = "sphere_light"``: an opaque black
@@ -52,12 +53,13 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.geometry import camera_matrix, grid_quads, rect_matrix, sphere_tessellation_error, unit_sphere
+from scene_ir.geometry import camera_matrix, sphere_tessellation_error
 from scene_ir.ir import (
     EYES,
     Camera,
     Diffuse,
     DirectionalLight,
+    Disk,
     Plastic,
     PointLight,
     Rectangle,
@@ -65,14 +67,47 @@ from scene_ir.ir import (
     Sphere,
     SphereLight,
 )
+from scene_ir.kinds import dispatch
+from scene_ir.mesh import ShapeMesh, disk_tessellation_error
 from scene_ir.raycast import clip_range
-from scene_ir.records import Approximation
+from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record
 from scene_ir.views import reflected_approximations
 
-from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
+from .common import DISK_SEGMENTS, FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
+from .shading import preview_surface as _surface
 
-__all__ = ["approximations", "to_usd", "validate", "write"]
+__all__ = ["RECORD", "TIER", "approximations", "to_usd", "validate", "write"]
+
+
+def _camera_approximation(scene: Scene) -> Approximation:
+    """The camera's record: float32 apertures, and the eye cameras and window offsets where there are some."""
+    cam = scene.camera
+    if cam.stereo is None and cam.shift_x == 0.0:
+        return Approximation(
+            "camera",
+            "camera field of view",
+            f"focalLength {FOCAL_LENGTH} and apertures (float32)",
+            "float32 rounding of the apertures",
+        )
+    eyes = " and the stereo pair's eyes /World/camera_left, /World/camera_right" if cam.stereo else ""
+    return Approximation(
+        "camera",
+        "camera field of view and window shift",
+        f"focalLength {FOCAL_LENGTH}, apertures and horizontalApertureOffset = shift_x x horizontalAperture "
+        f"(float32){eyes}; the rig in the layer's scene_ir:meta",
+        "float32 rounding of the apertures and offsets",
+    )
+
+
+#: The tier's name in refusals and in its approximations record.
+TIER = "the USD export"
+#: What the USD stage cannot hold exactly, registered per IR kind (:func:`approximations` collects it).
+RECORD = ApproximationRecord(TIER)
+_prim = dispatch(TIER)  # shape, stage, prim name -> (its mesh prim, the colour primvar its look reads or None)
+_look = dispatch(TIER, owner=1)  # material, shape, stage, prim name, prim, primvar -> its UsdShade.Material
+_base = dispatch(TIER, owner=1)  # material, shape -> (rows, cols) base reflectances (its display colours)
+_light = dispatch(TIER)  # light, stage, path -> its prims
 
 
 def _camera_approximation(scene: Scene) -> Approximation:
@@ -96,8 +131,13 @@ def _camera_approximation(scene: Scene) -> Approximation:
 
 
 def approximations(scene: Scene) -> list[Approximation]:
-    """What the USD stage cannot hold exactly, and what was done instead."""
-    out = [
+    """What the USD stage cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
+    return RECORD(scene)
+
+
+@RECORD.entry()
+def _always(scene: Scene) -> list[Approximation]:
+    return [
         Approximation(
             "check-grids",
             "check grids and colours",
@@ -112,37 +152,109 @@ def approximations(scene: Scene) -> list[Approximation]:
             "not used by USD renderers",
         ),
     ]
-    out += _light_approximations(scene)
-    if any(isinstance(s, Sphere) for s in scene.shapes):
-        out.append(
-            Approximation(
-                "sphere-tessellation",
-                "spheres",
-                f"UV sphere mesh, {SPHERE_SEGMENTS[0]}x{SPHERE_SEGMENTS[1]} segments, instead of "
-                "UsdGeom.Sphere (whose material binding Blender drops); centre and radius exact in the double "
-                "translate and scale ops",
-                f"surface up to {sphere_tessellation_error(*SPHERE_SEGMENTS):.3%} of the radius inside the true sphere",
-            )
+
+
+@RECORD.entry(SphereLight)
+def _sphere_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "sphere-lights",
+            "sphere lights",
+            "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
+            "specular, emissiveColor = radiance, float32; the exact value in customData), not UsdLux lights",
+            "path tracers that light with emissive geometry read them as the IR's opaque emitting "
+            "spheres (Blender 5.0 Cycles: walls +0.4% against the Mitsuba reference); rasterizers that light "
+            "only with UsdLux lights (Storm) show no light from them",
         )
-    if any(isinstance(getattr(s, "material", None), Plastic) for s in scene.shapes):
-        out.append(
-            Approximation(
-                "plastic",
-                "plastic",
-                "UsdPreviewSurface roughness 0, ior = int_ior/ext_ior; ext_ior in customData",
-                "renderer's dielectric model instead of Mitsuba's plastic",
-            )
+    ]
+
+
+@RECORD.entry(PointLight)
+def _point_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "point-lights",
+            "point lights",
+            "UsdLux.SphereLight with treatAsPoint, radius 0, normalize on, intensity = 4 x the "
+            "IR's intensity (a normalized sphere light's intensity per steradian is intensity/4), exposure 0",
+            "values exact (intensity float32); renderers that ignore normalize or treatAsPoint show "
+            "no light or a light of another strength",
         )
-    if any(isinstance(getattr(s, "material", None), Diffuse) and not s.material.two_sided for s in scene.shapes):
-        out.append(
-            Approximation(
-                "one-sided",
-                "one-sided surfaces",
-                "doubleSided false (back faces culled)",
-                "seen from behind they vanish instead of showing black",
-            )
+    ]
+
+
+@RECORD.entry(DirectionalLight)
+def _directional_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "directional-lights",
+            "directional lights",
+            "UsdLux.DistantLight, angle 0, normalize on, intensity = the IR's irradiance; a "
+            "double orient op maps its local -Z onto the direction",
+            "direction to float64 rounding; intensity float32; renderers that need a non-zero angle "
+            "widen it (soft shadows)",
         )
-    out.append(
+    ]
+
+
+@RECORD.entry(Sphere)
+def _spheres(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "sphere-tessellation",
+            "spheres",
+            f"UV sphere mesh, {SPHERE_SEGMENTS[0]}x{SPHERE_SEGMENTS[1]} segments, instead of "
+            "UsdGeom.Sphere (whose material binding Blender drops); centre and radius exact in the double "
+            "translate and scale ops",
+            f"surface up to {sphere_tessellation_error(*SPHERE_SEGMENTS):.3%} of the radius inside the true sphere",
+        )
+    ]
+
+
+@RECORD.entry(Disk)
+def _disks(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    area, gap = disk_tessellation_error(*DISK_SEGMENTS)
+    return [
+        Approximation(
+            "disk-tessellation",
+            "disks",
+            f"polygon fan mesh of {DISK_SEGMENTS[0]} triangles (rim vertices on the circle; USD has no disk "
+            "prim) under a double transform; the exact centre, normal and radius in the prim's customData "
+            "scene_ir:disk",
+            f"area {area:.3%} short of pi*r^2; the rim's edges up to {gap:.3%} of the radius inside the circle",
+        )
+    ]
+
+
+@RECORD.entry(Plastic)
+def _plastic(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "plastic",
+            "plastic",
+            "UsdPreviewSurface roughness 0, ior = int_ior/ext_ior; ext_ior in customData",
+            "renderer's dielectric model instead of Mitsuba's plastic",
+        )
+    ]
+
+
+@RECORD.entry(Diffuse)
+def _one_sided(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    if all(o.material.two_sided for o in objs):
+        return []
+    return [
+        Approximation(
+            "one-sided",
+            "one-sided surfaces",
+            "doubleSided false (back faces culled)",
+            "seen from behind they vanish instead of showing black",
+        )
+    ]
+
+
+@RECORD.entry()
+def _diffuse(scene: Scene) -> list[Approximation]:
+    return [
         Approximation(
             "diffuse",
             "diffuse surfaces",
@@ -151,91 +263,22 @@ def approximations(scene: Scene) -> list[Approximation]:
             "none in renderers that follow UsdPreviewSurface; not checked here in Blender (its importer "
             "takes ior 1 as Principled IOR 1, which has no specular)",
         )
+    ]
+
+
+@RECORD.entry()
+def _reflected_approximation(scene: Scene) -> list[Approximation]:
+    """The record's entry for a scene with reflected lighting (none without)."""
+    return reflected_approximations(
+        scene,
+        "USD has no way to say that some objects reflect other lights: kept in the root layer's customLayerData "
+        "(scene_ir:meta), read back by `scene-ir import`",
     )
-    out.extend(_reflected_approximation(scene))
-    return out
-
-
-def _light_approximations(scene: Scene) -> list[Approximation]:
-    """Record entries for point and directional lights (none when the scene has neither)."""
-    out: list[Approximation] = []
-    if any(isinstance(lt, SphereLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "sphere-lights",
-                "sphere lights",
-                "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
-                "specular, emissiveColor = radiance, float32; the exact value in customData), not UsdLux lights",
-                "path tracers that light with emissive geometry read them as the IR's opaque emitting "
-                "spheres (Blender 5.0 Cycles: walls +0.4% against the Mitsuba reference); rasterizers that light "
-                "only with UsdLux lights (Storm) show no light from them",
-            )
-        )
-    if any(isinstance(lt, PointLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "point-lights",
-                "point lights",
-                "UsdLux.SphereLight with treatAsPoint, radius 0, normalize on, intensity = 4 x the "
-                "IR's intensity (a normalized sphere light's intensity per steradian is intensity/4), exposure 0",
-                "values exact (intensity float32); renderers that ignore normalize or treatAsPoint show "
-                "no light or a light of another strength",
-            )
-        )
-    if any(isinstance(lt, DirectionalLight) for lt in scene.lights):
-        out.append(
-            Approximation(
-                "directional-lights",
-                "directional lights",
-                "UsdLux.DistantLight, angle 0, normalize on, intensity = the IR's irradiance; a "
-                "double orient op maps its local -Z onto the direction",
-                "direction to float64 rounding; intensity float32; renderers that need a non-zero angle "
-                "widen it (soft shadows)",
-            )
-        )
-    return out
 
 
 def _matrix(Gf: Any, m: np.ndarray) -> Any:
     # Gf matrices use row vectors: translation in the last row.
     return Gf.Matrix4d(*[float(x) for x in m.T.reshape(-1)])
-
-
-def _surface(
-    stage: Any,
-    path: str,
-    reader_varname: str | None,
-    *,
-    diffuse: float | None,
-    roughness: float,
-    ior: float | None = None,
-    emissive: float | None = None,
-) -> Any:
-    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
-    mat = UsdShade.Material.Define(stage, path)
-    sh = UsdShade.Shader.Define(stage, path + "/surface")
-    sh.CreateIdAttr("UsdPreviewSurface")
-    diff = sh.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
-    if reader_varname:
-        rd = UsdShade.Shader.Define(stage, path + "/displayColor")
-        rd.CreateIdAttr("UsdPrimvarReader_float3")
-        rd.CreateInput("varname", Sdf.ValueTypeNames.String).Set(reader_varname)
-        out = rd.CreateOutput("result", Sdf.ValueTypeNames.Float3)
-        diff.ConnectToSource(out)
-    else:
-        diff.Set(Gf.Vec3f(diffuse, diffuse, diffuse))
-    sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
-    sh.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
-    sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(0)
-    # Matte: ior 1 gives F0 = ((ior - 1) / (ior + 1))^2 = 0, the spec's way of saying "no specular";
-    # specularColor 0 says the same to readers that use the specular workflow anyway.
-    sh.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(1.0 if ior is None else ior)
-    if ior is None:
-        sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
-    if emissive is not None:
-        sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(emissive, emissive, emissive))
-    mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
-    return mat
 
 
 def _tag(prim: Any, obj: Any) -> None:
@@ -272,70 +315,126 @@ def _new_stage() -> Any:
     return stage
 
 
-def _add_rectangle(stage: Any, obj: Rectangle, pn: str) -> tuple[Any, Any]:
-    """One quad per check in the unit square, per-face displayColor, placed by an exact double transform."""
+def _quads(tri: np.ndarray) -> np.ndarray:
+    """A rectangle mesh's triangle pairs (a, b, c), (a, c, d) as its quads (a, b, c, d), corners in ring order."""
+    first, second = tri[0::2], tri[1::2]
+    if not (np.array_equal(first[:, 0], second[:, 0]) and np.array_equal(first[:, 2], second[:, 1])):
+        raise ValueError("the triangles do not pair into quads")  # pragma: no cover - the shape's mesh always does
+    return np.concatenate([first, second[:, 2:]], axis=1)
+
+
+def _mesh_prim(stage: Any, path: str, m: ShapeMesh, faces: np.ndarray, extent: tuple, two_sided: bool | None) -> Any:
+    """A ``UsdGeom.Mesh`` of the shape's local mesh ``m`` (float32 points and vertex normals, ``faces`` (F, k)
+    vertex indices, no subdivision); ``two_sided`` None leaves doubleSided unauthored."""
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
-    mat = obj.material
-    rows, cols = mat.grid.shape
-    pos, _, _ = grid_quads(rows, cols)
-    mesh = UsdGeom.Mesh.Define(stage, f"/World/{pn}")
-    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pos))
-    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * (rows * cols)))
-    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * rows * cols))))
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(m.positions, dtype=np.float32)))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([faces.shape[1]] * len(faces)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray([int(i) for i in faces.reshape(-1)]))
     mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-    mesh.CreateDoubleSidedAttr(bool(mat.two_sided))
-    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, 0), Gf.Vec3f(1, 1, 0)]))
-    mesh.CreateNormalsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)] * len(pos)))
+    if two_sided is not None:
+        mesh.CreateDoubleSidedAttr(two_sided)
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*extent[0]), Gf.Vec3f(*extent[1])]))
+    mesh.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(m.normals, dtype=np.float32)))
     mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
-    colours = np.repeat(mat.grid.reshape(-1)[:, None], 3, axis=1).astype(np.float32)
-    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(colours))
-    mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, rect_matrix(obj)))
-    look = _surface(stage, f"/World/Looks/{pn}", "displayColor", diffuse=None, roughness=1.0)
-    return mesh.GetPrim(), look
+    return mesh
 
 
-def _sphere_mesh(stage: Any, path: str, center, radius: float) -> Any:
-    """The unit UV-sphere mesh under an exact double translate (centre) and scale (radius)."""
+def _two_sided(obj: Any) -> bool:
+    """Whether the shape's material reflects on both faces (materials without the notion are one-sided)."""
+    return bool(getattr(obj.material, "two_sided", False))
+
+
+@_prim.register
+def _(obj: Rectangle, stage: Any, pn: str) -> tuple[Any, str]:
+    """The shape's mesh as one quad per check, per-face displayColor, placed by an exact double transform."""
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
-    pos, tri = unit_sphere(*SPHERE_SEGMENTS)
-    sph = UsdGeom.Mesh.Define(stage, path)
-    sph.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pos, dtype=np.float32)))
-    sph.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(tri)))
-    sph.CreateFaceVertexIndicesAttr(Vt.IntArray([int(i) for i in tri.reshape(-1)]))
-    sph.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-    nrm = pos / np.linalg.norm(pos, axis=1, keepdims=True)
-    sph.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(nrm, dtype=np.float32)))
-    sph.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
-    sph.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1, -1, -1), Gf.Vec3f(1, 1, 1)]))
-    r = float(radius)
-    sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*center))
+    m = obj.mesh(1, obj.material.cells)
+    faces = _quads(m.triangles)
+    mesh = _mesh_prim(stage, f"/World/{pn}", m, faces, ((-1, -1, 0), (1, 1, 0)), _two_sided(obj))
+    base = _base(obj.material, obj).reshape(-1)[m.cells[faces[:, 0]]]
+    colours = np.repeat(base[:, None], 3, axis=1).astype(np.float32)
+    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(colours))
+    mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, obj.to_world))
+    return mesh.GetPrim(), "displayColor"
+
+
+def _sphere_mesh(stage: Any, path: str, obj: Sphere | SphereLight) -> Any:
+    """The shape's unit UV-sphere mesh under an exact double translate (centre) and scale (radius)."""
+    Gf, _, _, UsdGeom, _, _, Vt = _pxr()
+    m = obj.mesh(SPHERE_SEGMENTS)
+    sph = _mesh_prim(stage, path, m, m.triangles, ((-1, -1, -1), (1, 1, 1)), None)
+    r = float(obj.radius)
+    sph.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*obj.center))
     sph.AddScaleOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(r, r, r))
     sph.GetPrim().SetCustomDataByKey("scene_ir:shape", "sphere")
     return sph
 
 
-def _add_sphere(stage: Any, obj: Sphere, pn: str) -> tuple[Any, Any]:
-    """A sphere mesh (:func:`_sphere_mesh`), matte or plastic."""
-    Gf, _, _, _, _, _, Vt = _pxr()
-    mat = obj.material
-    sph = _sphere_mesh(stage, f"/World/{pn}", obj.center, obj.radius)
-    if isinstance(mat, Plastic):
-        rho = mat.diffuse_reflectance
-        look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
-        sph.GetPrim().SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
-        sph.GetPrim().SetCustomDataByKey("scene_ir:material", "plastic")
-    else:
-        rho = mat.reflectance
-        look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=1.0)
-    sph.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(3 * [rho]))]))
-    return sph.GetPrim(), look
+def _display_colour(prim: Any, rho: float) -> None:
+    Gf, _, _, UsdGeom, _, _, Vt = _pxr()
+    UsdGeom.Mesh(prim).CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(rho, rho, rho)]))
 
 
-def _add_sphere_light(stage: Any, light: SphereLight, pn: str) -> None:
+@_prim.register
+def _(obj: Sphere, stage: Any, pn: str) -> tuple[Any, None]:
+    """A sphere mesh (:func:`_sphere_mesh`) with one displayColor."""
+    prim = _sphere_mesh(stage, f"/World/{pn}", obj).GetPrim()
+    _display_colour(prim, float(_base(obj.material, obj)[0, 0]))
+    return prim, None
+
+
+@_prim.register
+def _(obj: Disk, stage: Any, pn: str) -> tuple[Any, None]:
+    """The unit disk's fan (USD has no disk prim) under the disk's exact double ``to_world``; the exact disk in
+    customData ``scene_ir:disk``."""
+    Gf, _, _, UsdGeom, _, _, _ = _pxr()
+    m = obj.mesh(*DISK_SEGMENTS)
+    mesh = _mesh_prim(stage, f"/World/{pn}", m, m.triangles, ((-1, -1, 0), (1, 1, 0)), _two_sided(obj))
+    mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, obj.to_world))
+    prim = mesh.GetPrim()
+    prim.SetCustomDataByKey("scene_ir:shape", "disk")
+    exact = {"center": Gf.Vec3d(*obj.center), "normal": Gf.Vec3d(*obj.normal), "radius": float(obj.radius)}
+    prim.SetCustomDataByKey("scene_ir:disk", exact)
+    _display_colour(prim, float(_base(obj.material, obj)[0, 0]))
+    return prim, None
+
+
+@_base.register
+def _(mat: Diffuse, obj: Any) -> np.ndarray:
+    return mat.grid
+
+
+@_base.register
+def _(mat: Plastic, obj: Any) -> np.ndarray:
+    return np.full((1, 1), float(mat.diffuse_reflectance))
+
+
+@_look.register
+def _(mat: Diffuse, obj: Any, stage: Any, pn: str, prim: Any, varname: str | None) -> Any:
+    """Matte: the colour primvar (checks) or the uniform reflectance, roughness 1, no specular."""
+    rho = None if varname else mat.reflectance
+    return _surface(stage, f"/World/Looks/{pn}", varname, diffuse=rho, roughness=1.0)
+
+
+@_look.register
+def _(mat: Plastic, obj: Any, stage: Any, pn: str, prim: Any, varname: str | None) -> Any:
+    """Plastic: the base reflectance, roughness 0, ior = η; ext_ior and the kind in the prim's customData."""
+    rho = mat.diffuse_reflectance
+    look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
+    prim.SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
+    prim.SetCustomDataByKey("scene_ir:material", "plastic")
+    return look
+
+
+@_light.register
+def _(light: SphereLight, stage: Any, path: str) -> None:
     """An emissive, black, non-specular sphere mesh: emissiveColor = radiance (float32; exact in customData)."""
     _, _, _, _, _, UsdShade, _ = _pxr()
-    sph = _sphere_mesh(stage, f"/World/{pn}", light.center, light.radius)
-    look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=0.0, roughness=1.0, emissive=float(light.radiance))
+    sph = _sphere_mesh(stage, path, light)
+    look = _surface(
+        stage, f"/World/Looks/{path.rsplit('/', 1)[1]}", None, diffuse=0.0, roughness=1.0, emissive=light.radiance
+    )
     UsdShade.MaterialBindingAPI.Apply(sph.GetPrim()).Bind(look)
     prim = sph.GetPrim()
     prim.SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
@@ -343,32 +442,38 @@ def _add_sphere_light(stage: Any, light: SphereLight, pn: str) -> None:
     _tag(prim, light)
 
 
-def _add_light(stage: Any, light: SphereLight | PointLight | DirectionalLight, path: str) -> None:
-    """One light: a sphere light (an emissive sphere mesh), a point light (a normalized point-like SphereLight
-    of intensity 4·I) or a directional light (a normalized DistantLight)."""
+@_light.register
+def _(light: PointLight, stage: Any, path: str) -> None:
+    """A normalized point-like SphereLight of intensity 4·I under a double translate."""
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
-    if isinstance(light, SphereLight):
-        _add_sphere_light(stage, light, path.rsplit("/", 1)[1])
-        return
-    if isinstance(light, PointLight):
-        lt = UsdLux.SphereLight.Define(stage, path)
-        lt.CreateTreatAsPointAttr(True)
-        lt.CreateRadiusAttr(0.0)
-        lt.CreateIntensityAttr(4.0 * float(light.intensity))
-        lt.CreateNormalizeAttr(True)
-        lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.position))
-        lt.GetPrim().SetCustomDataByKey("scene_ir:intensity", float(light.intensity))
-    elif isinstance(light, DirectionalLight):
-        lt = UsdLux.DistantLight.Define(stage, path)
-        lt.CreateAngleAttr(0.0)
-        lt.CreateIntensityAttr(float(light.irradiance))
-        lt.CreateNormalizeAttr(True)
-        x, y, z, w = light.rotation_from_minus_z
-        lt.AddOrientOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Quatd(w, x, y, z))
-        lt.GetPrim().SetCustomDataByKey("scene_ir:irradiance", float(light.irradiance))
-        lt.GetPrim().SetCustomDataByKey("scene_ir:direction", Gf.Vec3d(*light.unit_direction))
-    else:
-        raise SceneError(light.label, f"{type(light).__name__} is not supported here")
+    lt = UsdLux.SphereLight.Define(stage, path)
+    lt.CreateTreatAsPointAttr(True)
+    lt.CreateRadiusAttr(0.0)
+    lt.CreateIntensityAttr(4.0 * float(light.intensity))
+    lt.CreateNormalizeAttr(True)
+    lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.position))
+    lt.GetPrim().SetCustomDataByKey("scene_ir:intensity", float(light.intensity))
+    _lux_common(lt, light)
+
+
+@_light.register
+def _(light: DirectionalLight, stage: Any, path: str) -> None:
+    """A normalized DistantLight (intensity = irradiance) under a double orient op."""
+    Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
+    lt = UsdLux.DistantLight.Define(stage, path)
+    lt.CreateAngleAttr(0.0)
+    lt.CreateIntensityAttr(float(light.irradiance))
+    lt.CreateNormalizeAttr(True)
+    x, y, z, w = light.rotation_from_minus_z
+    lt.AddOrientOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Quatd(w, x, y, z))
+    lt.GetPrim().SetCustomDataByKey("scene_ir:irradiance", float(light.irradiance))
+    lt.GetPrim().SetCustomDataByKey("scene_ir:direction", Gf.Vec3d(*light.unit_direction))
+    _lux_common(lt, light)
+
+
+def _lux_common(lt: Any, light: PointLight | DirectionalLight) -> None:
+    """What every UsdLux light gets: exposure 0, white, its kind and name in customData."""
+    Gf, *_ = _pxr()
     lt.CreateExposureAttr(0.0)
     lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
     lt.GetPrim().SetCustomDataByKey("scene_ir:type", light.type)
@@ -376,10 +481,10 @@ def _add_light(stage: Any, light: SphereLight | PointLight | DirectionalLight, p
 
 
 def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
-    """Every light (:func:`_add_light`) and the environment as a texture-less DomeLight."""
+    """Every light (registered per kind) and the environment as a texture-less DomeLight."""
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
     for light in scene.lights:
-        _add_light(stage, light, f"/World/{prim_name(light.name)}")
+        _light(light, stage, f"/World/{prim_name(light.name)}")
     if scene.environment is not None:
         dome = UsdLux.DomeLight.Define(stage, "/World/environment")
         dome.CreateIntensityAttr(float(scene.environment.radiance))
@@ -438,18 +543,15 @@ def _layer_data(stage: Any, scene: Scene) -> None:
 
 
 def to_usd(scene: Scene) -> Any:
-    """IR -> an in-memory ``Usd.Stage`` holding ``scene`` (pure: writes no file)."""
+    """IR -> an in-memory ``Usd.Stage`` holding ``scene`` (pure: writes no file); a kind USD has no registration
+    for is refused in one line."""
     *_, UsdShade, _ = _pxr()
     stage = _new_stage()
     prim_name = _PrimNames()
     for obj in scene.shapes:
         pn = prim_name(obj.name)
-        if isinstance(obj, Rectangle):
-            prim, look = _add_rectangle(stage, obj, pn)
-        elif isinstance(obj, Sphere):
-            prim, look = _add_sphere(stage, obj, pn)
-        else:
-            raise SceneError(obj.label, f"{type(obj).__name__} is not supported here")
+        prim, varname = _prim(obj, stage, pn)
+        look = _look(obj.material, obj, stage, pn, prim, varname)
         UsdShade.MaterialBindingAPI.Apply(prim).Bind(look)
         _tag(prim, obj)
     _add_lights(stage, scene, prim_name)
@@ -493,12 +595,3 @@ def write(scene: Scene, path: str | Path) -> list[Approximation]:
                     raise SceneError(str(path), "USD could not write the layer")
             shutil.move(str(out), tmp)
     return approximations(scene)
-
-
-def _reflected_approximation(scene: Scene) -> list[Approximation]:
-    """The record's entry for a scene with reflected lighting (none without)."""
-    return reflected_approximations(
-        scene,
-        "USD has no way to say that some objects reflect other lights: kept in the root layer's customLayerData "
-        "(scene_ir:meta), read back by `scene-ir import`",
-    )

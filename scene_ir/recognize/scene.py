@@ -14,6 +14,7 @@ from ..ir import (
     ROLES,
     Diffuse,
     DirectionalLight,
+    Disk,
     Plastic,
     PointLight,
     Rectangle,
@@ -28,7 +29,7 @@ from ..tol import tol
 from .checks import grey, grid_from_colours, grid_from_texture, rect_frame
 from .materials import Surface, classify
 from .report import ImportReport
-from .shapes import Refused, SphereFit, fit_sphere, planar_parts, rectangle_of, unnoised, weld
+from .shapes import DiskFit, Refused, SphereFit, fit_disk, fit_sphere, planar_parts, rectangle_of, unnoised, weld
 from .source import ImportOptions, SourceLight, SourceMesh, SourceScene
 
 __all__ = ["recognize"]
@@ -82,20 +83,20 @@ def _fit(mesh: SourceMesh) -> tuple[SphereFit, np.ndarray, float, bool]:
     return f, f.center, f.radius, False
 
 
-def _uniform_value(mesh: SourceMesh, surf: Surface) -> float:
-    """A sphere's single reflectance: the factor times a uniform texture or uniform vertex colours."""
+def _uniform_value(mesh: SourceMesh, surf: Surface, shape: str = "sphere") -> float:
+    """A sphere's or disk's single reflectance: the factor times a uniform texture or uniform vertex colours."""
     value = surf.factor
     tex = mesh.material.base_texture
     if tex is not None:
         codes = tex.codes[..., :3]
         if np.any(codes != codes.reshape(-1, codes.shape[-1])[0]):
-            raise Refused(f"has a varying texture '{tex.name}': a scene-ir sphere has one reflectance")
+            raise Refused(f"has a varying texture '{tex.name}': a scene-ir {shape} has one reflectance")
         c = codes.reshape(-1, codes.shape[-1])[0] / tex.max_code
         value *= grey(srgb_decode(c) if tex.encoding == "srgb" else c, f"texture '{tex.name}'")
     if mesh.colors is not None:
         col = mesh.colors[np.unique(mesh.triangles)]
         if np.abs(col - col[0]).max() > tol.import_grey * max(float(np.abs(col).max()), tol.tiny):
-            raise Refused("has varying vertex colours: a scene-ir sphere has one reflectance")
+            raise Refused(f"has varying vertex colours: a scene-ir {shape} has one reflectance")
         value *= grey(col[0], "vertex colour")
     return value
 
@@ -165,8 +166,8 @@ def _off_plane(p: np.ndarray) -> float:
     return best
 
 
-def _why_not(mesh: SourceMesh, rect_err: Refused, sphere_err: Refused) -> str:
-    """The most useful refusal for a mesh that is neither a rectangle nor a sphere."""
+def _why_not(mesh: SourceMesh, rect_err: Refused, sphere_err: Refused, disk_err: Refused) -> str:
+    """The most useful refusal for a mesh that is neither a rectangle, a disk nor a sphere."""
     _, p = weld(mesh.positions)
     n = len(mesh.triangles)
     if len(p) >= 4:
@@ -177,10 +178,13 @@ def _why_not(mesh: SourceMesh, rect_err: Refused, sphere_err: Refused) -> str:
             off = _off_plane(p) if len(p) <= 8 else float(np.abs(q @ np.linalg.svd(q)[2][-1]).max())
             if off > tol.import_planar * size:
                 return f"is not planar: a vertex lies {off:.3g} off the plane of the others ({n}-triangle mesh)"
-            return str(rect_err)
+            one_piece = not str(disk_err).startswith("is not one flat piece")
+            return f"{rect_err}, nor a disk (it {disk_err})" if one_piece else str(rect_err)
     if "sphere" in str(sphere_err) and "off the best-fit" not in str(sphere_err):
         return str(sphere_err)
-    return f"a {n}-triangle mesh is neither a rectangle nor a sphere (scene-ir models rectangles and spheres)"
+    return (
+        f"a {n}-triangle mesh is neither a rectangle nor a sphere (scene-ir models rectangles, spheres and flat disks)"
+    )
 
 
 def _mesh_objects(mesh: SourceMesh, names: _Names, opts: ImportOptions, rep: ImportReport, lights: list):
@@ -193,25 +197,82 @@ def _mesh_objects(mesh: SourceMesh, names: _Names, opts: ImportOptions, rep: Imp
             rep.approx(mesh.label, n)
         if surf.kind == "emitter":
             return [_bulb(mesh, surf, names, rep, lights, opts.light_scale)]
-        try:
-            return _rectangles(mesh, surf, names, opts, rep)
-        except Refused as rect_err:
-            try:
-                fit, center, radius, exact = _fit(mesh)
-            except Refused as sphere_err:
-                raise Refused(_why_not(mesh, rect_err, sphere_err)) from None
-        value = _uniform_value(mesh, surf)
-        if surf.kind == "plastic":
-            material = Plastic(diffuse_reflectance=value, int_ior=surf.int_ior, ext_ior=surf.ext_ior)
-        else:
-            material = Diffuse(reflectance=value)
-        name = names(mesh.name)
-        _note_sphere(mesh, fit, exact, rep)
-        rep.add(mesh.label, f"sphere '{name}' (radius {radius:.6g}, {surf.desc})")
-        return [Sphere(name=name, role=mesh.role, center=_v(center), radius=float(radius), material=material)]
+        return _surface_objects(mesh, surf, names, opts, rep)
     except (Refused, SceneError) as exc:
         rep.refuse(mesh.label, str(exc))
         return []
+
+
+def _uniform_material(mesh: SourceMesh, surf: Surface, shape: str) -> Diffuse | Plastic:
+    """The one material of a sphere or disk (a disk keeps the file's double-sidedness)."""
+    value = _uniform_value(mesh, surf, shape)
+    if surf.kind == "plastic":
+        return Plastic(diffuse_reflectance=value, int_ior=surf.int_ior, ext_ior=surf.ext_ior)
+    return Diffuse(reflectance=value, two_sided=shape == "disk" and bool(mesh.material.double_sided))
+
+
+def _surface_objects(mesh: SourceMesh, surf: Surface, names: _Names, opts: ImportOptions, rep: ImportReport):
+    """A mesh's rectangles, else its disk, else its sphere; :class:`Refused` with the most useful reason."""
+    exact = _exact_disk(mesh) if mesh.tagged == "disk" else None
+    if exact is not None:
+        return [_disk(mesh, surf, names, rep, *exact)]
+    try:
+        return _rectangles(mesh, surf, names, opts, rep)
+    except Refused as rect_err:
+        try:
+            fit = fit_disk(mesh.positions, mesh.triangles)
+        except Refused as disk_err:
+            try:
+                fit, center, radius, exact = _fit(mesh)
+            except Refused as sphere_err:
+                raise Refused(_why_not(mesh, rect_err, sphere_err, disk_err)) from None
+        else:
+            rep.approx(mesh.label, _disk_note(fit))
+            return [_disk(mesh, surf, names, rep, fit.center, fit.normal, fit.radius)]
+    material = _uniform_material(mesh, surf, "sphere")
+    name = names(mesh.name)
+    _note_sphere(mesh, fit, exact, rep)
+    rep.add(mesh.label, f"sphere '{name}' (radius {radius:.6g}, {surf.desc})")
+    return [Sphere(name=name, role=mesh.role, center=_v(center), radius=float(radius), material=material)]
+
+
+def _disk_note(fit: DiskFit) -> str:
+    return (
+        f"tessellated disk ({fit.rim} rim vertices) read as the exact disk through its rim (radius "
+        f"{fit.radius:.6g}, rim vertices within {fit.rim_error:.2g} of it): its area is {fit.area_error:.3%} "
+        f"smaller, its rim's chords lie up to {fit.edge_gap:.3%} of the radius inside the circle"
+    )
+
+
+def _exact_disk(mesh: SourceMesh) -> tuple[tuple, tuple, float] | None:
+    """The exact disk (centre, normal, radius) a scene-ir writer kept beside the mesh, when it is well formed and
+    the mesh is that disk's tessellation (else None: the mesh is read as any other)."""
+    d = mesh.exact
+    try:
+        center, normal = (tuple(float(x) for x in d[k]) for k in ("center", "normal"))
+        radius = float(d["radius"])
+        fit = fit_disk(mesh.positions, mesh.triangles)
+    except (KeyError, TypeError, ValueError, Refused):
+        return None
+    if len(center) != 3 or len(normal) != 3 or not np.isfinite(center + normal + (radius,)).all() or radius <= 0:
+        return None
+    n = np.asarray(normal) / max(float(np.linalg.norm(normal)), tol.tiny)
+    if (
+        np.linalg.norm(fit.center - center) > tol.import_sphere_vertex * radius
+        or abs(fit.radius - radius) > tol.import_sphere_vertex * radius
+        or float(fit.normal @ n) < 1.0 - tol.import_coplanar
+    ):
+        return None
+    return center, normal, radius
+
+
+def _disk(mesh: SourceMesh, surf: Surface, names: _Names, rep: ImportReport, center, normal, radius) -> Disk:
+    name = names(mesh.name)
+    material = _uniform_material(mesh, surf, "disk")
+    rep.add(mesh.label, f"disk '{name}' (radius {radius:.6g}, {surf.desc})")
+    return Disk(
+        name=name, role=mesh.role, center=_v(center), normal=_v(normal), radius=float(radius), material=material
+    )
 
 
 def _bulb(mesh: SourceMesh, surf: Surface, names: _Names, rep: ImportReport, lights: list, scale: float) -> SphereLight:
@@ -337,11 +398,12 @@ def recognize(src: SourceScene, opts: ImportOptions | None = None) -> tuple[Scen
     shapes, bulbs = [], []
     for mesh in src.meshes:
         for obj in _mesh_objects(mesh, names, opts, rep, lights):
-            (bulbs if isinstance(obj, SphereLight) else shapes).append(obj)
+            (bulbs if obj.type == "sphere_light" else shapes).append(obj)
     others = [_light(lt, names, rep, opts.light_scale) for lt in lights if lt is not None and lt.kind != "environment"]
     env = _environment(src, opts, rep)
-    objs = [_with_role(o, roles, rep) for o in shapes + bulbs + [o for o in others if o is not None]]
-    camera = camera_of(src, opts, [o for o in objs if not isinstance(o, (PointLight, DirectionalLight))], rep)
+    shapes = [_with_role(o, roles, rep) for o in shapes]
+    lit = [_with_role(o, roles, rep) for o in bulbs + [o for o in others if o is not None]]
+    camera = camera_of(src, opts, [o for o in shapes + lit if o.has_surface], rep)
     if opts.light_scale != 1.0:
         rep.add("lights", f"every light of the file scaled by {opts.light_scale:.6g} (--light-scale)", "info")
     if opts.strict:
@@ -349,12 +411,12 @@ def recognize(src: SourceScene, opts: ImportOptions | None = None) -> tuple[Scen
             rep.refuse(a.source, f"--strict: {a.approximation}")
     rep.raise_refusals()
     meta = src.meta
-    shapes = tuple(o for o in objs if isinstance(o, (Rectangle, Sphere)))
+    shapes = tuple(shapes)
     return (
         Scene(
             name=names(meta.get("name", "scene")) if "name" in meta else "scene",
             shapes=shapes,
-            lights=tuple(o for o in objs if isinstance(o, (SphereLight, PointLight, DirectionalLight))),
+            lights=tuple(lit),
             environment=env,
             camera=camera,
             render=RenderHints(**meta["render"]) if "render" in meta else RenderHints(),

@@ -1,4 +1,4 @@
-"""Triangles → IR shapes: planar rectangles (one or many per mesh) and tessellated spheres.
+"""Triangles → IR shapes: planar rectangles (one or many per mesh), flat disks and tessellated spheres.
 
 Pure numpy. Every function returns what it found or raises :class:`Refused` with the reason, which
 the caller prefixes with the mesh's label.
@@ -12,7 +12,17 @@ import numpy as np
 
 from ..tol import tol
 
-__all__ = ["Refused", "RectFit", "SphereFit", "weld", "planar_parts", "rectangle_of", "fit_sphere"]
+__all__ = [
+    "Refused",
+    "RectFit",
+    "SphereFit",
+    "DiskFit",
+    "weld",
+    "planar_parts",
+    "rectangle_of",
+    "fit_sphere",
+    "fit_disk",
+]
 
 
 class Refused(Exception):
@@ -40,6 +50,20 @@ class SphereFit:
     facet_gap: float  # largest (r − ‖centroid − c‖) / r over the faces: the silhouette error
     volume_error: float  # 1 − V(mesh) / V(sphere)
     triangles: int
+
+
+@dataclass(frozen=True)
+class DiskFit:
+    """A flat disk fitted to a polygon mesh (a fan or rings): centre, unit normal (the front side), the radius
+    through the rim's vertices, and how far the mesh is from the disk."""
+
+    center: np.ndarray
+    normal: np.ndarray
+    radius: float
+    rim_error: float  # largest |‖p − c‖ − r| / r over the rim's vertices
+    edge_gap: float  # largest (r − distance of a rim edge's midpoint from c) / r: the rim's chords inside the circle
+    area_error: float  # 1 − A(mesh) / (π r²)
+    rim: int  # how many vertices the rim has
 
 
 def weld(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -187,3 +211,60 @@ def fit_sphere(pos: np.ndarray, tri: np.ndarray) -> SphereFit:
         raise Refused(f"is too coarse a sphere: its facets lie up to {gap:.1%} of the radius inside it")
     volume = float(num.sum()) / 6.0
     return SphereFit(center, radius, dev, gap, 1.0 - volume / (4.0 / 3.0 * np.pi * radius**3), len(tri))
+
+
+def _rim(wid: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Welded vertex pairs of the edges that only one triangle has (the boundary), (E, 2)."""
+    e = np.sort(np.concatenate([wid[tri][:, [0, 1]], wid[tri][:, [1, 2]], wid[tri][:, [2, 0]]]), axis=1)
+    edges, count = np.unique(e, axis=0, return_counts=True)
+    return edges[count == 1]
+
+
+def _circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares circle through 2-D points: (centre (2,), radius)."""
+    A = np.c_[2 * xy, np.ones(len(xy))]
+    sol, *_ = np.linalg.lstsq(A, (xy**2).sum(axis=1), rcond=None)
+    return sol[:2], float(np.sqrt(max(sol[2] + sol[:2] @ sol[:2], 0.0)))
+
+
+def fit_disk(pos: np.ndarray, tri: np.ndarray) -> DiskFit:
+    """The flat disk a planar polygon mesh tiles: one flat piece with one boundary whose vertices all lie on one
+    circle (least squares in the plane), triangles covering the rim's polygon without holes or overlaps, and the
+    rim's chords within ``tol.import_sphere_facets`` of the circle; or :class:`Refused`."""
+    parts, area, normal = planar_parts(pos, tri)
+    if len(parts) != 1:
+        raise Refused(f"is not one flat piece ({len(parts)} planar parts)")
+    part = parts[0]
+    n = (area[part, None] * normal[part]).sum(axis=0)
+    n /= np.linalg.norm(n)
+    wid, p = weld(pos)
+    used = np.unique(wid[tri[part]])
+    size = float(np.ptp(p[used], axis=0).max())
+    off = float(np.abs((p[used] - p[used].mean(axis=0)) @ n).max())
+    if off > tol.import_planar * size:
+        raise Refused(f"is not planar (a vertex lies {off:.3g} off the plane of the others)")
+    edges = _rim(wid, tri[part])
+    rim = np.unique(edges)
+    if len(rim) < 3 or len(edges) != len(rim):
+        raise Refused("is a flat mesh whose boundary is not one loop (a disk has one rim)")
+    e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    o = p[used].mean(axis=0)
+    c2, r = _circle(np.stack([(p[rim] - o) @ e1, (p[rim] - o) @ e2], axis=1))
+    center = np.array([unnoised(x) for x in o + c2[0] * e1 + c2[1] * e2])
+    radius = unnoised(r)
+    dev = float(np.abs(np.linalg.norm(p[rim] - center, axis=1) - radius).max()) / radius
+    what = f"flat polygon with {len(rim)} rim vertices"
+    if dev > tol.import_sphere_vertex:
+        raise Refused(f"is a {what} that lie up to {dev:.3g} of the radius off one circle (not a disk)")
+    mids = np.linalg.norm((p[edges[:, 0]] + p[edges[:, 1]]) / 2 - center, axis=1)
+    gap = float(1.0 - mids.min() / radius)
+    if gap > tol.import_sphere_facets:
+        raise Refused(f"is too coarse a disk: the {what} has chords up to {gap:.1%} of the radius inside its circle")
+    ang = np.sort(np.arctan2((p[rim] - center) @ e2, (p[rim] - center) @ e1))
+    polygon = 0.5 * radius**2 * float(np.sin(np.diff(np.r_[ang, ang[0] + 2 * np.pi])).sum())
+    covered = float(area[part].sum())
+    if abs(covered - polygon) > tol.import_area * polygon:
+        raise Refused(f"is a {what} whose triangles cover {covered:.6g} of its rim's {polygon:.6g} (holes or overlaps)")
+    return DiskFit(center, n, radius, dev, gap, 1.0 - covered / (np.pi * radius**2), len(rim))

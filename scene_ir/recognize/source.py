@@ -115,6 +115,10 @@ class SourceMesh:
     #: Notes of what the reader did to the surface that the user should know (e.g. "subdivision surface
     #: read as its control mesh"); recorded as approximations of this mesh.
     notes: tuple[str, ...] = ()
+    #: The exact shape a scene-ir writer kept beside a tessellated one, as the file holds it (for a disk:
+    #: ``{"center", "normal", "radius"}`` from the node's ``extras.scene_ir.disk`` or the prim's customData
+    #: ``scene_ir:disk``); checked against the mesh before it is used, ignored when malformed.
+    exact: dict | None = None
 
 
 @dataclass(frozen=True)
