@@ -4,6 +4,7 @@ geometry, spot-shaped lights, lights of other kinds. Each is refused in one line
 from __future__ import annotations
 
 import copy
+import re
 
 import pytest
 
@@ -215,11 +216,15 @@ def _usda(tmp_path, edit):
         (lambda t: t.replace("float focalLength = 50", "float focalLength = 0"), r"focalLength 0 is not in \(0, inf\)"),
         (lambda t: t.replace("metersPerUnit = 1", "metersPerUnit = 0"), r"stage: metersPerUnit 0 is not in \(0, inf\)"),
         (
-            lambda t: t.replace("int[] faceVertexIndices = [0, 1, 2, 3]", "int[] faceVertexIndices = [0, 1, 2, 9]"),
+            lambda t: re.sub(
+                r"int\[\] faceVertexIndices = \[0, 1, (\d), \d\]", r"int[] faceVertexIndices = [0, 1, \1, 9]", t
+            ),
             r"prim </World/floor>: faceVertexIndices has index 9, the mesh has 4 vertices",
         ),
         (
-            lambda t: t.replace("int[] faceVertexIndices = [0, 1, 2, 3]", "int[] faceVertexIndices = [0, 1, 2]"),
+            lambda t: re.sub(
+                r"int\[\] faceVertexIndices = \[0, 1, (\d), \d\]", r"int[] faceVertexIndices = [0, 1, \1]", t
+            ),
             r"prim </World/floor>: faceVertexCounts sum to 4, faceVertexIndices has 3",
         ),
     ],
