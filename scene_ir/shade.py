@@ -30,16 +30,21 @@ Pure numpy: no renderer.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
-from .ir import DirectionalLight, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from .bake.shapes import shape_bake
+from .ir import Diffuse, DirectionalLight, Plastic, PointLight, Scene, SphereLight, not_supported
+from .kinds import dispatch
 from .raycast import has_surface, intersect
 from .tol import tol
 from .views import reflected_scene
 
 __all__ = ["fresnel", "diffuse_fresnel", "plastic_base_factor", "shade", "surface_normals"]
+
+TIER = "shading"
 
 
 def fresnel(cos_i: np.ndarray, eta: float) -> np.ndarray:
@@ -79,6 +84,28 @@ def surface_normals(scene: Scene, ids: np.ndarray, points: np.ndarray) -> np.nda
     return n
 
 
+#: ``_light_irradiance(light, b, scene, face, p, n)``: one light's direct irradiance at points p on a face.
+_light_irradiance = dispatch(TIER)
+
+
+@_light_irradiance.register
+def _(light: SphereLight, b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Visibility (interpolated from the bake) · π r² L cos θ / max(d, r)², at the points themselves."""
+    vis = interpolate(b, face, face.visibility[light.name], p)
+    d = light.frame.center - p
+    dist = np.linalg.norm(d, axis=1)
+    cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
+    return vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+
+
+@_light_irradiance.register
+def _(
+    light: PointLight | DirectionalLight, b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray
+) -> np.ndarray:
+    """Exact, with one shadow ray per point."""
+    return punctual_irradiance(scene, light, p, n)
+
+
 def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
     """E_direct + E_env + E_ind (interpolated) at points p on one face, whose lit side has normals n.
 
@@ -87,27 +114,39 @@ def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.nda
     """
     e = interpolate(b, face, face.environment + face.indirect, p)
     for light in scene.lights:
-        if isinstance(light, SphereLight):
-            vis = interpolate(b, face, face.visibility[light.name], p)
-            d = light.frame.center - p
-            dist = np.linalg.norm(d, axis=1)
-            cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-            e += vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
-        elif isinstance(light, (PointLight, DirectionalLight)):
-            e += punctual_irradiance(scene, light, p, n)
-        else:
-            raise not_supported(light)
+        e += _light_irradiance(light, b, scene, face, p, n)
     return e
 
 
-def _albedo(face: BakedFace, p: np.ndarray) -> np.ndarray:
-    """Diffuse albedo at points p (N, 3) of a face: the check under each point on a rectangle, else the face's own."""
-    obj = face.obj
-    if not isinstance(obj, Rectangle):
-        return np.full(len(p), face.albedo[0])
-    grid = obj.material.grid
-    i, j = obj.cell_of(p, *grid.shape)
-    return grid[i, j]
+@dataclass(frozen=True)
+class _Hits:
+    """Points ``p`` (N, 3) on one reflecting ``face``, seen along unit rays ``d`` (N, 3); ``n``: its lit side's normals."""
+
+    b: Bake
+    scene: Scene
+    face: BakedFace
+    p: np.ndarray
+    d: np.ndarray
+    n: np.ndarray
+    bounces: int
+
+
+#: ``_reflect(material, hits)``: the radiance a reflecting face of that material sends back along −d.
+_reflect = dispatch(TIER, owner=1)
+
+
+@_reflect.register
+def _(mat: Diffuse, h: _Hits) -> np.ndarray:
+    """ρ/π · E, ρ the check under each point."""
+    albedo = shape_bake(h.face.obj).albedo_at(h.face, h.p, h.b.settings)
+    return albedo / math.pi * _irradiance(h.b, h.scene, h.face, h.p, h.n)
+
+
+@_reflect.register
+def _(mat: Plastic, h: _Hits) -> np.ndarray:
+    """The coat's mirror reflection plus the base (:func:`_plastic`)."""
+    e = _irradiance(h.b, h.scene, h.face, h.p, h.n)
+    return _plastic(h.b, h.scene, mat, h.p, h.d, h.n, e, h.bounces)
 
 
 def shade(
@@ -143,30 +182,29 @@ def _shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.
     out = np.full(len(ids), float(env))
     for k in np.unique(ids[ids > 0]):
         m = np.nonzero(ids == k)[0]
-        obj = scene.objects[k - 1]
-        p, d = points[m], dirs[m]
-        faces = b.faces_of(int(k))
-        if isinstance(obj, Rectangle):
-            n = obj.normal_at(p)
-            front = d @ obj.frame.normal < 0
-            out[m] = 0.0
-            for face, sel in ((faces[0], front), (faces[1], ~front)):
-                if sel.any() and face.kind == "diffuse":
-                    nn = n[sel] if face is faces[0] else -n[sel]
-                    out[m[sel]] = _albedo(face, p[sel]) / math.pi * _irradiance(b, scene, face, p[sel], nn)
+        out[m] = _shade_object(b, scene, int(k), points[m], dirs[m], bounces)
+    return out
+
+
+def _shade_object(b: Bake, scene: Scene, k: int, p: np.ndarray, d: np.ndarray, bounces: int) -> np.ndarray:
+    """Radiance leaving points p of object ``k`` along −d, each shaded on the face its ray sees."""
+    obj = scene.objects[k - 1]
+    faces = b.faces_of(k)
+    front = shape_bake(obj).front(obj, d)
+    if front is None:
+        sides = [(faces[0], np.ones(len(p), dtype=bool), False)]
+    else:
+        sides = [(faces[0], front, False), (faces[1], ~front, True)]
+    n = surface_normals(scene, np.full(len(p), k), p)
+    out = np.zeros(len(p))
+    for face, sel, back in sides:
+        if not sel.any() or face.kind == "black":
             continue
-        if not isinstance(obj, (Sphere, SphereLight)):
-            raise not_supported(obj)
-        face = faces[0]
         if face.kind == "emitter":
-            out[m] = face.albedo[0]
+            out[sel] = face.albedo[0]
             continue
-        n = surface_normals(scene, ids[m], p)
-        e = _irradiance(b, scene, face, p, n)
-        if face.kind == "diffuse":
-            out[m] = face.albedo[0] / math.pi * e
-        else:
-            out[m] = _plastic(b, scene, obj.material, p, d, n, e, bounces)
+        nn = -n[sel] if back else n[sel]
+        out[sel] = _reflect(obj.material, _Hits(b, scene, face, p[sel], d[sel], nn, bounces))
     return out
 
 

@@ -33,10 +33,11 @@ the bake can be checked against a path tracer without any rasterizer.
 :func:`cached_bake` stores a bake on disk by the scene's content hash.
 
 The package's modules, in the order a bake runs: :mod:`.faces` (settings and
-data), :mod:`.tessellation`, :mod:`.visibility` (direct light),
+data), :mod:`.shapes` (what the bake does per shape and material kind: one
+registered strategy per shape kind), :mod:`.tessellation`, :mod:`.visibility` (direct light),
 :mod:`.radiosity` (the solve and :func:`bake` itself), :mod:`.lookup`
 (interpolation and :func:`radiance_image`) and :mod:`.cache`; sample
-patterns in :mod:`.sampling`. Everything public is importable from
+patterns in :mod:`.sampling`, interpolation grids in :mod:`.interp`. Everything public is importable from
 ``scene_ir.bake``.
 """
 

@@ -13,11 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from ..ir import DirectionalLight, PointLight, Rectangle, Scene, Sphere, SphereLight, not_supported
+from ..ir import DirectionalLight, PointLight, Scene, SphereLight
+from ..kinds import dispatch
 from ..raycast import has_surface, intersect_bundle, occluded
 from ..tol import tol
 from .faces import BakedFace, BakeSettings
 from .sampling import tangent_frame
+from .shapes import REFLECTING, TIER, shape_bake
 
 __all__ = [
     "light_visibility",
@@ -28,19 +30,10 @@ __all__ = [
 ]
 
 
-def _radius(obj: Rectangle | Sphere | SphereLight) -> float:
-    """How far a surface reaches beyond its centre along an axis: a sphere's radius; 0 for a rectangle (as ever)."""
-    if isinstance(obj, Rectangle):
-        return 0.0
-    if isinstance(obj, (Sphere, SphereLight)):
-        return obj.radius
-    raise not_supported(obj)
-
-
 def ray_eps(scene: Scene) -> float:
     """How far secondary rays start off a surface: ``tol.ray_offset`` × the largest coordinate of a surface."""
     surfaces = [o for o in scene.objects if has_surface(o)]
-    ext = max([np.abs(o.frame.center).max() + _radius(o) for o in surfaces] + [1.0])
+    ext = max([np.abs(o.frame.center).max() + shape_bake(o).reach(o) for o in surfaces] + [1.0])
     return tol.ray_offset * ext
 
 
@@ -73,11 +66,18 @@ def visible_fraction(scene: Scene, p: np.ndarray, n: np.ndarray, light: SphereLi
     return np.where(inside, 0.0, clear.mean(axis=1))
 
 
-def _towards(light: PointLight | DirectionalLight, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit direction from each point p (N, 3) to the light, and the distance (inf for a directional light)."""
-    if isinstance(light, DirectionalLight):
-        w = -np.asarray(light.unit_direction, dtype=np.float64)
-        return np.tile(w, (len(p), 1)), np.full(len(p), np.inf)
+#: ``_towards(light, p)``: unit direction from each point p (N, 3) to the light, and the distance (inf: directional).
+_towards = dispatch(TIER)
+
+
+@_towards.register
+def _(light: DirectionalLight, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    w = -np.asarray(light.unit_direction, dtype=np.float64)
+    return np.tile(w, (len(p), 1)), np.full(len(p), np.inf)
+
+
+@_towards.register
+def _(light: PointLight, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     w = np.asarray(light.position, dtype=np.float64) - p
     dist = np.linalg.norm(w, axis=1)
     return w / np.maximum(dist, tol.tiny)[:, None], dist
@@ -96,6 +96,14 @@ def punctual_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: Point
     return (above & ~occluded(scene, origin, w, dist)).astype(np.float64)
 
 
+#: ``_visibility(light, scene, p, n, samples)``: what :func:`light_visibility` computes, per light kind.
+_visibility = dispatch(TIER)
+_visibility.register(SphereLight, lambda light, scene, p, n, samples: visible_fraction(scene, p, n, light, samples))
+_visibility.register(
+    PointLight | DirectionalLight, lambda light, scene, p, n, samples: punctual_visibility(scene, p, n, light)
+)
+
+
 def light_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: Any, samples: int) -> np.ndarray:
     """Visibility of ``light`` from points p (N, 3) with normals n: a fraction (sphere light) or 0/1 (punctual).
 
@@ -104,32 +112,36 @@ def light_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: Any, sam
     SceneError
         For a light type the bake does not know.
     """
-    if isinstance(light, SphereLight):
-        return visible_fraction(scene, p, n, light, samples)
-    if isinstance(light, (PointLight, DirectionalLight)):
-        return punctual_visibility(scene, p, n, light)
-    raise not_supported(light)
+    return _visibility(light, scene, p, n, samples)
 
 
-def _unshadowed(light: Any, p: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Irradiance (scene radiance × sr) the light gives points p (N, 3) with normals n, ignoring occlusion.
+#: ``_unshadowed(light, p, n)``: irradiance (scene radiance × sr) the light gives points p (N, 3) with normals n,
+#: ignoring occlusion (cos θ clamped at 0).
+_unshadowed = dispatch(TIER)
 
-    Sphere light: π r² L cos θ / max(d, r)²; point light: I cos θ / d²; directional light: E cos θ,
-    cos θ clamped at 0.
-    """
-    if isinstance(light, SphereLight):
-        d = light.frame.center - p
-        dist = np.linalg.norm(d, axis=1)
-        cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-        return light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
-    if isinstance(light, PointLight):
-        w, dist = _towards(light, p)
-        cos = np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
-        return np.divide(light.intensity * cos, dist**2, out=np.zeros(len(p)), where=dist > 0)
-    if isinstance(light, DirectionalLight):
-        w, _ = _towards(light, p)
-        return light.irradiance * np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
-    raise not_supported(light)
+
+@_unshadowed.register
+def _(light: SphereLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """π r² L cos θ / max(d, r)²."""
+    d = light.frame.center - p
+    dist = np.linalg.norm(d, axis=1)
+    cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
+    return light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+
+
+@_unshadowed.register
+def _(light: PointLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """I cos θ / d²."""
+    w, dist = _towards(light, p)
+    cos = np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
+    return np.divide(light.intensity * cos, dist**2, out=np.zeros(len(p)), where=dist > 0)
+
+
+@_unshadowed.register
+def _(light: DirectionalLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """E cos θ."""
+    w, _ = _towards(light, p)
+    return light.irradiance * np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
 
 
 def punctual_irradiance(scene: Scene, light: PointLight | DirectionalLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -163,7 +175,7 @@ def _direct_irradiance(scene: Scene, p: np.ndarray, n: np.ndarray, vis: dict[str
 def _light_vertices(scene: Scene, faces: list[BakedFace], settings: BakeSettings) -> None:
     """Per-vertex visibility of every light and the direct irradiance it gives."""
     for f in faces:
-        if f.kind in ("diffuse", "plastic"):
+        if f.kind in REFLECTING:
             probe = f.probes if f.probes is not None else f.positions
             f.visibility = {
                 lt.name: light_visibility(scene, probe, f.normals, lt, settings.light_samples) for lt in scene.lights

@@ -1,0 +1,291 @@
+"""What the bake does per IR kind: one strategy per shape kind, one dispatcher per material kind.
+
+A shape kind's :class:`ShapeBake` (registered by type in :data:`shape_bake`) gives
+
+* ``faces``: its drawable faces, from the shape's own mesh (``shape.mesh(...)``; the bake meshes nothing);
+* ``gather``: its gather points for the radiosity solve, and ``targets``: which of them a ray reaches;
+* ``to_vertices``: gather-point values interpolated to the face's vertices;
+* ``interpolate``: per-vertex values at surface points (the lookup);
+* ``front``: which rays see the front face (planar shapes: two faces), ``albedo_at``, ``refine_vertices``
+  (the final gather's vertices) and ``reach`` (how far the shape reaches beyond its centre).
+
+:data:`reflects` says what a material reflects: the faces' kinds, their albedo per check cell and the albedo
+the radiosity solve gives them. A kind nobody registered is refused in one line naming the object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..ir import Diffuse, Disk, Plastic, Rectangle, Sphere, SphereLight
+from ..kinds import dispatch
+from ..tol import tol
+from . import interp
+from .faces import BakedFace, BakeSettings
+
+__all__ = ["REFLECTING", "Reflects", "Samples", "ShapeBake", "disk_mesh", "reflects", "shape_bake"]
+
+TIER = "the light bake"
+#: Face kinds that reflect light (they get gather points, visibility and direct light).
+REFLECTING = ("diffuse", "plastic")
+
+
+@dataclass
+class Samples:
+    """Gather points of the radiosity solve; ``slices[i]`` are face i's points."""
+
+    pos: np.ndarray
+    nrm: np.ndarray
+    rho: np.ndarray
+    slices: dict[int, slice]
+    sphere_dirs: np.ndarray
+
+
+@dataclass(frozen=True)
+class Reflects:
+    """What a material reflects in the bake: front and back face kinds, and (rows, cols) albedos per check
+    cell: ``albedo`` on the faces (plastic: its base) and ``solve`` in the diffuse radiosity solve."""
+
+    front: str
+    back: str
+    albedo: np.ndarray
+    solve: np.ndarray
+
+
+#: ``reflects(material, shape)``: the material's :class:`Reflects`.
+reflects = dispatch(TIER, owner=1)
+
+
+@reflects.register
+def _(mat: Diffuse, obj: Any) -> Reflects:
+    return Reflects("diffuse", "diffuse" if mat.two_sided else "black", mat.grid, mat.grid)
+
+
+@reflects.register
+def _(mat: Plastic, obj: Any) -> Reflects:
+    # the coat's mirror reflection enters the diffuse solve as albedo F(0) on top of the base's ρ
+    solve = np.full((1, 1), mat.normal_fresnel + mat.diffuse_reflectance)
+    return Reflects("plastic", "black", np.full((1, 1), mat.diffuse_reflectance), solve)
+
+
+def disk_mesh(settings: BakeSettings) -> tuple[int, int]:
+    """(segments, rings) of a disk's bake mesh: the spheres' longitude count, two rings per ``subdiv``."""
+    return settings.sphere_segments[0], 2 * settings.subdiv
+
+
+class ShapeBake:
+    """The bake of one shape kind (this base: one face, no gather points, nothing to refine)."""
+
+    def faces(self, obj: Any, index: int, settings: BakeSettings) -> list[BakedFace]:
+        raise NotImplementedError
+
+    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        """(positions, normals, solve albedo) of the face's gather points, or None (it has none)."""
+        return None
+
+    def targets(self, obj: Any, fis: list[int], m: np.ndarray, dflat: np.ndarray, hitp: np.ndarray, sm: Samples,
+                target: np.ndarray, settings: BakeSettings) -> None:  # fmt: skip
+        """Set ``target[m]`` to the gather point each ray ``m`` reaches on ``obj`` (faces ``fis``); default none."""
+
+    def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
+        raise NotImplementedError
+
+    def interpolate(
+        self, face: BakedFace, values: np.ndarray, points: np.ndarray, settings: BakeSettings
+    ) -> np.ndarray:
+        raise NotImplementedError
+
+    def front(self, obj: Any, d: np.ndarray) -> np.ndarray | None:
+        """True where rays ``d`` see the front face; None for a shape with one face."""
+        return None
+
+    def albedo_at(self, face: BakedFace, p: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        """The face's diffuse albedo at points p (N, 3): its uniform value."""
+        return np.full(len(p), face.albedo[0])
+
+    def refine_vertices(self, face: BakedFace, incident: np.ndarray, settings: BakeSettings) -> np.ndarray | None:
+        """Vertices that get a final gather (``incident``: the face's gather points' incident radiance); None."""
+        return None
+
+    def reach(self, obj: Any) -> float:
+        """How far the surface reaches beyond its centre along an axis (scene units)."""
+        return float(obj.radius)
+
+
+def _two_faces(obj: Any, index: int, mesh: Any, local: np.ndarray, probes: np.ndarray) -> list[BakedFace]:
+    """Front and back face of a planar shape's mesh (the back reversed, black unless the material is two-sided)."""
+    rf = reflects(obj.material, obj)
+    rho = rf.albedo.ravel()[mesh.cells]
+    P, n, T = mesh.world, mesh.world_normals, mesh.triangles
+    front = BakedFace(obj, index, rf.front, P, n, T, rho, local, probes)
+    back = BakedFace(obj, index, rf.back, P.copy(), -n, T[:, ::-1].copy(), rho.copy(), local, probes)
+    return [front, back]
+
+
+class _Planar(ShapeBake):
+    """Shapes with a front and a back face."""
+
+    def front(self, obj: Any, d: np.ndarray) -> np.ndarray:
+        return d @ obj.frame.normal < 0
+
+    def _patch_index(self, obj: Any, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        raise NotImplementedError
+
+    def targets(self, obj: Any, fis: list[int], m: np.ndarray, dflat: np.ndarray, hitp: np.ndarray, sm: Samples,
+                target: np.ndarray, settings: BakeSettings) -> None:  # fmt: skip
+        """The patch of the face (front or back) each ray reaches."""
+        front, back = fis
+        from_front = dflat[m] @ obj.frame.normal < 0
+        patch = self._patch_index(obj, hitp[m], settings)
+        for fi, sel in ((front, from_front), (back, ~from_front)):
+            if fi in sm.slices:
+                target[m[sel]] = sm.slices[fi].start + patch[sel]
+
+
+class RectangleBake(_Planar):
+    """Rectangles: ``subdiv``² sub-quads per check cell (own vertices per cell), ``gather_per_check``² patches."""
+
+    def faces(self, obj: Rectangle, index: int, settings: BakeSettings) -> list[BakedFace]:
+        rows, cols = cells = obj.material.cells
+        mesh = obj.mesh(settings.subdiv, cells)
+        st = np.ascontiguousarray(mesh.positions[:, :2])
+        i, j = np.divmod(mesh.cells, cols)
+        centre = np.stack(
+            [
+                ((-1 + 2 * j / cols) + (-1 + 2 * (j + 1) / cols)) / 2,
+                ((-1 + 2 * i / rows) + (-1 + 2 * (i + 1) / rows)) / 2,
+            ],
+            axis=-1,
+        )
+        # Lighting is probed a hair inside the check cell: a vertex on a seam (a wall
+        # meeting a partition) would otherwise see past the other surface.
+        probe = st + tol.probe_inset * (centre - st)
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]))
+
+    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...]:
+        obj, g = face.obj, settings.gather_per_check
+        st, (R, C) = interp.patch_grid(obj.material.cells, g)
+        solve = reflects(obj.material, obj).solve
+        rho = solve[np.arange(R) // g][:, np.arange(C) // g].reshape(-1) if face.kind in REFLECTING else np.zeros(R * C)
+        return obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1)), rho
+
+    def _patch_index(self, obj: Rectangle, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        _, (R, C) = interp.patch_grid(obj.material.cells, settings.gather_per_check)
+        ii, jj = obj.cell_of(points, R, C)
+        return ii * C + jj
+
+    def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
+        cells = face.obj.material.cells
+        _, (R, C) = interp.patch_grid(cells, settings.gather_per_check)
+        st = np.stack(face.obj.local(face.probes), axis=-1)
+        return interp.patch_bilinear(values.reshape(R, C), st, cells)
+
+    def interpolate(
+        self, face: BakedFace, values: np.ndarray, points: np.ndarray, settings: BakeSettings
+    ) -> np.ndarray:
+        st = np.stack(face.obj.local(points), axis=-1)
+        return interp.rect_lookup(values, st, face.obj.material.cells, settings.subdiv)
+
+    def albedo_at(self, face: BakedFace, p: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        """The check under each point (every vertex of a cell holds the cell's albedo)."""
+        return face.albedo[face.obj.check_cells(p) * (settings.subdiv + 1) ** 2]
+
+    def refine_vertices(self, face: BakedFace, incident: np.ndarray, settings: BakeSettings) -> np.ndarray | None:
+        """Every vertex of the check cells whose gather patches' incident light differs by more than ``refine``."""
+        if face.kind not in REFLECTING:
+            return None
+        rows, cols = face.obj.material.cells
+        g = settings.gather_per_check
+        blocks = incident.reshape(rows, g, cols, g).transpose(0, 2, 1, 3).reshape(rows * cols, g * g)
+        hi = blocks.max(axis=1)
+        cells = np.nonzero(hi - blocks.min(axis=1) > settings.refine * np.maximum(hi, tol.tiny))[0]
+        per_cell = (settings.subdiv + 1) ** 2
+        return (cells[:, None] * per_cell + np.arange(per_cell)[None]).reshape(-1)
+
+    def reach(self, obj: Rectangle) -> float:
+        return 0.0  # as ever: the centre's coordinates
+
+
+class DiskBake(_Planar):
+    """Disks: :func:`disk_mesh` rings of segments, polar gather patches (:func:`scene_ir.bake.interp.disk_patches`)."""
+
+    def faces(self, obj: Disk, index: int, settings: BakeSettings) -> list[BakedFace]:
+        mesh = obj.mesh(*disk_mesh(settings))
+        st = np.ascontiguousarray(mesh.positions[:, :2])
+        probe = st * (1.0 - tol.probe_inset)  # a hair inside the rim
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]))
+
+    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...]:
+        obj = face.obj
+        st, _ = interp.disk_patches(settings.gather_per_check)
+        rho = reflects(obj.material, obj).solve[0, 0] if face.kind in REFLECTING else 0.0
+        return obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1)), np.full(len(st), rho)
+
+    def _patch_index(self, obj: Disk, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        _, grid = interp.disk_patches(settings.gather_per_check)
+        return interp.disk_patch_index(np.stack(obj.local(points), axis=-1), grid)
+
+    def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
+        _, grid = interp.disk_patches(settings.gather_per_check)
+        return interp.polar_patch_values(values.reshape(grid), np.stack(face.obj.local(face.probes), axis=-1))
+
+    def interpolate(
+        self, face: BakedFace, values: np.ndarray, points: np.ndarray, settings: BakeSettings
+    ) -> np.ndarray:
+        st = np.stack(face.obj.local(points), axis=-1)
+        return interp.disk_lookup(values, st, *disk_mesh(settings))
+
+
+class SphereBake(ShapeBake):
+    """Spheres: the UV sphere of ``sphere_segments``, ``sphere_points`` Fibonacci gather points."""
+
+    def faces(self, obj: Sphere, index: int, settings: BakeSettings) -> list[BakedFace]:
+        mesh = obj.mesh(settings.sphere_segments)
+        rf = reflects(obj.material, obj)
+        return [
+            BakedFace(obj, index, rf.front, mesh.world, mesh.normals, mesh.triangles, rf.albedo.ravel()[mesh.cells])
+        ]
+
+    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        if face.kind not in REFLECTING:  # a sphere light's face is an emitter
+            return None
+        obj = face.obj
+        return obj.point_at(dirs), dirs, np.full(len(dirs), reflects(obj.material, obj).solve[0, 0])
+
+    def targets(self, obj: Any, fis: list[int], m: np.ndarray, dflat: np.ndarray, hitp: np.ndarray, sm: Samples,
+                target: np.ndarray, settings: BakeSettings) -> None:  # fmt: skip
+        """The gather point nearest the hit (sphere lights reflect nothing: they have no gather points)."""
+        if fis[0] in sm.slices:
+            dirn = hitp[m] - obj.frame.center
+            target[m] = sm.slices[fis[0]].start + np.argmax(dirn @ sm.sphere_dirs.T, axis=1)
+
+    def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
+        w = np.maximum(face.normals @ sm.sphere_dirs.T, 0.0) ** 8 + 1e-12
+        return (w @ values) / w.sum(axis=1)
+
+    def interpolate(
+        self, face: BakedFace, values: np.ndarray, points: np.ndarray, settings: BakeSettings
+    ) -> np.ndarray:
+        return interp.sphere_lookup(values, face.obj.normal_at(points), settings.sphere_segments)
+
+
+class SphereLightBake(SphereBake):
+    """Sphere lights: the UV sphere as an emitter (``albedo`` holds the radiance)."""
+
+    def faces(self, obj: SphereLight, index: int, settings: BakeSettings) -> list[BakedFace]:
+        mesh = obj.mesh(settings.sphere_segments)
+        return [
+            BakedFace(
+                obj, index, "emitter", mesh.world, mesh.normals, mesh.triangles, np.full(len(mesh.world), obj.radiance)
+            )
+        ]
+
+
+#: ``shape_bake(obj)``: the :class:`ShapeBake` of the object's kind.
+shape_bake = dispatch(TIER)
+for _kind, _strategy in ((Rectangle, RectangleBake()), (Disk, DiskBake()), (Sphere, SphereBake()),
+                         (SphereLight, SphereLightBake())):  # fmt: skip
+    shape_bake.register(_kind, lambda obj, _s=_strategy: _s)
