@@ -50,6 +50,7 @@ from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
     Camera,
     DirectionalLight,
+    Disk,
     Plastic,
     PointLight,
     Rectangle,
@@ -78,6 +79,7 @@ __all__ = [
 ]
 
 BAKE = BakeSettings()  # the light bake's resolution (scene_ir.bake)
+DISK_SEGMENTS = 128  # the disk's raster polygon (its silhouette: 0.03% of the radius inside the rim)
 #: The tier's name in refusals.
 TIER = "the preview"
 SPHERE_SEGMENTS = (96, 48)  # raster silhouette of spheres (shading uses the exact sphere)
@@ -168,6 +170,32 @@ def _plastic_coat(scene: Scene, objs: list[Any]) -> list[Approximation]:
     ]
 
 
+@RECORD.entry(scene=lambda s: any(o.material.specular and o.plane() is not None for o in s.shapes))
+def _plastic_planes(scene: Scene) -> list[Approximation]:
+    return [
+        Approximation(
+            "plastic-coat-planar",
+            "plastic rectangles and disks",
+            f"mirror reflection traced per pixel ({REFLECTION_BOUNCES} bounces) × Fresnel for the IR's index, plus "
+            "the base with the baked irradiance (as for the spheres); in the radiosity solve they reflect diffusely "
+            "with albedo F(0) + ρ; their back faces are black",
+            "the reflection's share of the interreflected light is spread diffusely in the bake",
+        )
+    ]
+
+
+@RECORD.entry(Disk)
+def _disk_silhouettes(scene: Scene, objs: list[Any]) -> list[Approximation]:
+    return [
+        Approximation(
+            "disk-silhouettes",
+            "disk silhouettes",
+            f"rasterized as {DISK_SEGMENTS}-gons inscribed in the rim (shading uses the exact disk)",
+            "pixels just inside the rim may show what lies behind",
+        )
+    ]
+
+
 @RECORD.entry(scene=lambda s: s.reflected_lighting is not None)
 def _reflected(scene: Scene) -> list[Approximation]:
     alt = scene.reflected_lighting
@@ -233,6 +261,7 @@ def _pyrender() -> Any:
 _raster_mesh = dispatch(TIER)
 _raster_mesh.register(Rectangle, lambda obj: obj.mesh())  # two triangles
 _raster_mesh.register(Sphere | SphereLight, lambda obj: obj.mesh(SPHERE_SEGMENTS))
+_raster_mesh.register(Disk, lambda obj: obj.mesh(DISK_SEGMENTS, 1))
 
 
 def _object_mesh(pr: Any, obj: Any) -> Any:

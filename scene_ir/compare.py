@@ -194,7 +194,7 @@ def check_cells(
     rows = []
     for i in np.nonzero((pixels >= MIN_CELL_PIXELS) & (rm > 0))[0]:
         obj = scene.objects[int(uniq[i] // 1_000_000) - 1]
-        cols = obj.material.grid.shape[1]
+        cols = obj.material.cells[1]
         c = int(uniq[i] % 1_000_000)
         se = math.hypot(rse[i], tse[i])
         rows.append(

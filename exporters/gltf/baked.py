@@ -53,7 +53,11 @@ def _baked_face(b: _Builder, face: Any, name: str, offset: float = 0.0) -> None:
     extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind}
     if face.kind == "plastic":
         obj = face.obj
-        extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center), "radius": obj.radius}
+        extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center)}
+        if obj.plane() is None:  # a sphere: what the viewer's coat shader traces
+            extras["plastic"]["radius"] = obj.radius
+        else:  # a rectangle or a disk: its plane's normal
+            extras["plastic"]["normal"] = [float(x) for x in obj.plane()[1]]
     b.node(name=name, mesh=mesh, extras={"scene_ir": extras})
 
 
