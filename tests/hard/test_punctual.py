@@ -422,10 +422,10 @@ def test_unknown_objects_are_refused_not_taken_for_spheres():
         em._shape_entry(LAMP)
     with pytest.raises(SceneError, match="str is not supported here"):
         has_surface("a string")
-    from scene_ir.bake.tessellation import _sphere_face
+    from scene_ir.bake.shapes import shape_bake
 
-    with pytest.raises(SceneError, match="DirectionalLight is not supported here"):
-        _sphere_face(BEAM, 1, (8, 4))
+    with pytest.raises(SceneError, match="DirectionalLight is not supported by the light bake"):
+        shape_bake(BEAM)
 
 
 # --------------------------------------------------------------------------- the browser viewer
