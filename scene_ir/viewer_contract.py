@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, SerializerFunctionWrapHandler, model_serializer
+from pydantic import BaseModel, ConfigDict, Field, SerializerFunctionWrapHandler, model_serializer, model_validator
 
 from .bake.faces import FaceKind
 
@@ -123,11 +123,20 @@ class ViewerConfig(_Strict):
 
 
 class PlasticExtras(_Strict):
-    """What the page needs to add a plastic sphere's coat: relative index, centre and radius (scene units)."""
+    """A plastic face's coat: relative index and centre, and a sphere's ``radius`` or a planar shape's unit
+    ``normal`` (scene units; exactly one). The page draws the coat of spheres only: ``scene-ir site`` and
+    ``view`` refuse planar plastic shapes in one line before a page is made."""
 
     eta: float = Field(gt=0)
     center: Vec3
-    radius: float = Field(gt=0)
+    radius: float | None = Field(None, gt=0)
+    normal: Vec3 | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self) -> PlasticExtras:
+        if (self.radius is None) == (self.normal is None):
+            raise ValueError("give exactly one of 'radius' (a sphere) or 'normal' (a planar shape)")
+        return self
 
 
 class FaceExtras(_Strict):

@@ -56,11 +56,16 @@ def _baked_face(b: _Builder, face: Any, name: str, offset: float = 0.0) -> None:
 
 def _face_extras(face: Any) -> dict[str, Any]:
     """The node's ``extras.scene_ir`` (:class:`scene_ir.viewer_contract.FaceExtras`, checked here): object,
-    role and face kind; a plastic face adds the coat's relative index, centre and radius (scene units)."""
+    role and face kind; a plastic face adds the coat's relative index and centre, and a sphere's radius or a
+    planar shape's unit normal (scene units)."""
     extras: dict[str, Any] = {"object": face.obj.name, "role": getattr(face.obj, "role", None), "face": face.kind.value}
     if face.kind is FaceKind.PLASTIC:
         obj = face.obj
-        extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center), "radius": obj.radius}
+        extras["plastic"] = {"eta": obj.material.eta, "center": list(obj.center)}
+        if obj.plane() is None:  # a sphere: what the viewer's coat shader traces
+            extras["plastic"]["radius"] = obj.radius
+        else:  # a rectangle or a disk: its plane's normal
+            extras["plastic"]["normal"] = [float(x) for x in obj.plane()[1]]
     FaceExtras.model_validate(extras)
     return extras
 

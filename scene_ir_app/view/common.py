@@ -8,7 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from scene_ir.errors import SceneError
-from scene_ir.ir import EYES, Scene, replace
+from scene_ir.ir import EYES, Diffuse, Plastic, Scene, replace
+from scene_ir.irbase import not_supported
+from scene_ir.kinds import dispatch
 
 #: The page's static files (index.html and its ES modules).
 HERE = Path(__file__).resolve().parents[1] / "viewer"
@@ -52,6 +54,29 @@ def main_room(scene: Scene) -> Scene:
     return scene if scene.reflected_lighting is None else replace(scene, reflected_lighting=None)
 
 
+#: The tier's name in refusals.
+TIER = "the viewer"
+_coat = dispatch(TIER, owner=1)
+
+
+@_coat.register
+def _(mat: Diffuse, obj: Any) -> None:
+    """Matte surfaces of every shape: drawn from the bake."""
+
+
+@_coat.register
+def _(mat: Plastic, obj: Any) -> None:
+    """Plastic coats: the page traces them on spheres only (its coat shader intersects the sphere)."""
+    if obj.plane() is not None:
+        raise not_supported(obj, TIER, kind=mat)
+
+
+def check_supported(scene: Scene) -> None:
+    """Refuse, in one line and before any bake, what the page cannot draw: plastic rectangles and disks."""
+    for obj in scene.shapes:
+        _coat(obj.material, obj)
+
+
 def bakes(scene: Scene, cache_dir: str | Path | None) -> tuple[Any, Any | None, dict[str, Any]]:
     """The viewer's light bakes: ``(main, reflected or None, meta)``, from ``cache_dir`` (None: no cache).
 
@@ -60,6 +85,8 @@ def bakes(scene: Scene, cache_dir: str | Path | None) -> tuple[Any, Any | None, 
     ``reflected_bake_cache`` and ``reflected_bake_s`` for the second bake.
     """
     from scene_ir.views import reflected_scene
+
+    check_supported(scene)
 
     def one(s: Scene) -> tuple[Any, str | None, float]:
         from scene_ir.bake import bake, cached_bake

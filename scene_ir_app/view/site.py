@@ -27,6 +27,7 @@ from .common import (
     SITE_MARK,
     STEREO_DEFAULT_MODE,
     THREE_FILES,
+    check_supported,
     main_room,
     three_dir,
     view_names,
@@ -154,6 +155,7 @@ def site_files(
     from exporters.gltf import encode_glb, to_gltf_baked
     from scene_ir.views import reflected_scene
 
+    check_supported(scene)
     if scene.reflected_lighting is not None and reflected_bake is None:
         raise ValueError(f"{scene.label} has reflected lighting: site_files needs its reflected_bake")
     files: dict[str, bytes | Path] = {**page_files(), "scene.glb": encode_glb(*to_gltf_baked(main_room(scene), bake))}
