@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 
 class SceneError(Exception):
-    """Invalid scene content.
+    """Invalid scene content: one problem or several.
 
-    ``str(err)`` is a single line ``<where>: <what>``, for example
+    ``str(err)`` is one line ``<where>: <what>`` per problem, for example
     ``rectangle 'floor': u and v are not perpendicular (u·v = 0.3)``.
+    ``what`` may hold several problems of one place, one per line (or as a
+    sequence of lines): each line of ``str(err)`` then starts with ``where``,
+    and :attr:`lines` lists them. A scene file with several invalid values
+    gives one error that lists every one of them.
 
     It deliberately does not derive from :class:`ValueError`: pydantic wraps
     ``ValueError`` raised inside validators into its own multi-line error,
@@ -17,10 +22,22 @@ class SceneError(Exception):
     reaches the user is the one written here.
     """
 
-    def __init__(self, where: str, what: str) -> None:
+    def __init__(self, where: str, what: str | Sequence[str]) -> None:
+        problems = what.split("\n") if isinstance(what, str) else [p for w in what for p in w.split("\n")]
         self.where = where
-        self.what = what
-        super().__init__(f"{where}: {what}")
+        self.what = "\n".join(problems)
+        #: each problem's ``<what>``, in order
+        self.problems: tuple[str, ...] = tuple(problems)
+        super().__init__("\n".join(self.lines))
+
+    @property
+    def lines(self) -> tuple[str, ...]:
+        """One ``<where>: <what>`` line per problem."""
+        return tuple(f"{self.where}: {p}" for p in self.problems)
+
+    def __reduce__(self) -> tuple[type[SceneError], tuple[str, str]]:
+        # pickles (Dask workers) rebuild it from where and what, not from str()
+        return (type(self), (self.where, self.what))
 
 
 def read_text(path: str | Path, max_bytes: int | None = None) -> str:

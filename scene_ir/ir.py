@@ -163,17 +163,18 @@ class Plastic(IRModel):
 
     @model_validator(mode="after")
     def _check(self) -> Plastic:
-        for f in ("diffuse_reflectance", "int_ior", "ext_ior"):
-            self._finite(f, getattr(self, f))
+        fields = ("diffuse_reflectance", "int_ior", "ext_ior")
+        self._problems([p for f in fields for p in self._not_finite(f, getattr(self, f))])
+        problems = []
         if not 0.0 <= self.diffuse_reflectance <= 1.0:
-            raise self._fail(f"diffuse_reflectance must lie in [0, 1] (got {self.diffuse_reflectance})")
-        for f in ("int_ior", "ext_ior"):
-            if getattr(self, f) < 1.0:
-                raise self._fail(f"{f} must be >= 1 (got {getattr(self, f)})")
-        if self.int_ior < self.ext_ior:
-            raise self._fail(
+            problems.append(f"diffuse_reflectance must lie in [0, 1] (got {self.diffuse_reflectance})")
+        low = [f"{f} must be >= 1 (got {getattr(self, f)})" for f in ("int_ior", "ext_ior") if getattr(self, f) < 1.0]
+        problems += low
+        if not low and self.int_ior < self.ext_ior:
+            problems.append(
                 f"int_ior ({self.int_ior}) must be >= ext_ior ({self.ext_ior}): the coating is the denser medium"
             )
+        self._problems(problems)
         return self
 
     @property
@@ -210,16 +211,13 @@ class Rectangle(_Named, RectangleGeometry):
 
     @model_validator(mode="after")
     def _check(self) -> Rectangle:
-        for f in ("center", "u", "v"):
-            self._finite(f, getattr(self, f))
+        self._problems([p for f in ("center", "u", "v") for p in self._not_finite(f, getattr(self, f))])
         nu, nv = _norm(self.u), _norm(self.v)
-        if nu == 0.0:
-            raise self._fail("u is the zero vector (zero-area rectangle)")
-        if nv == 0.0:
-            raise self._fail("v is the zero vector (zero-area rectangle)")
+        problems = [f"{f} is the zero vector (zero-area rectangle)" for f, n in (("u", nu), ("v", nv)) if n == 0.0]
         d = _dot(self.u, self.v)
-        if abs(d) > tol.perpendicular * nu * nv:
-            raise self._fail(f"u and v are not perpendicular (u·v = {d:.6g})")
+        if not problems and abs(d) > tol.perpendicular * nu * nv:
+            problems.append(f"u and v are not perpendicular (u·v = {d:.6g})")
+        self._problems(problems)
         return self
 
     @property
@@ -255,12 +253,12 @@ class Sphere(_Named, SphereGeometry):
 
     @model_validator(mode="after")
     def _check(self) -> Sphere:
-        self._finite("center", self.center)
-        self._finite("radius", self.radius)
-        if self.radius <= 0.0:
-            raise self._fail(f"radius must be > 0 (got {self.radius})")
+        problems = self._not_finite("center", self.center) + self._not_finite("radius", self.radius)
+        if math.isfinite(self.radius) and self.radius <= 0.0:
+            problems.append(f"radius must be > 0 (got {self.radius})")
         if isinstance(self.material, Diffuse) and not self.material.is_uniform:
-            raise self._fail("material: a check grid needs a rectangle; use a uniform reflectance")
+            problems.append("material: a check grid needs a rectangle; use a uniform reflectance")
+        self._problems(problems)
         return self
 
 
@@ -289,13 +287,13 @@ class ReflectedLighting(IRModel):
 
     @model_validator(mode="after")
     def _check(self) -> ReflectedLighting:
-        if not self.objects:
-            raise self._fail("objects is empty: name the shapes that show this lighting")
+        problems = [] if self.objects else ["objects is empty: name the shapes that show this lighting"]
         seen: set[str] = set()
         for i, light in enumerate(self.lights):
             if light.name in seen:
-                raise self._fail(f"lights[{i}] {light.label}: name is used twice")
+                problems.append(f"lights[{i}] {light.label}: name is used twice")
             seen.add(light.name)
+        self._problems(problems)
         return self
 
     @property
@@ -319,23 +317,26 @@ class Scene(IRModel):
 
     @model_validator(mode="after")
     def _check(self) -> Scene:
+        problems = []
         seen: dict[str, str] = {}
         places = [f"shapes[{i}]" for i in range(len(self.shapes))] + [f"lights[{i}]" for i in range(len(self.lights))]
         for place, obj in zip(places, self.objects, strict=False):
             if obj.name in seen:
-                raise self._fail(f"{place} {obj.label}: name is used twice (also by {seen[obj.name]})")
-            seen[obj.name] = obj.label
+                problems.append(f"{place} {obj.label}: name is used twice (also by {seen[obj.name]})")
+            else:
+                seen[obj.name] = obj.label
         alt = self.reflected_lighting
         if alt is not None:
             shapes = {s.name for s in self.shapes}
             for i, name in enumerate(alt.objects):
                 if name not in shapes:
-                    raise self._fail(f"reflected_lighting.objects[{i}]: no shape is called {name!r}")
+                    problems.append(f"reflected_lighting.objects[{i}]: no shape is called {name!r}")
             for i, light in enumerate(alt.lights):
                 if light.name in seen:
-                    raise self._fail(
+                    problems.append(
                         f"reflected_lighting.lights[{i}] {light.label}: name is used twice (also by {seen[light.name]})"
                     )
+        self._problems(problems)
         return self
 
     @property

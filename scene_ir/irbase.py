@@ -28,6 +28,7 @@ __all__ = [
     "cached",
     "format_validation_error",
     "not_supported",
+    "validation_lines",
 ]
 
 FORMAT_NAME = "scene-ir"
@@ -54,18 +55,44 @@ _TYPE_TAGS = (
 
 
 def format_validation_error(exc: ValidationError, data: Any) -> str:
-    """Turn the first error of a pydantic ``ValidationError`` into one line.
+    """Every error of a pydantic ``ValidationError``, one line each (joined by newlines).
 
-    ``data`` is the input that was validated; it is walked along the error's
-    location to name the objects on the way, so the message reads
+    ``data`` is the input that was validated; it is walked along each error's
+    location to name the objects on the way, so a line reads
     ``shapes[2] rectangle 'floor': center[0]: Input should be a valid number
-    (got 'x')``.
+    (got 'x')``. An IR validator that found several problems in one object
+    (one per line of its message, see :meth:`IRModel._problems`) gives one
+    line per problem, each with the object's path. :class:`SceneError` given
+    this text lists the same lines.
     """
-    err = exc.errors(include_url=False)[0]
+    return "\n".join(validation_lines(exc, data))
+
+
+def validation_lines(exc: ValidationError, data: Any) -> list[str]:
+    """The lines of :func:`format_validation_error`: one per problem, in pydantic's order (the file's)."""
+    lines: list[str] = []
+    for err in exc.errors(include_url=False):
+        where = _located(err["loc"], data)
+        for msg in str(err["msg"]).split("\n"):
+            if err["type"] not in (
+                "missing",
+                "scene_value",
+                "union_tag_invalid",
+                "model_type",
+                "model_attributes_type",
+            ):
+                text = repr(err.get("input"))
+                msg += f" (got {text[:57] + '...' if len(text) > 60 else text})"
+            lines.append(": ".join(where + [msg]))
+    return lines
+
+
+def _located(loc: tuple[int | str, ...], data: Any) -> list[str]:
+    """An error location as the parts of its message, naming the named objects on the way."""
     parts: list[str] = []
     node = data
     path = ""
-    for part in err["loc"]:
+    for part in loc:
         if isinstance(part, str) and part in _TYPE_TAGS and isinstance(node, dict) and part not in node:
             continue  # discriminated-union tag that pydantic inserts in the location
         if isinstance(node, dict) and part in node:
@@ -80,11 +107,7 @@ def format_validation_error(exc: ValidationError, data: Any) -> str:
             path = ""
     if path:
         parts.append(path)
-    msg = err["msg"]
-    if err["type"] not in ("missing", "scene_value", "union_tag_invalid", "model_type", "model_attributes_type"):
-        text = repr(err.get("input"))
-        msg += f" (got {text[:57] + '...' if len(text) > 60 else text})"
-    return ": ".join(parts + [msg])
+    return parts
 
 
 def not_supported(obj: object) -> SceneError:
@@ -172,17 +195,30 @@ class IRModel(BaseModel):
         return f"{self._kind} '{name}'" if name else self._kind
 
     @staticmethod
-    def _fail(what: str) -> PydanticCustomError:
+    def _fail(*what: str) -> PydanticCustomError:
         # Raised inside validators: pydantic adds the location, and
-        # format_validation_error names the object it belongs to.
-        return PydanticCustomError("scene_value", "{what}", {"what": what})
+        # format_validation_error names the object it belongs to. Several
+        # problems of one object are one error, one problem per line.
+        return PydanticCustomError("scene_value", "{what}", {"what": "\n".join(what)})
+
+    @classmethod
+    def _problems(cls, problems: list[str]) -> None:
+        """Raise every problem a validator collected (one error, a line each); nothing if there is none."""
+        if problems:
+            raise cls._fail(*problems)
+
+    @staticmethod
+    def _not_finite(field: str, value: Any) -> list[str]:
+        """The problems of a float or a tuple of floats that is not finite: ``<field>[i] is not finite (x)``."""
+        values = value if isinstance(value, tuple) else (value,)
+        return [
+            f"{field}{f'[{i}]' if isinstance(value, tuple) else ''} is not finite ({x})"
+            for i, x in enumerate(values)
+            if not math.isfinite(x)
+        ]
 
     def _finite(self, field: str, value: Any) -> None:
-        values = value if isinstance(value, tuple) else (value,)
-        for i, x in enumerate(values):
-            if not math.isfinite(x):
-                idx = f"[{i}]" if isinstance(value, tuple) else ""
-                raise self._fail(f"{field}{idx} is not finite ({x})")
+        self._problems(self._not_finite(field, value))
 
 
 class _Named(IRModel):

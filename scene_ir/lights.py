@@ -34,13 +34,12 @@ class SphereLight(_Named, SphereGeometry):
 
     @model_validator(mode="after")
     def _check(self) -> SphereLight:
-        self._finite("center", self.center)
-        self._finite("radius", self.radius)
-        self._finite("radiance", self.radiance)
-        if self.radius <= 0.0:
-            raise self._fail(f"radius must be > 0 (got {self.radius})")
-        if self.radiance < 0.0:
-            raise self._fail(f"radiance must be >= 0 (got {self.radiance})")
+        problems = [p for f in ("center", "radius", "radiance") for p in self._not_finite(f, getattr(self, f))]
+        if math.isfinite(self.radius) and self.radius <= 0.0:
+            problems.append(f"radius must be > 0 (got {self.radius})")
+        if math.isfinite(self.radiance) and self.radiance < 0.0:
+            problems.append(f"radiance must be >= 0 (got {self.radiance})")
+        self._problems(problems)
         return self
 
     @property
@@ -65,10 +64,10 @@ class PointLight(_Named):
 
     @model_validator(mode="after")
     def _check(self) -> PointLight:
-        self._finite("position", self.position)
-        self._finite("intensity", self.intensity)
-        if self.intensity < 0.0:
-            raise self._fail(f"intensity must be >= 0 (got {self.intensity})")
+        problems = self._not_finite("position", self.position) + self._not_finite("intensity", self.intensity)
+        if math.isfinite(self.intensity) and self.intensity < 0.0:
+            problems.append(f"intensity must be >= 0 (got {self.intensity})")
+        self._problems(problems)
         return self
 
 
@@ -88,12 +87,12 @@ class DirectionalLight(_Named):
 
     @model_validator(mode="after")
     def _check(self) -> DirectionalLight:
-        self._finite("direction", self.direction)
-        self._finite("irradiance", self.irradiance)
+        problems = self._not_finite("direction", self.direction) + self._not_finite("irradiance", self.irradiance)
         if _norm(self.direction) == 0.0:
-            raise self._fail("direction is the zero vector")
-        if self.irradiance < 0.0:
-            raise self._fail(f"irradiance must be >= 0 (got {self.irradiance})")
+            problems.append("direction is the zero vector")
+        if math.isfinite(self.irradiance) and self.irradiance < 0.0:
+            problems.append(f"irradiance must be >= 0 (got {self.irradiance})")
+        self._problems(problems)
         return self
 
     @property

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from .errors import SceneError, read_text
 from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
@@ -54,11 +54,11 @@ def _explicit_nones(model: Any, data: dict[str, Any]) -> None:
         value = getattr(model, name)
         if value is None and field.default is not None:
             data[name] = None
-        elif hasattr(value, "model_fields") and isinstance(data.get(name), dict):
+        elif isinstance(value, BaseModel) and isinstance(data.get(name), dict):
             _explicit_nones(value, data[name])
         elif isinstance(value, tuple) and isinstance(data.get(name), list):
             for item, sub in zip(value, data[name], strict=False):
-                if hasattr(item, "model_fields") and isinstance(sub, dict):
+                if isinstance(item, BaseModel) and isinstance(sub, dict):
                     _explicit_nones(item, sub)
 
 
@@ -72,7 +72,7 @@ def _reject_constant(token: str) -> float:
 
 
 def loads(text: str | bytes, source: str = "scene") -> Scene:
-    """Parse and validate JSON scene text; raises :class:`SceneError` with a one-line message."""
+    """Parse and validate JSON scene text; raises :class:`SceneError` with one line per problem."""
     try:
         data = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
@@ -83,7 +83,11 @@ def loads(text: str | bytes, source: str = "scene") -> Scene:
 
 
 def from_data(data: Any, source: str = "scene") -> Scene:
-    """Validate already-parsed JSON data into a :class:`Scene` (strict types)."""
+    """Validate already-parsed JSON data into a :class:`Scene` (strict types).
+
+    Every invalid value is reported, not only the first: the :class:`SceneError` has one line
+    ``<source>: <path to the field>: <what>`` per problem.
+    """
     if not isinstance(data, dict):
         raise SceneError(source, f"top level must be a JSON object (got {type(data).__name__})")
     if data.get("format") != FORMAT_NAME:

@@ -2,7 +2,8 @@
 
 Every failure caused by input (missing or broken files, invalid values,
 unwritable outputs, bad options) prints one line ``error: <where>: <what>``
-on stderr and exits with status 2, leaving no partial output. The CLI sits on
+per problem on stderr (a scene file lists all its invalid values) and exits
+with status 2, leaving no partial output. The CLI sits on
 top of both ``scene_ir`` and ``exporters``; exporters are imported only by the
 commands that need them. The commands live in ``cmd_*.py`` and
 ``import_cmd.py``; this module assembles the parser and sets the process up.
@@ -71,7 +72,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         return args.func(args)
     except SceneError as exc:
-        say(f"error: {exc}")
+        for line in str(exc).split("\n"):  # one line per problem
+            say(f"error: {line}")
         return EXIT_BAD_INPUT
     except OSError as exc:
         where = exc.filename or "output"

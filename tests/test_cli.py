@@ -197,3 +197,29 @@ def test_import_bad_file_exit_2(tmp_path, ext):
     r = run_cli("import", bad, "-o", tmp_path / "out.json")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and r.stderr.startswith("error: ")
     assert not (tmp_path / "out.json").exists()
+
+
+@pytest.mark.parametrize("command", ["validate", "render", "export"])
+def test_every_error_of_a_file_listed(tmp_path, command):
+    """A scene file with several independent mistakes lists each on its own line, exits 2, writes nothing."""
+    data = json.loads(dumps(snyder2005()))
+    data["shapes"][2]["material"] = {"type": "diffuse", "reflectance": 1.5}
+    data["lights"][0]["radius"] = -1
+    data["camera"]["shift_x"] = 1e9  # rendered black with exit 0 before it was bounded
+    data["render"]["max_depth"] = 0
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    out = {"validate": (), "render": ("-o", tmp_path / "ref"), "export": ("-o", tmp_path / "room.glb")}[command]
+    before = files_under(tmp_path)
+    r = run_cli(command, bad, *out)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "Traceback" not in r.stderr
+    where = f"error: {bad}: "
+    assert r.stderr.strip().splitlines() == [
+        where + "shapes[2] rectangle 'back': material: reflectance must lie in [0, 1] (got 1.5)",
+        where + "lights[0] sphere_light 'light_left': radius must be > 0 (got -1.0)",
+        where + "camera: shift_x must lie in [-1, 1] (got 1000000000.0): beyond, the image window no longer overlaps "
+        "the centred one",
+        where + "render: max_depth must be -1 (unlimited) or >= 1 (got 0)",
+    ]
+    assert files_under(tmp_path) == before  # nothing written

@@ -159,6 +159,9 @@ def test_environment_rules():
         (dict(up=(0, 0, 1)), "parallel"),
         (dict(fov_axis="z"), "fov_axis"),
         (dict(width=2.5), "width"),
+        (dict(shift_x=1e9), "shift_x must lie in [-1, 1] (got 1000000000.0)"),
+        (dict(shift_x=-1.0000001), "shift_x must lie in [-1, 1]"),
+        (dict(shift_x=math.inf), "shift_x is not finite"),
     ],
 )
 def test_camera_rules(kw, frag):
@@ -174,6 +177,9 @@ def test_camera_rules(kw, frag):
         (dict(max_depth=0), "max_depth"),
         (dict(max_depth=-2), "max_depth"),
         (dict(seed=-1), "seed"),
+        (dict(seed=2**31), "seed"),
+        (dict(spp=2**24 + 1), "spp must lie in [1, 16777216]"),
+        (dict(max_depth=2**16 + 1), "max_depth must be -1 (unlimited) or at most 65536"),
     ],
 )
 def test_render_hint_rules(kw, frag):
@@ -217,3 +223,123 @@ def test_rectangle_geometry_helpers():
 def test_one_cell_grid_is_uniform():
     assert Diffuse(checks=((0.25,),)) == Diffuse(reflectance=0.25)
     assert Diffuse(checks=((0.25,),)).is_uniform
+
+
+# --------------------------------------------------------------------------- bounds and several problems at once
+
+
+def test_bounds_keep_their_edges_valid():
+    """The largest allowed values are allowed: the bounds refuse only what lies beyond."""
+    for shift in (-1.0, 1.0):
+        assert Camera(**CAM, shift_x=shift).shift_x == shift
+    assert Camera(**{**CAM, "width": 16384, "height": 1}).width == 16384
+    hints = RenderHints(spp=2**24, max_depth=2**16, seed=2**31 - 1)
+    assert (hints.spp, hints.max_depth) == (2**24, 2**16)
+
+
+def test_stereo_eye_windows_are_bounded():
+    """An eye's window shift interocular / (4·screen_distance·tan(fov_x/2)) plus shift_x must stay <= 1,
+    so every eye() of a valid camera is itself valid."""
+    from scene_ir import StereoRig
+
+    tx = math.tan(math.radians(CAM["fov_deg"]) / 2)
+    widest = 4 * 2.0 * tx  # eye shift exactly 1 at screen distance 2
+    cam = Camera(**CAM, stereo=StereoRig(interocular=widest * 0.999, screen_distance=2.0))
+    assert abs(cam.eye("left").shift_x) <= 1.0 and abs(cam.eye("right").shift_x) <= 1.0
+    msg = expect(
+        lambda: Camera(**CAM, stereo=StereoRig(interocular=widest * 1.001, screen_distance=2.0)),
+        "camera: stereo: the eyes' windows are shifted by",
+        "interocular too large",
+    )
+    assert "±1.001" in msg
+    expect(lambda: Camera(**CAM, shift_x=0.5, stereo=StereoRig(interocular=widest * 0.6, screen_distance=2.0)), "1.1")
+
+
+def problems(fn):
+    with pytest.raises(SceneError) as info:
+        fn()
+    err = info.value
+    assert str(err).split("\n") == list(err.lines) and len(err.lines) == len(err.problems)
+    return str(err).split("\n")
+
+
+def test_one_object_lists_all_its_problems():
+    lines = problems(lambda: Camera(**{**CAM, "fov_deg": 200, "width": 0, "height": 10**6, "shift_x": 3.0}))
+    assert lines == [
+        "camera: fov_deg must lie in (0, 180) (got 200.0)",
+        "camera: width must lie in [1, 16384] (got 0)",
+        "camera: height must lie in [1, 16384] (got 1000000)",
+        "camera: shift_x must lie in [-1, 1] (got 3.0): beyond, the image window no longer overlaps the centred one",
+    ]
+    assert problems(lambda: rect(u=(0, 0, 0), v=(0, 0, 0))) == [
+        "rectangle 'floor': u is the zero vector (zero-area rectangle)",
+        "rectangle 'floor': v is the zero vector (zero-area rectangle)",
+    ]
+    lines = problems(lambda: Plastic(diffuse_reflectance=2.0, int_ior=0.5))
+    assert (
+        len(lines) == 2 and "diffuse_reflectance must lie in [0, 1]" in lines[0] and "int_ior must be >= 1" in lines[1]
+    )
+    lines = problems(lambda: RenderHints(spp=0, max_depth=0, seed=-1))
+    assert [line.split(" must")[0] for line in lines] == ["render: spp", "render: max_depth", "render: seed"]
+
+
+def test_dependent_checks_do_not_pile_up():
+    """A value that is already wrong does not give follow-up complaints (NaN is not also out of range)."""
+    assert problems(lambda: Camera(**{**CAM, "fov_deg": math.nan})) == ["camera: fov_deg is not finite (nan)"]
+    assert problems(lambda: Camera(**{**CAM, "target": (0, 0, 5)})) == [
+        "camera: target equals origin (no view direction)"
+    ]
+    assert problems(lambda: SphereLight(name="lamp", center=(0, 0, 0), radius=math.nan, radiance=-1)) == [
+        "sphere light 'lamp': radius is not finite (nan)",
+        "sphere light 'lamp': radiance must be >= 0 (got -1.0)",
+    ]
+
+
+def test_scene_lists_problems_in_several_objects():
+    bad = dict(CAM, width=0)
+    lines = problems(
+        lambda: Scene(
+            shapes=[
+                dict(type="rectangle", name="a", center=(0, 0, 0), u=(0, 0, 0), v=(0, 1, 0), material=GREY),
+                dict(type="sphere", name="b", center=(0, 0, 0), radius=-1.0, material=GREY),
+                dict(
+                    type="sphere",
+                    name="c",
+                    center=(0, 0, 0),
+                    radius=1.0,
+                    material=dict(type="diffuse", reflectance=1.5),
+                ),
+            ],
+            camera=bad,
+        )
+    )
+    assert len(lines) == 4, lines
+    assert lines[0].startswith("scene: shapes[0] rectangle 'a': u is the zero vector")
+    assert lines[1] == "scene: shapes[1] sphere 'b': radius must be > 0 (got -1.0)"
+    assert lines[2] == "scene: shapes[2] sphere 'c': material: reflectance must lie in [0, 1] (got 1.5)"
+    assert lines[-1] == "scene: camera: width must lie in [1, 16384] (got 0)"
+
+
+def test_duplicate_names_all_listed():
+    lamp = dict(center=(0, 3, 0), radius=0.1, radiance=1)
+    lines = problems(
+        lambda: Scene(
+            shapes=(rect(), rect(name="wall")),
+            lights=(SphereLight(name="floor", **lamp), SphereLight(name="wall", **lamp)),
+            camera=Camera(**CAM),
+        )
+    )
+    assert (
+        len(lines) == 2 and "lights[0] sphere light 'floor'" in lines[0] and "lights[1] sphere light 'wall'" in lines[1]
+    )
+
+
+def test_scene_error_pickles_with_every_problem():
+    import pickle
+
+    err = SceneError(
+        "room.json", ["camera: width must lie in [1, 16384] (got 0)", "render: spp must lie in [1, 16777216] (got 0)"]
+    )
+    back = pickle.loads(pickle.dumps(err))
+    assert str(back) == str(err) and back.lines == err.lines and len(back.lines) == 2
+    assert str(SceneError("a", "b")) == "a: b" and SceneError("a", "b").problems == ("b",)

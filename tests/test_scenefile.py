@@ -227,3 +227,47 @@ def test_explicit_none_where_the_default_is_not_none_round_trips(room):
     assert data["lights"][0]["role"] is None and data["lights"][1]["role"] == "light"
     assert loads(dumps(scene)) == scene
     assert scene_hash(room) == scene_hash(loads(dumps(room)))
+
+
+def break_several(d):
+    """Four independent mistakes in four objects (and a second one in the camera)."""
+    d["shapes"][2]["material"] = {"type": "diffuse", "reflectance": 1.5}
+    d["shapes"][3]["center"][1] = "x"
+    d["lights"][1]["radius"] = -1
+    d["camera"]["shift_x"] = 1e9
+    d["camera"]["width"] = 0
+    d["render"]["spp"] = 0
+
+
+def test_loader_lists_every_error(room):
+    """Every invalid value is listed, one line each with the path to the field, in file order."""
+    with pytest.raises(SceneError) as info:
+        loads(mutate(room, break_several), source="room.json")
+    lines = str(info.value).split("\n")
+    assert lines == [
+        "room.json: shapes[2] rectangle 'back': material: reflectance must lie in [0, 1] (got 1.5)",
+        "room.json: shapes[3] rectangle 'left': center[1]: Input should be a valid number (got 'x')",
+        "room.json: lights[1] sphere_light 'light_right': radius must be > 0 (got -1.0)",
+        "room.json: camera: width must lie in [1, 16384] (got 0)",
+        "room.json: camera: shift_x must lie in [-1, 1] (got 1000000000.0): beyond, the image window no longer "
+        "overlaps the centred one",
+        "room.json: render: spp must lie in [1, 16777216] (got 0)",
+    ]
+    assert info.value.lines == tuple(lines)
+
+
+def test_bounded_values_are_in_the_schema(room):
+    """The new bounds are in the published schema too, so a schema validator refuses what the loader refuses."""
+    validator = jsonschema.Draft202012Validator(sf.json_schema())
+    for fn in (
+        lambda d: d["camera"].__setitem__("shift_x", 1e9),
+        lambda d: d["camera"].__setitem__("width", 10**5),
+        lambda d: d["render"].__setitem__("spp", 2**25),
+    ):
+        data = json.loads(mutate(room, fn))
+        assert not validator.is_valid(data)
+        with pytest.raises(SceneError):
+            sf.from_data(data)
+    assert validator.is_valid(json.loads(dumps(room)))
+    defs = sf.json_schema()["$defs"]
+    assert "overlaps" in defs["Camera"]["properties"]["shift_x"]["description"]
