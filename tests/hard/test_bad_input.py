@@ -155,7 +155,7 @@ def test_loader_fuzz(mutations, cut):
     try:
         scene = loads(text, source="fuzz.json")
     except SceneError as exc:
-        msg = str(exc)
-        assert msg.startswith("fuzz.json: ") and "\n" not in msg
+        lines = str(exc).split("\n")  # one line per problem, each naming the file
+        assert all(line.startswith("fuzz.json: ") for line in lines) and len(lines) == len(exc.problems)
     else:
         assert loads(dumps(scene)) == scene
