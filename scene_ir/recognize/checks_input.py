@@ -89,11 +89,19 @@ def index(value: Any, n: int, where: str, field: str, what: str) -> int:
     return int(value)
 
 
+#: Largest magnitude a value read from a file may have. Beyond it the recognizer's float64 arithmetic
+#: (differences, squared lengths, welding keys) overflows; no stimulus scene comes near it.
+MAX_MAGNITUDE = 1e30
+
+
 def finite_array(arr: np.ndarray, where: str, field: str) -> np.ndarray:
-    """``arr`` when every value is finite; else SceneError naming how many are not."""
+    """``arr`` when every value is finite and at most :data:`MAX_MAGNITUDE`; else SceneError naming how many are not."""
     bad = ~np.isfinite(arr)
     if bad.any():
         raise SceneError(where, f"{field} has {int(bad.sum())} NaN or infinite values")
+    huge = np.abs(arr) > MAX_MAGNITUDE
+    if huge.any():
+        raise SceneError(where, f"{field} has {int(huge.sum())} values beyond ±{MAX_MAGNITUDE:g}")
     return arr
 
 

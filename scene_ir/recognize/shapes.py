@@ -70,7 +70,10 @@ def weld(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Merge vertices that coincide (UV and normal seams split them): (vertex → welded id, welded positions)."""
     extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
     q = max(extent, tol.tiny) * tol.import_weld
-    keys = np.round(positions / q).astype(np.int64)
+    # keys relative to the lowest corner: at most extent / q ≈ 1 / tol.import_weld, so they fit an int64
+    # whatever the coordinates' magnitude
+    lo = positions.min(axis=0) if len(positions) else 0.0
+    keys = np.round((positions - lo) / q).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return inverse.reshape(-1), positions[first]
 
