@@ -109,15 +109,17 @@ class ApproximationRecord:
         """Objects of the scene (shapes, lights and shapes' materials) whose type is one of ``kinds``."""
         return [o for o in scene.objects if type(o) in kinds or type(getattr(o, "material", None)) in kinds]
 
-    def __call__(self, scene: Any) -> list[Approximation]:
+    def __call__(self, scene: Any, *args: Any) -> list[Approximation]:
+        """The entries for ``scene``; ``args`` (e.g. the tier's bake) are passed on to every entry after the scene
+        (and after the objects, for a kind's entry)."""
         out: list[Approximation] = []
         for kinds, when, fn in self._entries:
             if kinds is not None:
                 objs = self._of_kinds(scene, kinds)
                 if objs:
-                    out.extend(fn(scene, objs))
+                    out.extend(fn(scene, objs, *args))
             elif when is None or when(scene):
-                out.extend(fn(scene))
+                out.extend(fn(scene, *args))
         return out
 
 

@@ -52,7 +52,9 @@ def _object(shape: str, material: str):
 
 def _light(kind: str):
     if kind == "sphere_light":
-        return SphereLight(name="lamp", center=(0.8, 2.2, 1.6), radius=0.2, radiance=20.0)
+        # large enough that its mirror image in a plastic shape covers many pixels (the preview samples
+        # pixel centres only: a sub-pixel highlight would alias)
+        return SphereLight(name="lamp", center=(0.8, 2.2, 1.6), radius=0.45, radiance=4.0)
     if kind == "point_light":
         return PointLight(name="lamp", position=(0.8, 2.2, 1.6), intensity=3.0)
     return DirectionalLight(name="lamp", direction=(-0.3, -1.0, -0.8), irradiance=2.0)
@@ -123,7 +125,7 @@ def _region_mean(path: Path, ids: np.ndarray, k: int) -> float:
     img = read_exr(path)
     from scene_ir.stats import interior
 
-    m = interior(ids == k, 1)
+    m = interior(ids, 1) & (ids == k)
     return float(img[m].mean()) if m.any() else math.nan
 
 

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from scene_ir.frame import extent
-from scene_ir.ir import Plastic, Rectangle, Scene
-from scene_ir.records import Approximation
+from scene_ir.ir import Plastic, Scene
+from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.shade import plastic_base_factor
 from scene_ir.tol import tol
 from scene_ir.viewer_contract import VIEWER_CONTRACT_VERSION, BakedDocumentExtras, FaceExtras, FaceKind
@@ -84,10 +84,19 @@ def sheet_offset(scene: Scene) -> float:
     return tol.baked_sheet_offset * extent(scene)[1]
 
 
+#: What a baked export shows, and how it differs from the path-traced reference, registered per kind.
+RECORD = ApproximationRecord("the baked glTF export")
+
+
 def baked_approximations(scene: Scene, bake: Any) -> list[Approximation]:
-    """What a baked export shows, and how it differs from the path-traced reference."""
+    """What a baked export shows, and how it differs from the path-traced reference (:data:`RECORD`)."""
+    return RECORD(scene, bake) + camera_approximations(scene)
+
+
+@RECORD.entry()
+def _baked(scene: Scene, bake: Any) -> list[Approximation]:
     st = bake.settings
-    out = [
+    return [
         Approximation(
             "baked-lighting",
             "lighting (baked)",
@@ -127,16 +136,18 @@ def baked_approximations(scene: Scene, bake: Any) -> list[Approximation]:
             "not used by viewers",
         ),
     ]
-    if any(isinstance(getattr(o, "material", None), Plastic) for o in scene.shapes):
-        out.append(
-            Approximation(
-                "plastic-coat",
-                "plastic spheres",
-                "only the diffuse base is baked: the coat's mirror reflection depends on the view",
-                "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
-            )
+
+
+@RECORD.entry(Plastic)
+def _coat(scene: Scene, objs: list[Any], bake: Any) -> list[Approximation]:
+    return [
+        Approximation(
+            "plastic-coat",
+            "plastic spheres",
+            "only the diffuse base is baked: the coat's mirror reflection depends on the view",
+            "the dark spheres show no reflections (the scene-ir preview traces them per pixel)",
         )
-    return out + camera_approximations(scene)
+    ]
 
 
 def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
@@ -146,9 +157,9 @@ def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
     for face in bake.faces:
         if face.kind is FaceKind.BLACK:
             continue
-        rect = isinstance(face.obj, Rectangle)
-        back = rect and face is bake.faces_of(face.index)[1]
-        two = rect and all(f.kind is not FaceKind.BLACK for f in bake.faces_of(face.index))
+        sides = bake.faces_of(face.index)  # planar shapes: [front, back]; spheres: [face]
+        back = len(sides) == 2 and face is sides[1]
+        two = len(sides) == 2 and all(f.kind is not FaceKind.BLACK for f in sides)
         _baked_face(b, face, f"{face.obj.name}.back" if back else face.obj.name, eps if two else 0.0)
     b.camera(scene)
     g = b.finish(scene)

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from scene_ir.ir import Scene
-from scene_ir.records import Approximation
+from scene_ir.ir import DirectionalLight, PointLight, Scene
+from scene_ir.records import Approximation, ApproximationRecord
 
 from .common import BOUNCES, CUBE_SIZE, main_room
+
+#: What the page itself draws differently from the reference, registered per kind (after the bake's record).
+RECORD = ApproximationRecord("the viewer")
 
 
 def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -> list[Approximation]:
@@ -16,7 +19,12 @@ def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -
 
     room = main_room(scene)
     out = [a for a in baked_approximations(room, bake) if a.key != "plastic-coat"]  # the page shows the coat
-    out += [
+    return out + RECORD(scene, room, bake)
+
+
+@RECORD.entry()
+def _page(scene: Scene, room: Scene, bake: Any) -> list[Approximation]:
+    return [
         Approximation(
             "plastic-coat",
             "plastic spheres (viewer)",
@@ -34,14 +42,12 @@ def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -
             "edge pixels differ; region interiors do not",
         ),
     ]
-    return out + _reflected_approximations(scene) + _stereo_approximations(scene) + _punctual_approximations(room, bake)
 
 
-def _reflected_approximations(scene: Scene) -> list[Approximation]:
-    """How the viewer draws ``reflected_lighting`` (none when the scene has none)."""
+@RECORD.entry(scene=lambda s: s.reflected_lighting is not None)
+def _reflected_approximations(scene: Scene, room: Scene, bake: Any) -> list[Approximation]:
+    """How the viewer draws ``reflected_lighting``."""
     alt = scene.reflected_lighting
-    if alt is None:
-        return []
     lights = ", ".join(lt.name for lt in alt.lights) or "no lights"
     env = "no environment" if alt.environment is None else f"environment {alt.environment.radiance:g}"
     return [
@@ -59,10 +65,9 @@ def _reflected_approximations(scene: Scene) -> list[Approximation]:
     ]
 
 
-def _stereo_approximations(scene: Scene) -> list[Approximation]:
-    """How the viewer shows a stereo rig (none for a single camera)."""
-    if scene.camera.stereo is None:
-        return []
+@RECORD.entry(scene=lambda s: s.camera.stereo is not None)
+def _stereo_approximations(scene: Scene, room: Scene, bake: Any) -> list[Approximation]:
+    """How the viewer shows a stereo rig."""
     return [
         Approximation(
             "stereo-display",
@@ -77,12 +82,9 @@ def _stereo_approximations(scene: Scene) -> list[Approximation]:
     ]
 
 
-def _punctual_approximations(scene: Scene, bake: Any) -> list[Approximation]:
-    """The record entry for point and directional lights (none when the scene has neither)."""
-    from scene_ir.ir import DirectionalLight, PointLight
-
-    if not any(isinstance(lt, (PointLight, DirectionalLight)) for lt in scene.lights):
-        return []
+@RECORD.entry(PointLight, DirectionalLight)
+def _punctual_approximations(scene: Scene, lights: list[Any], room: Scene, bake: Any) -> list[Approximation]:
+    """The record entry for point and directional lights."""
     k = bake.settings.subdiv
     return [
         Approximation(

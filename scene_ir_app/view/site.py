@@ -75,13 +75,10 @@ def _references(scene: Scene, reference: RenderResult | dict[str, RenderResult] 
 
 
 def _lamps(lights: Any) -> list[dict[str, Any]]:
-    """The sphere lights the page's mirror spheres trace exactly: centre, radius (scene units), radiance."""
-    from scene_ir.ir import SphereLight
-
+    """The sphere lights the page's mirror spheres trace exactly: centre, radius (scene units), radiance (the lights
+    with a surface; point and directional lights have none to see)."""
     return [
-        {"center": list(lt.center), "radius": lt.radius, "radiance": lt.radiance}
-        for lt in lights
-        if isinstance(lt, SphereLight)
+        {"center": list(lt.center), "radius": lt.radius, "radiance": lt.radiance} for lt in lights if lt.has_surface
     ]
 
 
