@@ -11,6 +11,7 @@ commands that need them. The commands live in ``cmd_*.py`` and
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
@@ -20,7 +21,7 @@ from scene_ir.errors import SceneError
 from scene_ir.scenefile import to_data
 
 from . import cmd_bench, cmd_comparison, cmd_render, cmd_scene, cmd_view, import_cmd
-from .cli_args import EXIT_BAD_INPUT, Parser, nonneg_float, positive_int, say
+from .cli_args import EXIT_BAD_INPUT, EXIT_INTERNAL, Parser, nonneg_float, positive_int, say
 
 __all__ = ["main", "build_parser", "to_data"]
 
@@ -82,6 +83,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         say("error: interrupted")
         return 130
+    except Exception as exc:  # a bug, never bad input: still one line, and the traceback on request
+        if os.environ.get("SCENE_IR_DEBUG"):
+            raise
+        first = (str(exc).splitlines() or [""])[0]
+        say(
+            f"error: internal error ({type(exc).__name__}: {first}); this is a bug in scene-ir, please report it "
+            "with the input (SCENE_IR_DEBUG=1 shows the traceback)"
+        )
+        return EXIT_INTERNAL
 
 
 def _console() -> NoReturn:

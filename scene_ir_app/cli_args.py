@@ -29,6 +29,8 @@ __all__ = [
 ]
 
 EXIT_BAD_INPUT = 2
+#: Exit status of an internal error (sysexits' EX_SOFTWARE): a bug in scene-ir, never bad input.
+EXIT_INTERNAL = 70
 
 
 class Parser(argparse.ArgumentParser):
