@@ -390,6 +390,23 @@ def _depth_notice(scene: Scene, notice: Any) -> dict[str, Any]:
     }
 
 
+@dataclass(frozen=True)
+class PreviewOptions:
+    """The preview's options (the ``preview`` tier's, ``scene_ir_app.tiers``).
+
+    Attributes
+    ----------
+    notice
+        Hears when the depth buffer cannot resolve the scene's smallest gap (None: the ``exporters.preview``
+        logger, which the CLI prints).
+    cache_dir
+        Where light bakes are kept by scene content hash (None: bake every time).
+    """
+
+    notice: Any = None
+    cache_dir: str | Path | None = None
+
+
 def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | None = None) -> RenderResult:
     """Rasterize the id pass, shade every pixel from the (cached) light bake, return linear luminance.
 

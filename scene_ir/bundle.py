@@ -11,11 +11,17 @@
 
 The ``se`` and ``batches`` files exist only for renders with error bars.
 Every file of a bundle is written atomically (all or none).
+
+Every output name of a render lives here: a stereo pair's eyes are bundles of their own at
+``PREFIX.left`` and ``PREFIX.right`` (:func:`eye_prefix`); ``render --comparison-response`` adds
+``PREFIX.response.exr`` (channels ``C0`` … ``C3``) and ``PREFIX.response.batches.exr`` (channel ``C{k}_B{b}``:
+channel k of batch b; :func:`response_files`, :func:`response_channel`).
 """
 
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -31,7 +37,21 @@ from .records import Approximation, LegendEntry, RegionStat, records_json
 from .result import RenderResult
 from .scenefile import scene_hash
 
-__all__ = ["EXTENSIONS", "prefix_of", "bundle_paths", "sidecar", "write_bundle", "read_bundle", "stored_batches"]
+__all__ = [
+    "EXTENSIONS",
+    "RESPONSE_EXTENSIONS",
+    "prefix_of",
+    "eye_prefix",
+    "bundle_paths",
+    "response_paths",
+    "response_files",
+    "response_channel",
+    "parse_response_channel",
+    "sidecar",
+    "write_bundle",
+    "read_bundle",
+    "stored_batches",
+]
 
 #: kind -> file name suffix after the prefix.
 EXTENSIONS = {
@@ -42,6 +62,9 @@ EXTENSIONS = {
     "ids": ".ids.png",
     "json": ".json",
 }
+
+#: kind -> file name suffix of the comparison response's files (``render --comparison-response``).
+RESPONSE_EXTENSIONS = {"response": ".response.exr", "response_batches": ".response.batches.exr"}
 
 FILE_CONTENTS = {
     "exr": "float32 linear luminance (channel Y)",
@@ -61,6 +84,12 @@ def prefix_of(path: str | Path) -> Path:
     return p.with_suffix("") if p.suffix.lower() in (".exr", ".png", ".json") else p
 
 
+def eye_prefix(output: str | Path, eye: str | None) -> Path:
+    """The output prefix of one view: ``OUT`` for a single camera, ``OUT.left`` / ``OUT.right`` for an eye."""
+    prefix = prefix_of(output)
+    return prefix if eye is None else Path(f"{prefix}.{eye}")
+
+
 def bundle_paths(output: str | Path, *, error_bars: bool) -> dict[str, Path]:
     """kind -> path of every file the bundle will hold, each checked writable now (before a long render)."""
     prefix = prefix_of(output)
@@ -69,6 +98,48 @@ def bundle_paths(output: str | Path, *, error_bars: bool) -> dict[str, Path]:
     for p in paths.values():
         check_writable(p)
     return paths
+
+
+def response_paths(output: str | Path, *, check: bool = True) -> dict[str, Path]:
+    """``response`` and ``response_batches`` paths of a render's prefix, checked writable unless ``check`` is False."""
+    prefix = prefix_of(output)
+    paths = {k: Path(f"{prefix}{ext}") for k, ext in RESPONSE_EXTENSIONS.items()}
+    for p in paths.values() if check else ():
+        check_writable(p)
+    return paths
+
+
+def response_channel(channel: str, batch: int) -> str:
+    """The ``.response.batches.exr`` channel of ``channel`` (``C0`` …) in batch ``batch``: ``C0_B3``."""
+    return f"{channel}_B{batch}"
+
+
+def parse_response_channel(key: str) -> tuple[str, int] | None:
+    """(channel, batch) of a ``.response.batches.exr`` channel name, or None for another name."""
+    m = re.fullmatch(r"(C\d+)_B(\d+)", key)
+    return None if m is None else (m.group(1), int(m.group(2)))
+
+
+def response_files(output: str | Path, response: Any) -> tuple[dict[str, Any], dict[Path, Any]]:
+    """The sidecar record and the path -> writer of a render's comparison response (:attr:`RenderResult.response`).
+
+    ``response`` gives ``to_json()`` (its ``channels`` name the channels), ``mean`` (K, H, W) and
+    ``batches`` (B, K, H, W).
+    """
+    paths = response_paths(output)
+    record = response.to_json()
+    names = list(record["channels"])
+    mean = response.mean
+    per_batch = {
+        response_channel(c, b): response.batches[b, k]
+        for b in range(len(response.batches))
+        for k, c in enumerate(names)
+    }
+    writers = {
+        paths["response"]: lambda p: write_exr_channels(p, dict(zip(names, mean, strict=True))),
+        paths["response_batches"]: lambda p: write_exr_channels(p, per_batch),
+    }
+    return {"comparison_response": {**record, "files": {k: p.name for k, p in paths.items()}}}, writers
 
 
 def stored_batches(batches: np.ndarray, most: int = MOST_STORED_BATCHES) -> dict[str, np.ndarray]:

@@ -41,6 +41,10 @@ class RenderResult:
         What the renderer does differently from the path-traced reference.
     name
         Where it came from (a file name), for messages.
+    response
+        The comparison patch's response rendered with it (``exporters.mitsuba.Response``: ``to_json()``,
+        ``mean`` (K, H, W) and ``batches`` (B, K, H, W)), or None; :func:`scene_ir.bundle.response_files`
+        writes it.
     """
 
     luminance: np.ndarray
@@ -52,6 +56,7 @@ class RenderResult:
     batches: np.ndarray | None = None
     approximations: list[Approximation] = field(default_factory=list)
     name: str = "image"
+    response: Any = None
 
     def region(self, mask: np.ndarray) -> tuple[float, float, str]:
         """(mean, standard error, how the error was estimated) of the luminance over ``mask``.

@@ -18,7 +18,17 @@ from scene_ir import __version__
 from scene_ir.errors import SceneError
 from scene_ir.scenefile import to_data
 
-from . import cmd_bench, cmd_comparison, cmd_render, cmd_scene, cmd_view, import_cmd
+from . import (
+    cmd_bench,
+    cmd_compare,
+    cmd_comparison,
+    cmd_preview,
+    cmd_render,
+    cmd_scene,
+    cmd_study,
+    cmd_view,
+    import_cmd,
+)
 from .cli_args import EXIT_BAD_INPUT, Parser, nonneg_float, positive_int, say
 
 __all__ = ["main", "build_parser", "to_data"]
@@ -36,12 +46,12 @@ def build_parser() -> Parser:
         cmd_render.add_render,
         cmd_bench.add_bench,
         cmd_scene.add_export,
-        cmd_render.add_preview,
+        cmd_preview.add_preview,
         cmd_view.add_view,
         cmd_view.add_site,
-        cmd_render.add_compare,
+        cmd_compare.add_compare,
         cmd_comparison.add_comparison,
-        cmd_bench.add_study,
+        cmd_study.add_study,
     ):
         add(sub)
     import_cmd.add_parser(sub, positive_int, nonneg_float)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from scene_ir import __version__
-from scene_ir.bundle import prefix_of, stored_batches
+from scene_ir.bundle import EXTENSIONS, parse_response_channel, prefix_of, response_paths, stored_batches
 from scene_ir.errors import SceneError
 from scene_ir.images import read_exr_channels, write_exr, write_exr_channels
 from scene_ir.outputs import atomic_outputs, check_writable
@@ -31,33 +30,7 @@ from scene_ir.stats import pixel_stats
 
 from .cli_args import number
 
-__all__ = ["response_paths", "response_files", "read_response", "cmd_comparison", "add_comparison"]
-
-
-def response_paths(output: str | Path) -> dict[str, Path]:
-    """``response`` and ``response_batches`` paths of a render's prefix, checked writable."""
-    prefix = prefix_of(output)
-    paths = {"response": Path(f"{prefix}.response.exr"), "response_batches": Path(f"{prefix}.response.batches.exr")}
-    for p in paths.values():
-        check_writable(p)
-    return paths
-
-
-def response_files(output: str | Path, response: Any) -> tuple[dict[str, Any], dict[Path, Any]]:
-    """The sidecar record and the path -> writer of a :class:`exporters.mitsuba.response.Response`."""
-    from exporters.mitsuba.response import CHANNEL_NAMES
-
-    paths = response_paths(output)
-    mean = response.mean
-    per_batch = {
-        f"{c}_B{b}": response.batches[b, k] for b in range(len(response.batches)) for k, c in enumerate(CHANNEL_NAMES)
-    }
-    record = {**response.to_json(), "files": {k: p.name for k, p in paths.items()}}
-    writers = {
-        paths["response"]: lambda p: write_exr_channels(p, dict(zip(CHANNEL_NAMES, mean, strict=True))),
-        paths["response_batches"]: lambda p: write_exr_channels(p, per_batch),
-    }
-    return {"comparison_response": record}, writers
+__all__ = ["read_response", "cmd_comparison", "add_comparison"]
 
 
 def read_response(output: str | Path) -> tuple[dict[str, Any], np.ndarray]:
@@ -70,16 +43,17 @@ def read_response(output: str | Path) -> tuple[dict[str, Any], np.ndarray]:
         record = json.loads(side.read_text(encoding="utf-8"))["comparison_response"]
     except (ValueError, KeyError, TypeError):
         raise SceneError(str(side), "has no comparison_response: render with --comparison-response") from None
-    chans = read_exr_channels(Path(f"{prefix}.response.batches.exr"))
+    where = response_paths(prefix, check=False)["response_batches"]
+    chans = read_exr_channels(where)
     names = list(record["channels"])
     found = {}
     for key, img in chans.items():
-        m = re.fullmatch(r"(C\d+)_B(\d+)", key)
-        if m and m.group(1) in names:
-            found[(int(m.group(2)), names.index(m.group(1)))] = img
+        parsed = parse_response_channel(key)
+        if parsed and parsed[0] in names:
+            found[(parsed[1], names.index(parsed[0]))] = img
     n = 1 + max((b for b, _ in found), default=-1)
     if n < 2 or len(found) != n * len(names):
-        raise SceneError(f"{prefix}.response.batches.exr", f"expected channels C0_B0 … for {len(names)} channels")
+        raise SceneError(str(where), f"expected channels C0_B0 … for {len(names)} channels")
     batches = np.stack([np.stack([found[(b, k)] for k in range(len(names))]) for b in range(n)])
     return record, batches
 
@@ -87,8 +61,7 @@ def read_response(output: str | Path) -> tuple[dict[str, Any], np.ndarray]:
 def cmd_comparison(args: argparse.Namespace) -> int:
     albedo = check_albedo(args.albedo)
     prefix = prefix_of(args.output)
-    paths = {k: Path(f"{prefix}{ext}") for k, ext in (("exr", ".exr"), ("se", ".se.exr"), ("batches", ".batches.exr"))}
-    paths["json"] = Path(f"{prefix}.json")
+    paths = {k: Path(f"{prefix}{EXTENSIONS[k]}") for k in ("exr", "se", "batches", "json")}
     for p in paths.values():
         check_writable(p)
     record, batches = read_response(args.response)

@@ -1,35 +1,27 @@
-"""``scene-ir render``, ``preview`` and ``compare``: the reference, the preview and their comparison."""
+"""``scene-ir render``: the path-traced reference (the ``reference`` tier, or ``denoised`` with --denoise)."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
-from scene_ir.bundle import bundle_paths, prefix_of, read_bundle, write_bundle
+from exporters.mitsuba.options import ReferenceOptions
+from scene_ir.bundle import bundle_paths, eye_prefix, response_files, response_paths, write_bundle
 from scene_ir.errors import SceneError
 from scene_ir.ir import Scene
-from scene_ir.outputs import atomic_outputs, check_writable
+from scene_ir.outputs import atomic_outputs
 from scene_ir.result import RenderResult
-from scene_ir.scenefile import load, scene_hash
+from scene_ir.scenefile import load
 from scene_ir.stats import PATCH_ROLES
 from scene_ir.views import eye_label, views
 
-from .cli_args import (
-    apply_overrides,
-    default_cache_dir,
-    nonneg_int,
-    number,
-    positive_int,
-    print_approximations,
-    region_table,
-    resized,
-    say,
-)
-from .cmd_comparison import response_files, response_paths
-from .eyes import EYE_CHOICES, compare_view, eye_prefix, eye_record
+from .cli_args import apply_overrides, nonneg_int, number, positive_int, region_table, say
+from .eyes import eye_record
+from .tiers import tier
+
+__all__ = ["cmd_render", "add_render"]
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -75,27 +67,24 @@ def _render_view(
     scene: Scene, prefix: Path, args: argparse.Namespace, variant: str, quiet: Any
 ) -> tuple[RenderResult, tuple[dict, dict]]:
     """Render one view (a single camera or one eye) as ``args`` say; (result, (sidecar keys, extra files))."""
-    from exporters.mitsuba import MAX_SPP, MitsubaOptions, TargetSE, render_denoised, render_reference
-    from exporters.mitsuba.options import GUIDE_ALPHA, GUIDED_INTEGRATOR
+    from exporters.mitsuba.options import GUIDE_ALPHA, GUIDED_INTEGRATOR, MAX_SPP, MitsubaOptions, TargetSE
 
     options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
     if args.guided:
         options = options.overridden(integrator=GUIDED_INTEGRATOR, integrator_props=(("alpha", GUIDE_ALPHA),))
-    progress = sys.stderr.isatty() and not args.quiet
     target = None
     if args.target_se is not None:
         target = TargetSE(args.target_se, max_spp=args.max_spp or MAX_SPP, max_time_s=args.max_time)
-    if args.comparison_response:
-        from exporters.mitsuba.response import render_response
-
-        result, response = render_response(scene, batches=args.batches, options=options, target=target, notice=quiet)
-        return result, response_files(prefix, response)
-    if args.denoise:
-        return render_denoised(scene, batches=args.batches, options=options, progress=progress, notice=quiet), ({}, {})
-    result = render_reference(
-        scene, batches=args.batches, options=options, target=target, progress=progress, notice=quiet
+    request = ReferenceOptions(
+        batches=args.batches,
+        mitsuba=options,
+        target=target,
+        comparison_response=args.comparison_response,
+        progress=sys.stderr.isatty() and not args.quiet and not args.comparison_response,
+        notice=quiet,
     )
-    return result, ({}, {})
+    result = tier("denoised" if args.denoise else "reference").render(scene, request)
+    return result, (({}, {}) if result.response is None else response_files(prefix, result.response))
 
 
 def _print_render(scene: Scene, eye: str | None, result: RenderResult, written: list[Path]) -> None:
@@ -119,64 +108,6 @@ def _print_render(scene: Scene, eye: str | None, result: RenderResult, written: 
         print("\n".join(region_table(result.meta.raw_regions, PATCH_ROLES)))
     if m.get("target_se") is not None:
         print(f"target relative SE {m['target_se']:g} reached: {m['achieved_patch_rel_se']:.4g} after {m['spp']} spp")
-
-
-def cmd_preview(args: argparse.Namespace) -> int:
-    scene = resized(load(args.scene), args)
-    plan = [(eye, s, bundle_paths(eye_prefix(args.output, eye), error_bars=False)) for eye, s in views(scene)]
-    from exporters.preview import render_preview
-
-    cache = None if args.no_cache else (args.cache or default_cache_dir())
-    done = [(eye, s, paths, render_preview(s, notice=None, cache_dir=cache)) for eye, s, paths in plan]
-    with atomic_outputs() as outs:
-        for eye, s, paths, result in done:
-            write_bundle(paths, result, s, args.scene, extra=eye_record(scene, eye), outs=outs)
-    for eye, s, paths, result in done:
-        m = result.meta
-        how = "not cached" if m["bake_cache"] is None else f"cache {m['bake_cache']}"
-        print(
-            f"previewed {s.name}{eye_label(eye)} with pyrender ({m['opengl_platform']}): {m['width']}x{m['height']} "
-            f"in {m['wall_s']:.2f} s (bake {m['bake_s']:.2f} s, {how}; {m['draw_calls']} draw {m['draw_s']:.2f} s; "
-            f"shading {m['shade_s']:.2f} s)"
-        )
-        print("wrote " + " ".join(str(p) for p in paths.values()))
-        print("\n".join(region_table(result.regions, PATCH_ROLES)))
-    print_approximations(done[0][3].approximations)
-    return 0
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    pair = load(args.scene)
-    prefix = prefix_of(args.output)
-    jpath, ppath = Path(f"{prefix}.json"), Path(f"{prefix}.png")
-    for p in (jpath, ppath):
-        check_writable(p)
-    from scene_ir.compare import cell_table, compare, region_table
-    from scene_ir_app.compare_plot import plot_comparison
-
-    ref, test = read_bundle(args.reference), read_bundle(args.test)
-    # A stereo pair is compared per eye: the eye the sidecars (or --eye) name, with that eye's id maps.
-    eye, scene = compare_view(pair, {str(args.reference): ref.meta, str(args.test): test.meta}, args.eye)
-    result = compare(scene, ref, test, margin=args.margin)
-    result["scene_file"] = str(args.scene)
-    result["scene_content_sha256"] = scene_hash(scene, content_only=True)
-    if eye is not None:
-        result["eye"] = eye
-    for img, key in ((ref, "ref"), (test, "test")):
-        if img.meta and img.meta.get("scene_content_sha256") not in (None, result["scene_content_sha256"]):
-            say(f"notice: {img.name} was rendered from another scene (sha256 differs)")
-            result[key]["scene_mismatch"] = True
-    with atomic_outputs() as outs:
-        outs.write(jpath, lambda p: p.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8"))
-        outs.write(ppath, lambda p: plot_comparison(p, ref.luminance, test.luminance, result, "reference", "test"))
-    im = result["image_interior"]
-    print(
-        f"compared {args.test} against {args.reference}{eye_label(eye)}: relMSE {im['rel_mse']:.3e}, "
-        f"mean |rel err| {im['mare']:.2%}, within 2%: {im['within_2pct']:.0%}, within 5%: {im['within_5pct']:.0%}"
-    )
-    print("\n".join(region_table(result) + cell_table(result)))
-    print(f"wrote {jpath} {ppath}")
-    return 0
 
 
 def add_render(sub) -> None:
@@ -231,38 +162,3 @@ def add_render(sub) -> None:
         "comparison patch, for `scene-ir comparison PREFIX --albedo A` (our Python/Dr.Jit path tracer)",
     )
     s.set_defaults(func=cmd_render)
-
-
-def add_preview(sub) -> None:
-    """The ``preview`` subcommand."""
-    s = sub.add_parser("preview", help="rasterize a fast preview with pyrender (headless EGL)")
-    s.add_argument("scene")
-    s.add_argument(
-        "-o",
-        "--output",
-        required=True,
-        help="output prefix: writes PREFIX.exr/.png/.ids.png/.json (a stereo pair: PREFIX.left.* and PREFIX.right.*)",
-    )
-    s.add_argument("--width", type=positive_int)
-    s.add_argument("--height", type=positive_int)
-    s.add_argument(
-        "--cache", help="folder of light bakes by scene content (default $SCENE_IR_CACHE or ~/.cache/scene-ir)"
-    )
-    s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
-    s.set_defaults(func=cmd_preview)
-
-
-def add_compare(sub) -> None:
-    """The ``compare`` subcommand."""
-    s = sub.add_parser("compare", help="compare two luminance EXRs of one scene, per region")
-    s.add_argument("reference", help="reference EXR (its .batches.exr/.se.exr/.json beside it are used)")
-    s.add_argument("test", help="test EXR (preview, another render, a viewer's output)")
-    s.add_argument("--scene", required=True, help="the scene file both images show")
-    s.add_argument("-o", "--output", required=True, help="output prefix: writes PREFIX.json and PREFIX.png")
-    s.add_argument("--margin", type=nonneg_int, default=2, help="pixels dropped at region edges (default 2)")
-    s.add_argument(
-        "--eye",
-        choices=EYE_CHOICES,
-        help="stereo pair: the eye both images show (default: the one their sidecars name)",
-    )
-    s.set_defaults(func=cmd_compare)

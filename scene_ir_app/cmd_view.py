@@ -6,8 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from scene_ir.bundle import bundle_paths, prefix_of, read_bundle, write_bundle
-from scene_ir.errors import SceneError
+from scene_ir.bundle import bundle_paths, eye_prefix, prefix_of, read_bundle, write_bundle
 from scene_ir.ir import EYES, Scene
 from scene_ir.scenefile import load
 from scene_ir.stats import PATCH_ROLES
@@ -22,6 +21,7 @@ from .cli_args import (
     say,
     viewer_arguments,
 )
+from .tiers import ViewerOptions, tier
 
 
 def _viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, Any, dict[str, Any], dict[str, Any]]:
@@ -38,21 +38,17 @@ def _reference(prefix: str, scene: Scene) -> Any:
     """``--ref PREFIX``: the bundle PREFIX.exr, or for a stereo rig each eye's, PREFIX.left.exr and PREFIX.right.exr."""
     if scene.camera.stereo is None:
         return read_bundle(f"{prefix_of(prefix)}.exr")
-    return {eye: read_bundle(f"{prefix_of(prefix)}.{eye}.exr") for eye in EYES}
+    return {eye: read_bundle(f"{eye_prefix(prefix, eye)}.exr") for eye in EYES}
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from scene_ir_app import view
 
-    paths: Any = bundle_paths(args.snapshot, error_bars=False) if args.snapshot else None
+    if args.snapshot:
+        return _snapshot(args)
     scene, b, alt, files, meta = _viewer_files(args)
-    if paths is not None and scene.camera.stereo is not None:
-        prefix = prefix_of(args.snapshot)
-        paths = {eye: bundle_paths(f"{prefix}.{eye}", error_bars=False) for eye in EYES}
     server = view.serve(files, args.port)
     url = view.url_of(server)
-    if paths is not None:
-        return _snapshot(args, scene, (b, alt), server, paths, meta)
     print(url, flush=True)
     if not args.no_browser:
         import webbrowser
@@ -74,25 +70,30 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _snapshot(args: argparse.Namespace, scene: Scene, bakes: tuple, server: Any, paths: dict, meta: dict) -> int:
-    """Read the served page's frames back from headless Chromium and write them as render bundles.
+def _snapshot(args: argparse.Namespace) -> int:
+    """``view --snapshot``: the ``viewer`` tier's frames, written as render bundles.
 
-    A single camera gives one bundle at ``paths``; a stereo rig one per eye (``paths[eye]``: PREFIX.left.*,
-    PREFIX.right.*), written in one all-or-nothing step.
+    A single camera gives one bundle at PREFIX; a stereo rig one per eye (PREFIX.left.*, PREFIX.right.*),
+    written in one all-or-nothing step.
     """
-    from scene_ir_app import view
+    first = bundle_paths(args.snapshot, error_bars=False)
+    scene = resized(load(args.scene), args)
+    stereo = scene.camera.stereo is not None
+    paths = {eye: bundle_paths(eye_prefix(args.snapshot, eye), error_bars=False) for eye in EYES} if stereo else None
+    options = ViewerOptions(
+        frames=args.frames,
+        cache_dir=None if args.no_cache else (args.cache or default_cache_dir()),
+        reference=_reference(args.ref, scene) if args.ref else None,
+        port=args.port,
+    )
+    results = tier("viewer").render_views(scene, options)
+    _write_bundles(paths or {None: first}, results, scene, args.scene)
+    _print_snapshot(scene, results, paths or {None: first})
+    return 0
 
-    b, alt = bakes
-    rep = view.snapshot_served(server, frames=args.frames)
-    if rep["error"]:
-        raise SceneError("viewer", rep["error"])
-    if scene.camera.stereo is None:
-        results = {None: view.snapshot_result(scene, b, rep, meta, reflected_bake=alt)}
-        _write_bundles({None: paths}, results, scene, args.scene)
-    else:
-        meta = {**meta, "frames_timed_mode": rep["info"].get("mode")}
-        results = {e: view.snapshot_result(scene, b, rep, meta, e, alt) for e in EYES}
-        _write_bundles(paths, results, scene, args.scene)
+
+def _print_snapshot(scene: Scene, results: dict, paths: dict) -> None:
+    """The summary of a snapshot: the page's timings, console messages, files and the patches' tables."""
     m = next(iter(results.values())).meta
     mode = "" if scene.camera.stereo is None else f" in {m['frames_timed_mode']} mode"
     print(
@@ -103,14 +104,12 @@ def _snapshot(args: argparse.Namespace, scene: Scene, bakes: tuple, server: Any,
     )
     for c in m["console"]:
         say(f"notice: page console {c['type']}: {c['text']}")
-    written = [p for ps in (paths.values() if scene.camera.stereo is not None else [paths]) for p in ps.values()]
-    print("wrote " + " ".join(str(p) for p in written))
+    print("wrote " + " ".join(str(p) for ps in paths.values() for p in ps.values()))
     for eye, result in results.items():
         if eye is not None:
             print(f"{eye} eye:")
         print("\n".join(region_table(result.regions, PATCH_ROLES)))
     print_approximations(next(iter(results.values())).approximations)
-    return 0
 
 
 def _write_bundles(paths: dict, results: dict, scene: Scene, scene_file: str) -> None:

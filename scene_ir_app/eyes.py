@@ -3,30 +3,23 @@ comparison is of.
 
 A scene whose camera has a stereo rig (:class:`scene_ir.ir.StereoRig`) is rendered, previewed and compared
 per eye, each eye as the scene :func:`scene_ir.views.eye_scene` gives; a single camera keeps the file names
-and outputs it always had (``OUT.*``, no ``eye`` key in the sidecar).
+and outputs it always had (``OUT.*``, no ``eye`` key in the sidecar). The names are
+:func:`scene_ir.bundle.eye_prefix`'s.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
-from scene_ir.bundle import prefix_of
 from scene_ir.errors import SceneError
 from scene_ir.ir import EYES, Scene
 from scene_ir.scenefile import scene_hash
 from scene_ir.views import eye_scene
 
-__all__ = ["eye_prefix", "eye_record", "compare_view", "EYE_CHOICES"]
+__all__ = ["eye_record", "compare_view", "EYE_CHOICES"]
 
 #: ``--eye`` choices of ``scene-ir compare``.
 EYE_CHOICES = EYES
-
-
-def eye_prefix(output: str | Path, eye: str | None) -> Path:
-    """The output prefix of one view: ``OUT`` for a single camera, ``OUT.left`` / ``OUT.right`` for an eye."""
-    prefix = prefix_of(output)
-    return prefix if eye is None else Path(f"{prefix}.{eye}")
 
 
 def eye_record(pair: Scene, eye: str | None) -> dict[str, Any]:

@@ -4,7 +4,10 @@ The model mirrors the file, so every error names the key as written there
 (``factors.spheres[0]``, ``outputs.reference.spp``): ``[study]`` (name,
 builder), ``[factors]`` (a list of levels per builder keyword argument),
 ``[fixed]`` (keyword arguments shared by every condition) and ``[outputs]``
-(reference, preview, exports). The types of the factor levels and fixed
+(tiers, reference, preview, exports). ``outputs.tiers`` names the tiers to
+render (:data:`scene_ir_app.tiers.TIERS`, e.g. ``["reference", "preview"]``);
+without it, the reference when ``outputs.reference`` is given and the preview
+when ``outputs.preview`` is true. The types of the factor levels and fixed
 values are those of the builder's defaults (ints are accepted for floats);
 :func:`parse_design` checks them with a model derived from the builder's
 signature. Unknown keys are errors everywhere.
@@ -40,6 +43,7 @@ from typing_extensions import TypedDict  # pydantic needs this one, not typing's
 from scene_ir.errors import SceneError, read_text
 from scene_ir.ir import format_validation_error
 from scene_ir.scenefile import canonical_hash
+from scene_ir_app.tiers import TIERS
 
 __all__ = [
     "BUILDERS",
@@ -120,12 +124,47 @@ class Reference(_Table):
         return self
 
 
-class Outputs(_Table):
-    """``[outputs]``: the reference render (None: none), the preview, the scene exports."""
+def _known_tier(name: str) -> str:
+    """A tier name of :data:`scene_ir_app.tiers.TIERS`."""
+    if name not in TIERS:
+        raise _fail(f"unknown tier {name!r} (known: {', '.join(TIERS)})")
+    return name
 
+
+class Outputs(_Table):
+    """``[outputs]``: the tiers to render, the reference's request (None: none), the preview, the scene exports.
+
+    ``tiers`` (None: the reference when ``reference`` is given, then the preview when ``preview`` is true)
+    names the tiers; ``reference`` is the request of the ``reference`` and ``denoised`` tiers.
+    """
+
+    tiers: tuple[Annotated[str, AfterValidator(_known_tier)], ...] | None = Field(default=None, strict=False)
     reference: Reference | None = None
     preview: bool = False
     exports: Annotated[tuple[Literal[EXPORTS], ...], Field(strict=False)] = ()  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _tiers_fit(self) -> Self:
+        if self.tiers is None:
+            return self
+        if "preview" in self.model_fields_set:
+            raise _fail("preview: give tiers or preview, not both (list 'preview' in tiers)")
+        if len(set(self.tiers)) != len(self.tiers):
+            raise _fail("tiers: the same tier is listed twice")
+        needs = [t for t in self.tiers if t in ("reference", "denoised")]
+        if needs and self.reference is None:
+            raise _fail(f"reference: missing: the {needs[0]} tier needs a table with spp or target_se")
+        ref = self.reference
+        if "denoised" in self.tiers and ref is not None and (ref.target_se is not None or ref.comparison_response):
+            raise _fail("reference: the denoised tier renders a fixed spp: no target_se or comparison_response")
+        return self
+
+    @property
+    def tier_names(self) -> tuple[str, ...]:
+        """The tiers to render, by name, in order."""
+        if self.tiers is not None:
+            return self.tiers
+        return (("reference",) if self.reference is not None else ()) + (("preview",) if self.preview else ())
 
 
 class Design(_Table):
@@ -172,15 +211,18 @@ class Design(_Table):
         Returns
         -------
         dict
-            ``name``, ``builder``, ``factors``, ``fixed``, ``reference`` (the
-            keys given, or None), ``preview`` and ``exports`` (a list).
+            ``name``, ``builder``, ``factors``, ``fixed``, ``tiers`` (only
+            when the design names them), ``reference`` (the keys given, or
+            None), ``preview`` and ``exports`` (a list).
         """
         ref = self.outputs.reference
+        tiers = {} if self.outputs.tiers is None else {"tiers": list(self.outputs.tiers)}
         return {
             "name": self.name,
             "builder": self.builder,
             "factors": self.factors,
             "fixed": self.fixed,
+            **tiers,
             "reference": None if ref is None else ref.model_dump(exclude_unset=True),
             "preview": self.outputs.preview,
             "exports": list(self.outputs.exports),

@@ -89,13 +89,14 @@ def _calibrate_reference(design: Design, scene: Any, folder: Path) -> dict[str, 
     from scene_ir.raycast import id_map
     from scene_ir.stats import patch_rel_se
 
-    from .study import _reference
+    from .study_condition import reference_options, tier_bundle
+    from .tiers import tier
 
     ref = design.outputs.reference.model_copy(
         update={"spp": CAL_SPP_PER_BATCH * CAL_BATCHES, "batches": CAL_BATCHES, "target_se": None}
     )
     t0 = time.perf_counter()
-    result, _ = _reference(ref, scene, folder, "ref")
+    result, _ = tier_bundle(tier("reference"), reference_options(ref), scene, folder / "ref")
     wall = time.perf_counter() - t0
     steady = statistics.median(result.meta["batch_s"][1:])
     ids, _ = id_map(scene)
@@ -147,19 +148,21 @@ def _estimate(design: Design, cond: dict[str, Any], cache: str | None) -> Estima
     time_s, disk, spp = 0.0, 0, None
     with tempfile.TemporaryDirectory(prefix="scene-ir-plan-") as tmp:
         ref = design.outputs.reference
-        if ref is not None:
+        if ref is not None and "reference" in design.outputs.tier_names:
             cal = _calibrate_reference(design, cal_scene, Path(tmp))
             spp = _spp(design, cal, pixel_ratio)
             time_s += cal["overhead_s"] + cal["s_per_sample_px"] * spp * scene.camera.width * scene.camera.height
             disk += _disk(cal["bytes"], pixel_ratio, ref.batches / CAL_BATCHES)
-        if design.outputs.preview:
-            from exporters.preview import render_preview
-            from scene_ir.bundle import bundle_paths, write_bundle
+        if "preview" in design.outputs.tier_names:
+            from exporters.preview import PreviewOptions
+
+            from .study_condition import tier_bundle
+            from .tiers import tier
 
             prev = Path(tmp) / "prev"
             prev.mkdir()
-            result = render_preview(cal_scene, notice=lambda m: None, cache_dir=cache)
-            write_bundle(bundle_paths(prev / "prev", error_bars=False), result, cal_scene)
+            options = PreviewOptions(notice=lambda m: None, cache_dir=cache)
+            result, _ = tier_bundle(tier("preview"), options, cal_scene, prev / "prev")
             m = result.meta
             time_s += m.setup_s + m.bake_s + (m.draw_s + m.shade_s) / pixel_ratio
             disk += _disk(_bytes(prev), pixel_ratio, 1.0)

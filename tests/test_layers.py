@@ -127,3 +127,40 @@ def test_allowed_imports_pass(tmp_path, path, source):
     f.parent.mkdir(parents=True, exist_ok=True)
     f.write_text(source)
     assert violations(f, tmp_path) == []
+
+
+def command_imports(path: Path, root: Path = ROOT) -> list[str]:
+    """Imports of another command module (``scene_ir_app/cmd_*.py``) in one command module."""
+    rel = path.relative_to(root).with_suffix("")
+    module = ".".join(rel.parts)
+    bad = []
+    for line, name in imports(path.read_text(encoding="utf-8"), module):
+        parts = name.split(".")
+        other = [p for p in parts[1:] if p.startswith("cmd_")]
+        if parts[0] == "scene_ir_app" and other and other[0] != rel.name:
+            bad.append(f"{path.relative_to(root)}:{line}: imports {name} (no command imports another)")
+    return bad
+
+
+def test_no_command_imports_another():
+    files = sorted((ROOT / "scene_ir_app").glob("cmd_*.py"))
+    assert len(files) >= 6
+    found = [v for f in files for v in command_imports(f)]
+    assert not found, "\n".join(found)
+
+
+@pytest.mark.parametrize(
+    "source, bad",
+    [
+        ("from .cmd_comparison import response_files", True),
+        ("def f():\n    from scene_ir_app.cmd_bench import cmd_bench", True),
+        ("from . import cmd_view", True),
+        ("from .cli_args import say\nfrom .tiers import tier", False),
+        ("from .cmd_render import add_render", False),  # itself
+    ],
+)
+def test_the_command_rule_can_fail(tmp_path, source, bad):
+    f = tmp_path / "scene_ir_app" / "cmd_render.py"
+    f.parent.mkdir(parents=True)
+    f.write_text(source)
+    assert bool(command_imports(f, tmp_path)) is bad

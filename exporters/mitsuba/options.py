@@ -3,13 +3,16 @@
 The reference renderer, the bench and studies all describe a Mitsuba render
 with :class:`MitsubaOptions`; the sidecar's settings are its
 :meth:`MitsubaOptions.to_json`, so what was asked and what is recorded cannot
-drift apart.
+drift apart. :class:`ReferenceOptions` is one whole reference render's request
+(samples, seed, batches, those options, a target SE, the comparison response):
+the options of the ``reference`` and ``denoised`` tiers (``scene_ir_app.tiers``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
@@ -25,6 +28,7 @@ __all__ = [
     "guide_training",
     "MitsubaOptions",
     "TargetSE",
+    "ReferenceOptions",
 ]
 
 #: Emitter-sampling weight of the uniform environment in the reference. 0: light samples go to the sphere
@@ -168,3 +172,48 @@ class TargetSE:
         of the sidecar's ``target_rounds_spp_per_batch``.
         """
         return {"target_se": self.target}
+
+
+@dataclass(frozen=True)
+class ReferenceOptions:
+    """One reference render as asked for: :func:`exporters.mitsuba.render_reference`'s arguments as a record.
+
+    Attributes
+    ----------
+    spp, seed
+        Samples per pixel and base seed (None: the scene's render hints).
+    batches
+        Independent batches for the error bars.
+    mitsuba
+        How Mitsuba renders (:class:`MitsubaOptions`; ``--guided`` is its ``integrator``).
+    target
+        ``--target-se`` (:class:`TargetSE`), or None for a fixed ``spp``.
+    comparison_response
+        Also render the comparison patch's response (:func:`exporters.mitsuba.render_response`, its own
+        path tracer): the result's ``response``.
+    progress
+        A progress bar on stderr.
+    notice
+        Hears one-line notices (None: the ``exporters.mitsuba`` logger).
+    """
+
+    spp: int | None = None
+    seed: int | None = None
+    batches: int = 16
+    mitsuba: MitsubaOptions = field(default_factory=MitsubaOptions)
+    target: TargetSE | None = None
+    comparison_response: bool = False
+    progress: bool = False
+    notice: Callable[[str], None] | None = None
+
+    def keywords(self) -> dict[str, Any]:
+        """:func:`exporters.mitsuba.render_reference`'s keywords (all but ``comparison_response``)."""
+        return {
+            "spp": self.spp,
+            "seed": self.seed,
+            "batches": self.batches,
+            "options": self.mitsuba,
+            "target": self.target,
+            "progress": self.progress,
+            "notice": self.notice,
+        }

@@ -58,18 +58,11 @@ def render_reference(
     The ``spp`` samples per pixel are split into ``batches`` independent
     renders of ``ceil(spp / batches)`` samples, seeded by
     :func:`scene_ir.stats.batch_seed`; the spread of the batches gives the
-    per-pixel and per-region standard errors.
-
-    With a ``target`` (:class:`TargetSE`), ``spp`` is not used: ``batches``
-    (at least 4) equal batches grow in rounds, sized from the measured error,
-    until the relative standard error of every patch region's mean luminance
-    (roles ``standard_patch`` and ``comparison_patch``) is at or below it (see
-    :func:`_render_to_target`); reaching its ``max_spp`` or ``max_time_s``
-    first raises :class:`SceneError`.
-
+    per-pixel and per-region standard errors. With a ``target`` (:class:`TargetSE`)
+    ``spp`` is not used: at least 4 equal batches grow in rounds until every patch
+    region's relative standard error is at or below it (:func:`_render_to_target`).
     With ``options.integrator`` ``guidedpath`` (``render --guided``) a guide is
-    trained first on seeds of its own (:func:`_set_guide`), then every batch
-    uses it; its record is the sidecar's ``guide``.
+    trained first on seeds of its own (:func:`_set_guide`).
 
     Parameters
     ----------
@@ -79,25 +72,43 @@ def render_reference(
     variant, threads, sampler, rfilter
         Shorthands that override those fields of ``options``.
     target_se, max_spp, max_time_s
-        Shorthand for ``target=TargetSE(target_se, max_spp, max_time_s)``.
+        Shorthand for ``target=TargetSE(target_se, max_spp, max_time_s)`` (``max_time_s`` in s).
     notice
         Hears one-line notices (default: printed on stderr).
 
     Returns a :class:`scene_ir.result.RenderResult` with ``stderr`` and ``batches``; its ``meta`` is a
     :class:`~exporters.mitsuba.meta.ReferenceMeta`.
     """
-    notice = notice or _stderr
+    if target is None and target_se is not None:
+        target = TargetSE(target_se, max_spp=max_spp or MAX_SPP, max_time_s=max_time_s)
+    opts = (options or MitsubaOptions()).overridden(variant=variant, threads=threads, sampler=sampler, rfilter=rfilter)
+    return _render(scene, spp, seed, batches, opts, target, progress, notice or _stderr)
+
+
+def _counts(scene: Scene, spp: int | None, seed: int | None, batches: int) -> tuple[int, int, int, int]:
+    """(spp, seed, batches, spp per batch) of a render: None takes the scene's hint; bad counts are one line."""
     spp = scene.render.spp if spp is None else spp
     seed = scene.render.seed if seed is None else seed
     if spp < 1:
         raise SceneError("render", f"spp must be >= 1 (got {spp})")
     if batches < 1:
         raise SceneError("render", f"batches must be >= 1 (got {batches})")
-    if target is None and target_se is not None:
-        target = TargetSE(target_se, max_spp=max_spp or MAX_SPP, max_time_s=max_time_s)
     batches = min(batches, spp)
-    per_batch = -(-spp // batches)
-    opts = (options or MitsubaOptions()).overridden(variant=variant, threads=threads, sampler=sampler, rfilter=rfilter)
+    return spp, seed, batches, -(-spp // batches)
+
+
+def _render(
+    scene: Scene,
+    spp: int | None,
+    seed: int | None,
+    batches: int,
+    opts: MitsubaOptions,
+    target: TargetSE | None,
+    progress: bool,
+    notice: Callable[[str], None],
+) -> RenderResult:
+    """:func:`render_reference` once its arguments are resolved: re-frame, load, (train,) render the batches."""
+    spp, seed, batches, per_batch = _counts(scene, spp, seed, batches)
     opts = opts.overridden(variant=resolve_variant(opts.variant, notice))
     frame = render_frame(scene)
     # A scene far from the origin, or very small or large, is rendered re-framed

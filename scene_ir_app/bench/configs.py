@@ -1,10 +1,13 @@
 """The bench's configurations: one small type per kind of tier, each with the ``run`` its child process calls.
 
-* :class:`MitsubaConfig` — a path-traced configuration (:class:`exporters.mitsuba.MitsubaOptions`,
-  exact or published check textures);
-* :class:`DenoisedConfig` — ``render --denoise``: repeated box-filtered renders, each denoised;
-* :class:`PreviewConfig` — the pyrender preview, cold and warm;
-* :class:`ViewerConfig` — one frame of the three.js viewer in headless Chromium.
+Each names its tier of :data:`scene_ir_app.tiers.TIERS` (``tier``):
+
+* :class:`MitsubaConfig` — a path-traced configuration of the ``reference`` tier
+  (:class:`exporters.mitsuba.MitsubaOptions`, exact or published check textures); its ladder renders the
+  rungs in one Mitsuba session (the tier's one render would reload the scene per rung);
+* :class:`DenoisedConfig` — the ``denoised`` tier: repeated box-filtered renders, each denoised (in one session);
+* :class:`PreviewConfig` — the ``preview`` tier, cold and warm (its ``render``);
+* :class:`ViewerConfig` — one frame of the ``viewer`` tier in headless Chromium (its ``render``).
 
 Seeds: rung r's batch j is batch ``r·BATCHES + j`` of :func:`scene_ir.stats.batch_seed` with the job's
 base seed (a denoised rung: batch ``r·repeats + j``), so no two batches of a configuration share a seed.
@@ -25,7 +28,6 @@ import numpy as np
 
 from exporters.mitsuba import MitsubaOptions, MitsubaSession, choose_variant, to_mitsuba_dict
 from exporters.mitsuba.options import GUIDE_TRAINING
-from scene_ir.errors import SceneError
 from scene_ir.ir import Diffuse, Rectangle, Scene
 from scene_ir.scenefile import dumps, loads
 
@@ -133,6 +135,7 @@ class MitsubaConfig:
     """A path-traced configuration. ``textures``: 'grid' (exact, nearest) or 'published' (100× 8-bit, bilinear)."""
 
     kind: ClassVar[str] = "mitsuba"
+    tier: ClassVar[str] = "reference"
     name: str
     options: MitsubaOptions = PUBLISHED
     textures: str = "grid"
@@ -182,6 +185,7 @@ class DenoisedConfig:
     """``render --denoise``: each rung ``repeats`` independent denoised renders (their spread: bias ± SE)."""
 
     kind: ClassVar[str] = "denoised"
+    tier: ClassVar[str] = "denoised"
     name: str
     options: MitsubaOptions = DEFAULT.overridden(rfilter="box")
     repeats: int = 4
@@ -248,15 +252,17 @@ class PreviewConfig(_Deterministic):
     """The pyrender preview (deterministic): cold (bake computed) and warm (bake from the cache)."""
 
     kind: ClassVar[str] = "preview"
+    tier: ClassVar[str] = "preview"
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
         """In this process and as a whole CLI process (interpreter start, imports, bake or cache, draw, files)."""
-        from exporters.preview import render_preview
+        from exporters.preview import PreviewOptions
+        from scene_ir_app.tiers import tier
 
         wd = Path(job.dir)
-        cache = wd / "cache"
-        cold = render_preview(scene, cache_dir=cache)
-        warm = render_preview(scene, cache_dir=cache)
+        options = PreviewOptions(cache_dir=wd / "cache")
+        cold = tier(self.tier).render(scene, options)
+        warm = tier(self.tier).render(scene, options)
         np.save(wd / "rung0.npy", warm.luminance[None].astype(np.float32))
         scene_file = wd / "scene.json"
         scene_file.write_text(dumps(scene))
@@ -283,30 +289,25 @@ class ViewerConfig(_Deterministic):
     """The browser viewer: its frame read back in float; time is the median frame (the bake is a one-off)."""
 
     kind: ClassVar[str] = "viewer"
+    tier: ClassVar[str] = "viewer"
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
         """Thirty frames in headless Chromium; frame 0 (shader compilation) is the JIT time."""
-        from scene_ir.bake import cached_bake
-        from scene_ir_app import view
+        from scene_ir_app.tiers import ViewerOptions, tier
 
         wd = Path(job.dir)
-        t0 = time.perf_counter()
-        b, _ = cached_bake(scene, wd / "cache")
-        bake_s = time.perf_counter() - t0
-        rep = view.snapshot_served(view.serve(view.site_files(scene, b)), frames=30)
-        if rep["error"]:
-            raise SceneError("bench viewer", rep["error"])
-        frames = rep["frame_ms"][1:]  # frame 0 compiles the shaders
-        np.save(wd / "rung0.npy", rep["luminance"][None].astype(np.float32))
+        result = tier(self.tier).render(scene, ViewerOptions(frames=30, cache_dir=wd / "cache"))
+        m = result.meta
+        np.save(wd / "rung0.npy", result.luminance[None].astype(np.float32))
         rung = {
             "spp": 0,
-            "time_s": float(np.median(frames)) / 1000.0,
+            "time_s": m["frame_ms_median"] / 1000.0,
             "process_s": None,
-            "bake_s": bake_s,
-            "note": f"median of {len(frames)} frames; page ready in {rep['info']['load_ms'] / 1000:.2f} s",
+            "bake_s": m["bake_s"],
+            "note": f"median of {m['frames_timed']} frames; page ready in {m['load_ms'] / 1000:.2f} s",
             "batches": "rung0.npy",
         }
-        return {"rungs": [rung], "jit_s": rep["frame_ms"][0] / 1000.0}
+        return {"rungs": [rung], "jit_s": m["first_frame_ms"] / 1000.0}
 
 
 def _train_guide(session: MitsubaSession, train: dict[str, Any], job: Job, per_rung: int) -> dict[str, Any]:
