@@ -28,7 +28,7 @@ import numpy as np
 
 from exporters.mitsuba import MitsubaOptions, MitsubaSession, choose_variant, to_mitsuba_dict
 from exporters.mitsuba.options import GUIDE_TRAINING
-from scene_ir.ir import Diffuse, Rectangle, Scene
+from scene_ir.ir import Scene
 from scene_ir.scenefile import dumps, loads
 
 __all__ = [
@@ -93,7 +93,7 @@ def published_dict(scene: Scene, d: dict[str, Any]) -> dict[str, Any]:
     """A copy of a plain Mitsuba dict whose exact check grids are the published 100× 8-bit bilinear textures."""
     out = dict(d)
     for obj in scene.shapes:
-        if isinstance(obj, Rectangle) and isinstance(obj.material, Diffuse) and not obj.material.is_uniform:
+        if not obj.material.is_uniform:  # a check grid (only rectangles carry one)
             reflectance = {
                 "type": "bitmap",
                 "bitmap": _published_bitmap(obj.material.grid),
