@@ -1,4 +1,4 @@
-"""``scene-ir view`` and ``site``: the three.js viewer, served or written as a static folder."""
+"""``scene-ir view``: serve the three.js viewer, or read its frame back (``--snapshot``)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from scene_ir.bundle import bundle_paths, eye_prefix, prefix_of, read_bundle, write_bundle
+from scene_ir.bundle import bundle_paths, eye_prefix, write_bundle
 from scene_ir.ir import EYES, Scene
 from scene_ir.scenefile import load
 from scene_ir.stats import PATCH_ROLES
@@ -22,23 +22,7 @@ from .cli_args import (
     viewer_arguments,
 )
 from .tiers import ViewerOptions, tier
-
-
-def _viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, Any, dict[str, Any], dict[str, Any]]:
-    """Scene, light bake, reflected-lighting bake (or None), the viewer's files and the bakes' timing."""
-    from scene_ir_app import view
-
-    scene = resized(load(args.scene), args)
-    ref = _reference(args.ref, scene) if args.ref else None
-    b, alt, meta = view.bakes(scene, None if args.no_cache else (args.cache or default_cache_dir()))
-    return scene, b, alt, view.site_files(scene, b, ref, alt), meta
-
-
-def _reference(prefix: str, scene: Scene) -> Any:
-    """``--ref PREFIX``: the bundle PREFIX.exr, or for a stereo rig each eye's, PREFIX.left.exr and PREFIX.right.exr."""
-    if scene.camera.stereo is None:
-        return read_bundle(f"{prefix_of(prefix)}.exr")
-    return {eye: read_bundle(f"{eye_prefix(prefix, eye)}.exr") for eye in EYES}
+from .viewer_files import reference_of, viewer_files
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -46,7 +30,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     if args.snapshot:
         return _snapshot(args)
-    scene, b, alt, files, meta = _viewer_files(args)
+    scene, b, alt, files, meta = viewer_files(args)
     server = view.serve(files, args.port)
     url = view.url_of(server)
     print(url, flush=True)
@@ -83,7 +67,7 @@ def _snapshot(args: argparse.Namespace) -> int:
     options = ViewerOptions(
         frames=args.frames,
         cache_dir=None if args.no_cache else (args.cache or default_cache_dir()),
-        reference=_reference(args.ref, scene) if args.ref else None,
+        reference=reference_of(args.ref, scene) if args.ref else None,
         port=args.port,
     )
     results = tier("viewer").render_views(scene, options)
@@ -130,19 +114,6 @@ def _write_bundles(paths: dict, results: dict, scene: Scene, scene_file: str) ->
     write_bundle(paths[first], results[first], scene, scene_file, extra_files=extra or None)
 
 
-def cmd_site(args: argparse.Namespace) -> int:
-    from scene_ir_app import view
-
-    scene, b, alt, files, _ = _viewer_files(args)
-    view.write_site(files, args.output)
-    print(
-        f"wrote {args.output} ({len(files)} files); serve it with any static web server, "
-        f"e.g. python3 -m http.server -b 127.0.0.1 -d {args.output}"
-    )
-    print_approximations(view.approximations(scene, b, alt))
-    return 0
-
-
 def add_view(sub) -> None:
     """The ``view`` subcommand."""
     s = sub.add_parser("view", help="explore the scene in a web browser (three.js, served on 127.0.0.1)")
@@ -157,11 +128,3 @@ def add_view(sub) -> None:
     )
     s.add_argument("--frames", type=positive_int, default=20, help="frames to time for --snapshot")
     s.set_defaults(func=cmd_view)
-
-
-def add_site(sub) -> None:
-    """The ``site`` subcommand."""
-    s = sub.add_parser("site", help="write the browser viewer as a static folder")
-    viewer_arguments(s)
-    s.add_argument("-o", "--output", required=True, help="folder to write (index.html, scene.glb, three.js)")
-    s.set_defaults(func=cmd_site)

@@ -1,22 +1,17 @@
-"""``scene-ir snyder2005``, ``validate``, ``schema`` and ``export``: scene files and exports."""
+"""``scene-ir snyder2005``: build the Snyder et al. (2005) room as a scene file."""
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 
-from scene_ir.errors import SceneError
-from scene_ir.outputs import atomic_outputs, check_writable
-from scene_ir.scenefile import dumps, json_schema, load, scene_hash
+from scene_ir.outputs import atomic_outputs
+from scene_ir.scenefile import dumps
 
 from .cli_args import (
-    default_cache_dir,
     nonneg_int,
     number,
     positive_int,
-    print_approximations,
 )
 
 
@@ -58,55 +53,6 @@ def _rig_text(scene) -> str:
     )
 
 
-def cmd_validate(args: argparse.Namespace) -> int:
-    scene = load(args.scene)
-    print(
-        f"ok: {args.scene}: scene '{scene.name}', {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
-        f"camera {scene.camera.width}x{scene.camera.height}, sha256 {scene_hash(scene)[:12]}"
-    )
-    return 0
-
-
-def cmd_schema(args: argparse.Namespace) -> int:
-    text = json.dumps(json_schema(), indent=1) + "\n"
-    if args.output:
-        with atomic_outputs() as outs:
-            outs.write(Path(args.output), lambda p: p.write_text(text, encoding="utf-8"))
-    else:
-        sys.stdout.write(text)
-    return 0
-
-
-def cmd_export(args: argparse.Namespace) -> int:
-    scene = load(args.scene)
-    out = Path(args.output)
-    check_writable(out)
-    if out.suffix.lower() == ".json":
-        with atomic_outputs() as outs:
-            outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
-        approx: list[dict[str, str]] = []
-    elif args.baked:
-        if out.suffix.lower() not in (".glb", ".gltf"):
-            raise SceneError(
-                "--baked", f"the light bake is exported as .glb or .gltf (got {out.suffix or 'no extension'})"
-            )
-        from exporters.gltf import write_baked
-        from scene_ir.bake import cached_bake
-
-        approx = write_baked(scene, out, cached_bake(scene, default_cache_dir())[0])
-    else:
-        import exporters
-
-        if out.suffix.lower() == ".xml" and args.variant != "auto":
-            from exporters.mitsuba import choose_variant
-
-            choose_variant(args.variant)
-        approx = exporters.export(scene, out)
-    print(f"wrote {out}")
-    print_approximations(approx)
-    return 0
-
-
 def add_snyder2005(sub) -> None:
     """The ``snyder2005`` subcommand."""
     s = sub.add_parser("snyder2005", help="write the Snyder et al. (2005) room as a scene file")
@@ -139,35 +85,3 @@ def add_snyder2005(sub) -> None:
         help="stereo pair: distance from the eyes to the zero-disparity plane, scene units (with --interocular)",
     )
     s.set_defaults(func=cmd_snyder2005)
-
-
-def add_validate(sub) -> None:
-    """The ``validate`` subcommand."""
-    s = sub.add_parser("validate", help="check a scene file")
-    s.add_argument("scene")
-    s.set_defaults(func=cmd_validate)
-
-
-def add_schema(sub) -> None:
-    """The ``schema`` subcommand."""
-    s = sub.add_parser("schema", help="print (or write) the JSON Schema of scene files")
-    s.add_argument("-o", "--output")
-    s.set_defaults(func=cmd_schema)
-
-
-def add_export(sub) -> None:
-    """The ``export`` subcommand."""
-    s = sub.add_parser(
-        "export",
-        help="write the scene in another format, chosen by the extension "
-        "(.xml .glb .gltf .usda .usdc .usdz .json); prints the approximations made",
-    )
-    s.add_argument("scene")
-    s.add_argument("-o", "--output", required=True)
-    s.add_argument("--variant", default="auto", help="Mitsuba variant used to write .xml")
-    s.add_argument(
-        "--baked",
-        action="store_true",
-        help="(.glb/.gltf) write the light bake instead: linear vertex radiance, unlit, for any glTF viewer",
-    )
-    s.set_defaults(func=cmd_export)
