@@ -45,18 +45,9 @@ Role = Literal["wall", "standard_patch", "comparison_patch", "sphere", "light"]
 Vec3 = tuple[float, float, float]
 Name = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[A-Za-z_][A-Za-z0-9_.\-]*$")]
 
-#: The ``type`` tags of every IR class (pydantic puts the discriminated union's tag in error locations).
-_TYPE_TAGS = (
-    "diffuse",
-    "plastic",
-    "rectangle",
-    "sphere",
-    "disk",
-    "sphere_light",
-    "point_light",
-    "directional_light",
-    "uniform",
-)
+#: The ``type`` tags of every IR class (pydantic puts the discriminated union's tag in error locations);
+#: each IR class with a ``type`` field adds its own when it is defined (:meth:`IRModel.__pydantic_init_subclass__`).
+_TYPE_TAGS: set[str] = set()
 
 
 def format_validation_error(exc: ValidationError, data: Any) -> str:
@@ -186,6 +177,14 @@ class IRModel(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", strict=False)
     _kind: ClassVar[str] = "object"
+
+    @classmethod
+    def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
+        super().__pydantic_init_subclass__(**kwargs)
+        tag = cls.model_fields.get("type")
+        if tag is not None and isinstance(tag.default, str):
+            _TYPE_TAGS.add(tag.default)
+
     #: True for objects a ray can hit (shapes, sphere lights); their geometry is in :mod:`scene_ir.surfaces`.
     has_surface: ClassVar[bool] = False
 

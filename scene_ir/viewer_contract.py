@@ -143,7 +143,7 @@ class FaceExtras(_Strict):
     """A baked mesh node's ``extras.scene_ir``: its object, role and :class:`FaceKind` (plastic: the coat)."""
 
     object: str
-    role: str | None
+    role: str | None = None  # left out of the file when None (glTF writers drop null values)
     face: FaceKind
     plastic: PlasticExtras | None = None
 

@@ -55,7 +55,8 @@ def test_three_designs_run_together_side_by_side(tmp_path):
         rows = json.loads((out / name / "manifest.json").read_text())["conditions"]
         assert len(rows) == 2 and {row["status"] for row in rows} == {"done"}
         assert (out / name / "summary.png").is_file()
-    table = list(csv.DictReader((out / "summary.csv").open()))
+    with (out / "summary.csv").open() as f:
+        table = list(csv.DictReader(f))
     assert [row["study"] for row in table] == ["exp1", "exp1", "exp2", "exp2", "exp3", "exp3"]
     assert all(float(row["standard_mean"]) > 0 and float(row["standard_se"]) > 0 for row in table)
     assert (out / "summary.png").stat().st_size > 10_000

@@ -9,8 +9,6 @@ from scene_ir.tol import tol
 
 #: UV-sphere tessellation (longitude segments, latitude rings) for spheres and lights.
 SPHERE_SEGMENTS = (64, 32)
-#: Disk tessellation (rim segments, rings): one fan of 64 triangles, the rim's vertices on the circle.
-DISK_SEGMENTS = (64, 1)
 
 FLOAT, UINT32 = 5126, 5125
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963

@@ -63,7 +63,6 @@ from scene_ir.views import reflected_approximations
 
 from .common import (
     ARRAY_BUFFER,
-    DISK_SEGMENTS,
     ELEMENT_ARRAY_BUFFER,
     FLOAT,
     SPHERE_SEGMENTS,
@@ -77,6 +76,8 @@ __all__ = ["RECORD", "TIER", "approximations", "to_gltf", "to_gltf_document", "w
 
 #: The tier's name in refusals and in its approximations record.
 TIER = "the glTF export"
+#: Disk tessellation (rim segments, rings): one fan of 64 triangles, the rim's vertices on the circle.
+DISK_SEGMENTS = (64, 1)
 #: What the glTF file cannot hold exactly, registered per IR kind (:func:`approximations` collects it).
 RECORD = ApproximationRecord(TIER)
 _node = dispatch(TIER)  # shape, builder -> its nodes and mesh

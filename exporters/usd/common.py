@@ -10,9 +10,6 @@ FOCAL_LENGTH = 50.0
 #: Longitude x latitude segments of the sphere mesh (as the glTF export's).
 SPHERE_SEGMENTS = (64, 32)
 
-#: Disk tessellation (rim segments, rings): one fan of 64 triangles, the rim's vertices on the circle (as glTF's).
-DISK_SEGMENTS = (64, 1)
-
 
 def _pxr():
     try:

@@ -74,34 +74,16 @@ from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record
 from scene_ir.views import reflected_approximations
 
-from .common import DISK_SEGMENTS, FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
+from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
 from .shading import preview_surface as _surface
 
 __all__ = ["RECORD", "TIER", "approximations", "to_usd", "validate", "write"]
 
 
-def _camera_approximation(scene: Scene) -> Approximation:
-    """The camera's record: float32 apertures, and the eye cameras and window offsets where there are some."""
-    cam = scene.camera
-    if cam.stereo is None and cam.shift_x == 0.0:
-        return Approximation(
-            "camera",
-            "camera field of view",
-            f"focalLength {FOCAL_LENGTH} and apertures (float32)",
-            "float32 rounding of the apertures",
-        )
-    eyes = " and the stereo pair's eyes /World/camera_left, /World/camera_right" if cam.stereo else ""
-    return Approximation(
-        "camera",
-        "camera field of view and window shift",
-        f"focalLength {FOCAL_LENGTH}, apertures and horizontalApertureOffset = shift_x x horizontalAperture "
-        f"(float32){eyes}; the rig in the layer's scene_ir:meta",
-        "float32 rounding of the apertures and offsets",
-    )
-
-
 #: The tier's name in refusals and in its approximations record.
 TIER = "the USD export"
+#: Disk tessellation (rim segments, rings): one fan of 64 triangles, the rim's vertices on the circle (as glTF's).
+DISK_SEGMENTS = (64, 1)
 #: What the USD stage cannot hold exactly, registered per IR kind (:func:`approximations` collects it).
 RECORD = ApproximationRecord(TIER)
 _prim = dispatch(TIER)  # shape, stage, prim name -> (its mesh prim, the colour primvar its look reads or None)

@@ -55,8 +55,8 @@ def _target_distance(origin: np.ndarray, fwd: np.ndarray, objects: list, meta: d
         height=1,
     )
     scene = Scene(
-        shapes=tuple(o for o in objects if o.type in ("rectangle", "sphere", "disk")),
-        lights=tuple(o for o in objects if o.type == "sphere_light"),
+        shapes=tuple(o for o in objects if hasattr(o, "material")),  # shapes carry a material, lights do not
+        lights=tuple(o for o in objects if o.has_surface and not hasattr(o, "material")),
         camera=probe,
     )
     _, t = intersect(scene, origin, fwd[None, :])
@@ -72,8 +72,8 @@ def _clip_note(src: SourceCamera, cam: Camera, objects: list, rep: ImportReport)
     f = 64 / max(cam.width, cam.height)
     small = cam.model_copy(update={"width": max(1, round(cam.width * f)), "height": max(1, round(cam.height * f))})
     scene = Scene(
-        shapes=tuple(o for o in objects if o.type in ("rectangle", "sphere", "disk")),
-        lights=tuple(o for o in objects if o.type == "sphere_light"),
+        shapes=tuple(o for o in objects if hasattr(o, "material")),  # shapes carry a material, lights do not
+        lights=tuple(o for o in objects if o.has_surface and not hasattr(o, "material")),
         camera=small,
     )
     o, d = camera_rays(small)

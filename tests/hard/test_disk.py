@@ -118,3 +118,38 @@ def test_disk_in_the_room_preview_against_the_reference(failure_dir):
         for name, bound in bounds.items():
             r = res["regions"][name]
             assert abs(r["bias_pct"]) < bound + k * r["bias_se_pct"], (name, r)
+
+
+@pytest.mark.browser
+def test_disk_under_a_point_light_in_the_viewer_within_the_bakes_interpolation(record):
+    """The three.js viewer (headless Chromium) draws the disk's baked light: within the bake's interpolation
+    error of ρ/π · I·cosθ/d_p² on the disk's interior pixels (plus the float read-back's rounding)."""
+    from scene_ir_app import view
+
+    assert view.chromium_path(), "no Chromium: tools/setup.sh installs Debian's chromium when run as root"
+    s = disk_scene()
+    rep = view.snapshot_served(view.serve(view.site_files(s, bake(s))), frames=2)
+    assert rep["error"] is None and rep["console"] == [], rep
+    exact = analytic(s)
+    ids = rep["ids"] if "ids" in rep else None
+    inner = interior(np.where(np.isnan(exact), 0, 1), 1) & ~np.isnan(exact)
+    if ids is not None:
+        inner &= ids == 1
+    rel = np.abs(rep["luminance"][inner] / exact[inner] - 1)
+    record(viewer_worst=float(rel.max()), viewer_mean=float(rel.mean()), pixels=int(inner.sum()))
+    assert inner.sum() > 50 and rel.max() < 2 * BAKE_RTOL, float(rel.max())
+
+
+@pytest.mark.parametrize("ext", [".glb", ".usda"])
+def test_disk_round_trips_exactly_through_the_formats(tmp_path, ext):
+    """glTF and USD hold the disk as a fan with the exact disk in their metadata: it comes back as written."""
+    import exporters
+
+    s = disk_scene()
+    path = tmp_path / f"disk{ext}"
+    exporters.export(s, path)
+    back = exporters.import_scene(path)
+    d0, d1 = s.shapes[0], back.shapes[0]
+    assert type(d1) is Disk and d1.name == d0.name
+    assert np.allclose(d1.center, d0.center, atol=1e-7) and np.allclose(d1.unit_normal, d0.unit_normal, atol=1e-7)
+    assert abs(d1.radius / d0.radius - 1) < 1e-7 and abs(d1.material.reflectance - RHO) < 1e-7
