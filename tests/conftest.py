@@ -25,9 +25,73 @@ os.environ.setdefault("SCENE_IR_CACHE", str(Path(__import__("tempfile").mkdtemp(
 _FIXTURE_MARKERS = {"threejs_out": "browser", "viewer": "browser", "bench": "browser"}
 
 
+#: Tests that repeat what a representative in `make test-fast` already checks (another format, size, value or
+#: bad input of the same kind): marked ``slow`` here, in one table, so that the fast suite keeps one of each
+#: kind and `make test` still runs them all. Node-id prefixes; the representative kept is in the comment.
+SECOND_CASES = (
+    "tests/test_stereo.py::test_a_single_shifted_camera_in_usd_and_gltf",  # test_gltf_writes_both_eyes_poses...
+    "tests/test_stereo.py::test_cli_export_prints_the_stereo_approximation",  # test_usd_eye_cameras_project...
+    "tests/test_stereo.py::test_disparity_from_the_id_maps[size4",  # [size0-0.3-6.0]
+    "tests/test_stereo.py::test_stereo_file_round_trips_with_its_rig[.usda]",  # [.glb]
+    "tests/test_stereo.py::test_cli_render_writes_one_full_bundle_per_eye",  # test_mitsuba_eye_lands_where...
+    "tests/test_stereo.py::test_cli_mono_render_keeps_its_file_names",  # test_cli.py::test_render_outputs
+    "tests/test_stereo.py::test_cli_snyder2005_stereo_options",  # the rig's validation tests
+    "tests/test_conflict.py::test_exports_keep_and_record_it",  # test_cli_conflict_flag
+    "tests/test_plastic_rectangles.py::test_cli_export_baked_plastic_floor",  # test_kind_matrix's cells
+    "tests/test_study_experiments.py::test_dry_run_lists_the_conditions_and_writes_nothing",  # test_study's dry run
+    "tests/test_study_experiments.py::test_two_designs_of_one_name_are_refused",  # test_bad_design_one_line...
+    "tests/hard/test_exact_values.py::test_exact_zeros_and_reflectances_after_round_trip[.usda]",  # [.glb]
+    "tests/test_gltf_usd.py::test_round_trip_within_float32[.usda]",  # [.glb]
+    "tests/test_gltf_usd.py::test_usd_import_uses_content",  # test_import_third_party's USD imports
+    "tests/test_import_third_party.py::test_dcc_usd_stage_imports_to_the_builders_room",  # the Blender USD import
+    "tests/test_import_third_party.py::test_trimesh_file_spheres_are_recognised",  # test_recognize's spheres
+    "tests/test_import_third_party.py::test_blender_glb_imports",  # test_blender_usd_imports...
+    "tests/test_import_third_party.py::test_dcc_usd_bad_variants_are_refused_in_one_line[metal",  # [nonplanar]
+    "tests/test_import_third_party.py::test_dcc_usd_bad_variants_are_refused_in_one_line[no_camera",
+    "tests/test_import_third_party.py::test_dcc_usd_bad_variants_are_refused_in_one_line[not_grid",
+    "tests/test_import_sandbox.py::test_usd_dependency_leaving_the_folder_is_refused[subLayers",  # [-def ...]
+    "tests/test_import_sandbox.py::test_external_buffer_beside_the_file_is_read",  # the round trips of .gltf
+    "tests/test_import_sandbox.py::test_gltf_uri_leaving_the_folder_is_refused[%2e",  # [../../../../etc/passwd]
+    "tests/test_import_sandbox.py::test_gltf_uri_leaving_the_folder_is_refused[/etc",
+    "tests/test_import_sandbox.py::test_gltf_uri_leaving_the_folder_is_refused[file",
+    "tests/test_import_sandbox.py::test_gltf_uri_leaving_the_folder_is_refused[sub",
+    "tests/test_study.py::test_bad_design_one_line_naming_the_key[edit4",  # [edit0]
+    "tests/test_tiers.py::test_study_cli_refuses_unknown_tier",  # test_unknown_tier_is_one_line
+    "tests/test_cli.py::test_export_xml",  # test_mitsuba's XML tests
+    "tests/test_cli.py::test_import_bad_file_exit_2[.usda]",  # [.glb]
+    "tests/test_cli.py::test_bad_input_exit_2_one_line_no_output[bad_variant]",  # [nan], [broken], [missing]
+    "tests/test_cli.py::test_bad_input_exit_2_one_line_no_output[bad_ext]",
+    "tests/test_cli.py::test_bad_input_exit_2_one_line_no_output[no_args]",
+    "tests/test_cli.py::test_bad_input_exit_2_one_line_no_output[unwritable]",
+    "tests/test_comparison_response.py::test_synthesis_matches_direct_render[0.9]",  # [0.3]
+    "tests/test_comparison_response.py::test_synthesis_matches_direct_render[0.05]",
+    "tests/test_import_fuzz.py::test_cli_on_mutated_files[quad.usda",  # [quad.glb-3]
+    "tests/hard/test_bad_input.py::test_every_command_rejects_bad_scenes[export_glb",  # [validate], [render]
+    "tests/hard/test_bad_input.py::test_every_command_rejects_bad_scenes[export_usda",
+    "tests/hard/test_bad_input.py::test_every_command_rejects_bad_scenes[export_xml",
+    "tests/hard/test_bad_input.py::test_every_command_rejects_bad_scenes[preview",
+    "tests/hard/test_bad_input.py::test_every_command_rejects_bad_scenes[compare",
+    "tests/hard/test_bad_input.py::test_other_bad_input[args3]",  # [args0], [args5]
+    "tests/hard/test_bad_input.py::test_other_bad_input[args7]",
+    "tests/hard/test_bad_input.py::test_other_bad_input[args8]",
+    "tests/hard/test_bad_input.py::test_other_bad_input[args9]",
+    "tests/test_stereo.py::test_mitsuba_eye_lands_where_the_id_map_says[right]",  # [left]
+    "tests/test_import_edge_cases.py::test_broken_glb_is_refused_in_one_line_by_the_cli[yfov_0]",  # [index_view]
+    "tests/test_import_sandbox.py::test_broken_usd_prints_one_line",  # test_broken_usd_names_prim_and_field
+    "tests/test_cli.py::test_every_error_of_a_file_listed[export]",  # [validate]
+    "tests/test_cli.py::test_every_error_of_a_file_listed[render]",
+    "tests/hard/test_coplanar.py::test_preview_keeps_showing_the_patch[0.01]",  # its other gaps
+    "tests/test_gltf_usd.py::test_gltf_validator_can_fail",  # test_formats_kinds's validator checks
+)
+
+
 def pytest_collection_modifyitems(config, items):
-    """Refuse a test that starts Chromium through a fixture without the ``browser`` marker, so that
-    ``make test-fast`` (``-m "not slow and not browser and not dask"``) never starts a browser by accident."""
+    """Mark :data:`SECOND_CASES` slow, and refuse a test that starts Chromium through a fixture without the
+    ``browser`` marker, so that ``make test-fast`` (``-m "not slow and not browser and not dask"``) never starts
+    a browser by accident."""
+    for item in items:
+        if item.nodeid.startswith(SECOND_CASES):
+            item.add_marker(pytest.mark.slow)
     bad = [
         f"{item.nodeid} (fixture {f!r} needs @pytest.mark.{m})"
         for item in items
