@@ -31,7 +31,11 @@ MATERIALS = ("diffuse", "plastic")
 LIGHTS = ("sphere_light", "point_light", "directional_light")
 CELLS = [(s, m, lt) for s in SHAPES for m in MATERIALS for lt in LIGHTS]
 #: Representatives run by `make test-fast`: each shape, material and light kind at least once.
-FAST = {("rectangle", "plastic", "sphere_light"), ("disk", "diffuse", "point_light"), ("sphere", "plastic", "directional_light")}
+FAST = {
+    ("rectangle", "plastic", "sphere_light"),
+    ("disk", "diffuse", "point_light"),
+    ("sphere", "plastic", "directional_light"),
+}
 SIZE = 24
 
 
@@ -42,12 +46,12 @@ def _material(kind: str):
 def _object(shape: str, material: str):
     mat = _material(material)
     if shape == "rectangle":
-        return Rectangle(name="thing", role="standard_patch", center=(0, 0.6, 0), u=(0.5, 0, 0), v=(0, 0.4, 0.1),
-                         material=mat)
+        return Rectangle(
+            name="thing", role="standard_patch", center=(0, 0.6, 0), u=(0.5, 0, 0), v=(0, 0.4, 0.1), material=mat
+        )
     if shape == "sphere":
         return Sphere(name="thing", role="sphere", center=(0, 0.6, 0), radius=0.45, material=mat)
-    return Disk(name="thing", role="standard_patch", center=(0, 0.6, 0), normal=(0, 0.25, 1), radius=0.5,
-                material=mat)
+    return Disk(name="thing", role="standard_patch", center=(0, 0.6, 0), normal=(0, 0.25, 1), radius=0.5, material=mat)
 
 
 def _light(kind: str):
@@ -61,11 +65,17 @@ def _light(kind: str):
 
 
 def cell_scene(shape: str, material: str, light: str) -> Scene:
-    floor = Rectangle(name="floor", role="wall", center=(0, 0, 0), u=(2, 0, 0), v=(0, 0, -2),
-                      material=Diffuse(reflectance=0.4))
+    floor = Rectangle(
+        name="floor", role="wall", center=(0, 0, 0), u=(2, 0, 0), v=(0, 0, -2), material=Diffuse(reflectance=0.4)
+    )
     cam = Camera(origin=(0.3, 1.4, 3.2), target=(0, 0.45, 0), fov_deg=45, width=SIZE, height=SIZE)
-    return Scene(name="cell", shapes=(floor, _object(shape, material)), lights=(_light(light),),
-                 environment=UniformEnvironment(radiance=0.05), camera=cam)
+    return Scene(
+        name="cell",
+        shapes=(floor, _object(shape, material)),
+        lights=(_light(light),),
+        environment=UniformEnvironment(radiance=0.05),
+        camera=cam,
+    )
 
 
 #: tier -> (command line after the scene file, the output it writes)
@@ -145,8 +155,10 @@ def test_fast_tiers_agree_with_the_reference(cell, tmp_path, capsys):
     code, _ = run_tier("preview", scene_path, tmp_path, capsys)
     if code != 0:
         pytest.skip("the preview refuses this cell (checked by the matrix test)")
-    assert cli.main(["render", str(scene_path), "-o", str(tmp_path / "ref"), "--spp", "256", "--batches", "4",
-                     "--quiet"]) == 0
+    assert (
+        cli.main(["render", str(scene_path), "-o", str(tmp_path / "ref"), "--spp", "256", "--batches", "4", "--quiet"])
+        == 0
+    )
     ids, _ = id_map(s)
     for k, name in ((1, "floor"), (2, "thing")):
         ref, prev = _region_mean(tmp_path / "ref.exr", ids, k), _region_mean(tmp_path / "prev.exr", ids, k)

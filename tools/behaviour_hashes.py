@@ -26,7 +26,20 @@ from scene_ir.ir import PointLight, replace
 from scene_ir.scenefile import save
 from scene_ir.snyder2005 import snyder2005
 
-VOLATILE = ("_s", "created", "file", "time", "version", "date", "path", "cache", "host", "platform", "threads", "duration")
+VOLATILE = (
+    "_s",
+    "created",
+    "file",
+    "time",
+    "version",
+    "date",
+    "path",
+    "cache",
+    "host",
+    "platform",
+    "threads",
+    "duration",
+)
 
 
 def scenes() -> dict[str, object]:
@@ -96,8 +109,23 @@ def fingerprint(name: str, scene, out: Path) -> dict[str, str]:
         _cli("export", str(f), "-o", str(d / f"x.{ext}"))
     _cli("export", str(f), "-o", str(d / "baked.glb"), "--baked")
     _cli("preview", str(f), "-o", str(d / "prev"), "--no-cache")
-    _cli("render", str(f), "-o", str(d / "ref"), "--width", "32", "--height", "32", "--spp", "8", "--batches", "2",
-         "--threads", "1", "--quiet")
+    _cli(
+        "render",
+        str(f),
+        "-o",
+        str(d / "ref"),
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--spp",
+        "8",
+        "--batches",
+        "2",
+        "--threads",
+        "1",
+        "--quiet",
+    )
     for p in sorted(d.iterdir()):
         if p.name != "scene.json" and p.is_file() and not p.name.endswith(".bin"):
             res[p.name] = digest(p)

@@ -31,11 +31,18 @@ RHO = 0.5
 
 
 def disk_scene(normal=tuple(N)) -> Scene:
-    disk = Disk(name="patch", role="standard_patch", center=(0, 0, 0), normal=normal, radius=0.5,
-                material=Diffuse(reflectance=RHO))
+    disk = Disk(
+        name="patch",
+        role="standard_patch",
+        center=(0, 0, 0),
+        normal=normal,
+        radius=0.5,
+        material=Diffuse(reflectance=RHO),
+    )
     lamp = PointLight(name="bulb", position=tuple(H * N), intensity=INTENSITY)
-    cam = Camera(origin=tuple(2.2 * N + np.array([0.6, 0.0, 0.9])), target=(0, 0, 0), fov_deg=30, width=SIZE,
-                 height=SIZE)
+    cam = Camera(
+        origin=tuple(2.2 * N + np.array([0.6, 0.0, 0.9])), target=(0, 0, 0), fov_deg=30, width=SIZE, height=SIZE
+    )
     return Scene(name="disk", shapes=(disk,), lights=(lamp,), camera=cam)
 
 
