@@ -119,7 +119,36 @@ def _near_root(b: np.ndarray, cc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return disc, np.where(t0 > 0, t0, -b + root)
 
 
-class RectangleGeometry:
+class _PlanarGeometry:
+    """What every flat shape shares (a mixin over a ``frame`` with ``center`` and ``normal``, ``local`` and
+    ``contains``): its normals, the distance to its plane, uv from local coordinates and ray intersection."""
+
+    def normal_at(self, points: np.ndarray) -> np.ndarray:
+        """The front normal at every point (..., 3) (a new, writable array)."""
+        return np.broadcast_to(self.frame.normal, np.shape(points)).copy()  # type: ignore[attr-defined]
+
+    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Signed distance along rays to the shape's plane, ignoring its outline (±inf or nan when parallel)."""
+        f = self.frame  # type: ignore[attr-defined]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return ((f.center - o) @ f.normal) / (d @ f.normal)
+
+    def uv(self, points: np.ndarray) -> np.ndarray:
+        """Texture coordinates (..., 2) of world ``points``: ((s + 1)/2, (t + 1)/2) of the local coordinates
+        (Mitsuba's rectangle and disk uv)."""
+        s, t = self.local(points)  # type: ignore[attr-defined]
+        return np.stack([(s + 1) / 2, (t + 1) / 2], axis=-1)
+
+    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the shape; inf where missed."""
+        t = self.hit_distance(o, d)
+        with np.errstate(invalid="ignore", over="ignore"):
+            s, q = self.local(o + t[..., None] * d)  # type: ignore[attr-defined]
+        ok = self.contains(s, q) & (t > 0) & np.isfinite(t)  # type: ignore[attr-defined]
+        return np.where(ok, t, np.inf)
+
+
+class RectangleGeometry(_PlanarGeometry):
     """Geometry of the rectangle ``center ± u ± v`` (a mixin: needs ``center``, ``u``, ``v`` and ``normal``)."""
 
     @cached
@@ -171,11 +200,6 @@ class RectangleGeometry:
         f = self.frame
         return f.center, f.normal, float(np.hypot(np.sqrt(f.uu), np.sqrt(f.vv)))
 
-    def uv(self, points: np.ndarray) -> np.ndarray:
-        """Texture coordinates (..., 2) of world ``points``: ((s + 1)/2, (t + 1)/2), Mitsuba's rectangle uv."""
-        s, t = self.local(points)
-        return np.stack([(s + 1) / 2, (t + 1) / 2], axis=-1)
-
     def mesh(self, subdiv: int = 1, cells: tuple[int, int] = (1, 1)) -> ShapeMesh:
         """The rectangle as ``cells`` (rows, cols) check cells of ``subdiv`` × ``subdiv`` sub-quads each.
 
@@ -190,23 +214,9 @@ class RectangleGeometry:
             pos, nrm, tri, (st + 1) / 2, cell, self.to_world, world, np.tile(self.frame.normal, (len(st), 1))
         )
 
-    def normal_at(self, points: np.ndarray) -> np.ndarray:
-        """The front normal at every point (..., 3) (a new, writable array)."""
-        return np.broadcast_to(self.frame.normal, np.shape(points)).copy()
-
-    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Signed distance along rays to the rectangle's plane, ignoring its edges (±inf or nan when parallel)."""
-        f = self.frame
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return ((f.center - o) @ f.normal) / (d @ f.normal)
-
-    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the rectangle; inf where missed."""
-        t = self.hit_distance(o, d)
-        with np.errstate(invalid="ignore", over="ignore"):
-            s, q = self.local(o + t[..., None] * d)
-        ok = _inside(s, q) & (t > 0) & np.isfinite(t)
-        return np.where(ok, t, np.inf)
+    def contains(self, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Local coordinates within the rectangle (up to ``tol.edge`` beyond its edges)."""
+        return _inside(s, t)
 
     def intersect_bundle(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
         """:meth:`intersect` for K rays from each of P origins: ``o`` (P, 3), unit ``d`` (P, K, 3); returns (P, K)."""
@@ -334,7 +344,7 @@ class DiskFrame:
         self.radius, self.r2 = radius, radius**2
 
 
-class DiskGeometry:
+class DiskGeometry(_PlanarGeometry):
     """Geometry of a flat disk of ``radius`` around ``center`` facing ``normal`` (a mixin).
 
     Local coordinates (s, t) are the point's offsets along ``e1`` and ``e2`` in units of the radius, so the
@@ -385,28 +395,10 @@ class DiskGeometry:
         """The four corners (4, 3) of the square c ± r·e1 ± r·e2 that holds the disk."""
         return self.world(_CORNER_S, _CORNER_T)
 
-    def uv(self, points: np.ndarray) -> np.ndarray:
-        """Texture coordinates (..., 2): ((s + 1)/2, (t + 1)/2) of the local coordinates."""
-        s, t = self.local(points)
-        return np.stack([(s + 1) / 2, (t + 1) / 2], axis=-1)
-
-    def normal_at(self, points: np.ndarray) -> np.ndarray:
-        """The front normal at every point (..., 3) (a new, writable array)."""
-        return np.broadcast_to(self.frame.normal, np.shape(points)).copy()
-
-    def hit_distance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Signed distance along rays to the disk's plane, ignoring its rim (±inf or nan when parallel)."""
-        f = self.frame
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return ((f.center - o) @ f.normal) / (d @ f.normal)
-
-    def intersect(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Distance along rays (origins ``o`` (..., 3) or (3,), unit ``d`` (..., 3)) to the disk; inf where missed."""
-        t = self.hit_distance(o, d)
+    def contains(self, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Local coordinates within the disk (up to ``tol.edge`` of the radius beyond its rim)."""
         with np.errstate(invalid="ignore", over="ignore"):
-            s, q = self.local(o + t[..., None] * d)
-            ok = (s * s + q * q <= (1 + tol.edge) ** 2) & (t > 0) & np.isfinite(t)
-        return np.where(ok, t, np.inf)
+            return s * s + t * t <= (1 + tol.edge) ** 2
 
     def intersect_bundle(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
         """:meth:`intersect` for K rays from each of P origins: ``o`` (P, 3), unit ``d`` (P, K, 3); returns (P, K)."""
