@@ -10,25 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SceneError
-from .ir import Camera, Rectangle
-from .mesh import grid_quads, sphere_tessellation_error, unit_sphere
+from .ir import Camera
 from .surfaces import grid_cell
 from .tol import tol
 
 __all__ = [
     "snapped",
-    "unit_sphere",
-    "sphere_tessellation_error",
-    "grid_quads",
-    "rect_matrix",
     "camera_matrix",
     "grid_from_cells",
 ]
-
-
-def rect_matrix(r: Rectangle) -> np.ndarray:
-    """4×4 world matrix of a rectangle's unit square: columns u, v, n, centre (:attr:`Rectangle.to_world`)."""
-    return r.to_world
 
 
 def camera_matrix(cam: Camera) -> np.ndarray:

@@ -23,7 +23,7 @@ from typing import Any
 
 from .irbase import not_supported
 
-__all__ = ["dispatch", "supports"]
+__all__ = ["dispatch"]
 
 
 def dispatch(tier: str, *, owner: int | None = None) -> Callable[..., Any]:
@@ -46,8 +46,3 @@ def dispatch(tier: str, *, owner: int | None = None) -> Callable[..., Any]:
     fn = functools.singledispatch(refuse)
     fn.tier = tier  # type: ignore[attr-defined]
     return fn
-
-
-def supports(fn: Callable[..., Any], obj: Any) -> bool:
-    """True when the dispatcher ``fn`` has a function registered for ``type(obj)`` (not its refusing default)."""
-    return fn.dispatch(type(obj)) is not fn.registry[object]  # type: ignore[attr-defined]

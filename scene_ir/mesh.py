@@ -28,7 +28,6 @@ __all__ = [
     "unit_sphere",
     "sphere_tessellation_error",
     "disk_tessellation_error",
-    "grid_quads",
     "cell_grid",
     "unit_disk",
 ]
@@ -99,23 +98,6 @@ def disk_tessellation_error(segments: int, rings: int = 1) -> tuple[float, float
     p = pos[tri]
     area = 0.5 * float(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
     return 1.0 - area / math.pi, 1.0 - math.cos(math.pi / segments)
-
-
-def grid_quads(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local positions (z = 0), cell index per vertex, and triangles: one 4-vertex quad per check cell.
-
-    Used by the importers' recognition to rebuild what the exporters wrote before meshes came from the shapes.
-    """
-    s = -1.0 + 2.0 * np.arange(cols + 1) / cols
-    t = -1.0 + 2.0 * np.arange(rows + 1) / rows
-    pos, cell, tri = [], [], []
-    for i in range(rows):
-        for j in range(cols):
-            k = len(pos)
-            pos += [(s[j], t[i], 0.0), (s[j + 1], t[i], 0.0), (s[j + 1], t[i + 1], 0.0), (s[j], t[i + 1], 0.0)]
-            cell += [(i, j)] * 4
-            tri += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
-    return np.asarray(pos, dtype=np.float32), np.asarray(cell, dtype=np.int64), np.asarray(tri, dtype=np.uint32)
 
 
 def cell_grid(rows: int, cols: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

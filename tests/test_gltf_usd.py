@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import exporters
 from exporters import gltf, usd
 from scene_ir import SceneError, snyder2005
-from scene_ir.geometry import sphere_tessellation_error, unit_sphere
+from scene_ir.mesh import sphere_tessellation_error, unit_sphere
 from scene_ir.raycast import project
 from tests.helpers import F32, assert_scene_close, issues_text, validate_gltf
 from tests.test_scenefile import scenes

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from scene_ir.geometry import unit_sphere
 from scene_ir.images import srgb_encode
+from scene_ir.mesh import unit_sphere
 from scene_ir.recognize import (
     ImportOptions,
     ImportRefused,

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.geometry import camera_matrix, sphere_tessellation_error
+from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
     EYES,
     Diffuse,
@@ -55,7 +55,7 @@ from scene_ir.ir import (
     SphereLight,
 )
 from scene_ir.kinds import dispatch
-from scene_ir.mesh import ShapeMesh, disk_tessellation_error
+from scene_ir.mesh import ShapeMesh, disk_tessellation_error, sphere_tessellation_error
 from scene_ir.raycast import clip_range
 from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record

@@ -182,7 +182,7 @@ def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str
 TIER = "the Mitsuba reference"
 _bsdf = dispatch(TIER, owner=1)
 _shape_geometry = dispatch(TIER)
-_light_entry = dispatch(TIER)
+_light_object = dispatch(TIER)
 _lamp_power = dispatch(TIER)
 
 
@@ -236,43 +236,42 @@ def _shape_entry(obj: Rectangle | Sphere | Disk, texture: str | None = None) -> 
     return entry
 
 
-@_light_entry.register
-def _(light: SphereLight, weight: float | None) -> dict[str, Any]:
-    """An emitting black sphere; ``weight``: emitter-sampling weight (None: Mitsuba's default 1)."""
-    emitter: dict[str, Any] = {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}}
+def _light_entry(light: Light, weight: float | None) -> dict[str, Any]:
+    """The Mitsuba object of one light; ``weight``: its emitter's sampling weight (None: Mitsuba's default 1)."""
+    out = _light_object(light)
     if weight is not None:
-        emitter["sampling_weight"] = float(weight)
+        out.get("emitter", out)["sampling_weight"] = float(weight)  # a sphere light's emitter is nested
+    return out
+
+
+@_light_object.register
+def _(light: SphereLight) -> dict[str, Any]:
+    """An emitting black sphere."""
     return {
         "type": "sphere",
         "center": [float(x) for x in light.center],
         "radius": float(light.radius),
-        "emitter": emitter,
+        "emitter": {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}},
         "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
     }
 
 
-@_light_entry.register
-def _(light: PointLight, weight: float | None) -> dict[str, Any]:
-    out: dict[str, Any] = {
+@_light_object.register
+def _(light: PointLight) -> dict[str, Any]:
+    return {
         "type": "point",
         "position": [float(x) for x in light.position],
         "intensity": {"type": "rgb", "value": float(light.intensity)},
     }
-    if weight is not None:
-        out["sampling_weight"] = float(weight)
-    return out
 
 
-@_light_entry.register
-def _(light: DirectionalLight, weight: float | None) -> dict[str, Any]:
-    out: dict[str, Any] = {
+@_light_object.register
+def _(light: DirectionalLight) -> dict[str, Any]:
+    return {
         "type": "directional",
         "direction": [float(x) for x in light.unit_direction],
         "irradiance": {"type": "rgb", "value": float(light.irradiance)},
     }
-    if weight is not None:
-        out["sampling_weight"] = float(weight)
-    return out
 
 
 def lamp_power(scene: Scene, light: Light) -> float:

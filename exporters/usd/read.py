@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from scene_ir.errors import SceneError
-from scene_ir.geometry import unit_sphere
 from scene_ir.ir import Scene
+from scene_ir.mesh import unit_sphere
 from scene_ir.recognize import (
     ImportOptions,
     ImportReport,
