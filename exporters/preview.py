@@ -44,6 +44,7 @@ import numpy as np
 
 from scene_ir.bake import Bake, BakeSettings, cached_bake
 from scene_ir.bake import bake as bake_light
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix
@@ -92,6 +93,7 @@ RECORD = ApproximationRecord(TIER)
 
 def approximations(scene: Scene) -> list[Approximation]:
     """What the preview does differently from the path-traced reference (:data:`RECORD`)."""
+    require_grey(scene, "the preview", "draws")
     return RECORD(scene)
 
 
@@ -464,6 +466,7 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     resolve the scene's smallest gap. ``cache_dir``: where bakes are kept by
     content hash (None: bake every time).
     """
+    require_grey(scene, "the preview", "draws")
 
     notice = notice or logging.getLogger("exporters.preview").warning  # the CLI prints it
     t0 = time.perf_counter()

@@ -7,7 +7,9 @@ Conventions, for every class here:
 * Reflectances are *linear* albedos in [0, 1]; radiances are *linear*
   luminance-like values (W·sr⁻¹·m⁻² up to one common scale factor). Nothing in
   the IR is gamma-encoded: sRGB happens only when an 8-bit PNG is written.
-* The scene is grey: reflectance and radiance are scalars, not colours.
+* Colour: every reflectance and light value is a grey number, linear RGB in a named space or a
+  spectrum (:mod:`scene_ir.colour`, which defines what Y, XYZ and a light's ``luminance`` mean). A
+  scene with any colour value is file version 2 and says what it needs in :attr:`Scene.colour_model`.
 * Angles are in degrees.
 
 Every object is an immutable (frozen) pydantic model, validated when it is
@@ -31,7 +33,10 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from .camera import EYES, Camera, RenderHints, StereoRig
+from .colour import Reflectance, colour_values, is_grey, luminance, scene_colour_model
+from .errors import SceneError
 from .irbase import (
+    COLOUR_VERSION,
     FORMAT_NAME,
     FORMAT_VERSION,
     ROLES,
@@ -96,15 +101,18 @@ class Diffuse(IRModel):
     s ∈ [−1 + 2j/cols, −1 + 2(j+1)/cols] along u and
     t ∈ [−1 + 2i/rows, −1 + 2(i+1)/rows] along v, so row 0 lies at the −v
     edge and column 0 at the −u edge. On a sphere only a uniform reflectance
-    is allowed.
+    is allowed. Each albedo is a grey number, linear RGB or a spectrum
+    (:mod:`scene_ir.colour`), every value in [0, 1].
 
     ``two_sided``: reflect on both faces; otherwise the back face is black.
     """
 
     _kind: ClassVar[str] = "diffuse material"
     type: Literal["diffuse"] = "diffuse"
-    reflectance: float | None = Field(None, description="uniform linear albedo in [0, 1]")
-    checks: tuple[tuple[float, ...], ...] | None = Field(
+    reflectance: Reflectance | None = Field(
+        None, description="uniform linear albedo in [0, 1]: a number (grey), RGB or a spectrum"
+    )
+    checks: tuple[tuple[Reflectance, ...], ...] | None = Field(
         None, description="check grid of linear albedos in [0, 1], rows along v (row 0 at the −v edge)"
     )
     two_sided: bool = False
@@ -114,9 +122,10 @@ class Diffuse(IRModel):
         if (self.reflectance is None) == (self.checks is None):
             raise self._fail("give exactly one of 'reflectance' or 'checks'")
         if self.reflectance is not None:
-            self._finite("reflectance", self.reflectance)
-            if not 0.0 <= self.reflectance <= 1.0:
-                raise self._fail(f"reflectance must lie in [0, 1] (got {self.reflectance})")
+            if is_grey(self.reflectance):
+                self._finite("reflectance", self.reflectance)
+                if not 0.0 <= self.reflectance <= 1.0:
+                    raise self._fail(f"reflectance must lie in [0, 1] (got {self.reflectance})")
         else:
             rows = self.checks
             if len(rows) == 0 or len(rows[0]) == 0:
@@ -126,7 +135,7 @@ class Diffuse(IRModel):
                 if len(row) != cols:
                     raise self._fail(f"checks row {i} has {len(row)} values, row 0 has {cols}")
                 for j, x in enumerate(row):
-                    if not math.isfinite(x) or not 0.0 <= x <= 1.0:
+                    if is_grey(x) and (not math.isfinite(x) or not 0.0 <= x <= 1.0):
                         raise self._fail(f"checks[{i}][{j}] must be a finite value in [0, 1] (got {x})")
             if len(rows) == 1 and cols == 1:
                 # A 1×1 grid is a uniform reflectance: keep one canonical form so
@@ -136,15 +145,33 @@ class Diffuse(IRModel):
                 object.__setattr__(self, "checks", None)
         return self
 
+    @property
+    def is_grey(self) -> bool:
+        """True when every albedo is a plain number."""
+        return next(colour_values(self), None) is None
+
     @cached
     def grid(self) -> np.ndarray:
-        """Reflectance as a read-only float64 array of shape (rows, cols); (1, 1) if uniform."""
-        if self.checks is not None:
-            arr = np.array(self.checks, dtype=np.float64)
-        else:
-            arr = np.full((1, 1), self.reflectance, dtype=np.float64)
+        """Grey reflectance as a read-only float64 array of shape (rows, cols); (1, 1) if uniform.
+
+        Grey materials only: an RGB or spectral material raises a one-line error (a tier that draws
+        colour reads :attr:`values`; :attr:`luminance_grid` is the luminous albedo Y of each cell).
+        """
+        if not self.is_grey:
+            raise SceneError(self.label, "has colour; this step reads grey albedos only")
+        return self.luminance_grid
+
+    @cached
+    def luminance_grid(self) -> np.ndarray:
+        """The luminous albedo Y of each cell (its own value for a grey cell), read-only (rows, cols)."""
+        arr = np.array([[luminance(x) for x in row] for row in self.values], dtype=np.float64)
         arr.setflags(write=False)
         return arr
+
+    @property
+    def values(self) -> tuple[tuple[Any, ...], ...]:
+        """The albedo of every cell, rows along v, as given (numbers, RGB or spectra); ((r,),) if uniform."""
+        return self.checks if self.checks is not None else ((self.reflectance,),)
 
     #: No mirror-like (delta) reflection: nothing sees the lamps in it.
     specular: ClassVar[bool] = False
@@ -156,7 +183,7 @@ class Diffuse(IRModel):
     @property
     def cells(self) -> tuple[int, int]:
         """(rows, cols) of the check grid; (1, 1) if uniform."""
-        return self.grid.shape
+        return (len(self.values), len(self.values[0]))
 
 
 class Plastic(IRModel):
@@ -169,16 +196,17 @@ class Plastic(IRModel):
 
     _kind: ClassVar[str] = "plastic material"
     type: Literal["plastic"] = "plastic"
-    diffuse_reflectance: float = 0.0
+    diffuse_reflectance: Reflectance = Field(0.0, description="linear albedo of the base: a number, RGB or a spectrum")
     int_ior: float = 1.49
     ext_ior: float = 1.000277
 
     @model_validator(mode="after")
     def _check(self) -> Plastic:
-        fields = ("diffuse_reflectance", "int_ior", "ext_ior")
+        grey = is_grey(self.diffuse_reflectance)
+        fields = ("diffuse_reflectance", "int_ior", "ext_ior") if grey else ("int_ior", "ext_ior")
         self._problems([p for f in fields for p in self._not_finite(f, getattr(self, f))])
         problems = []
-        if not 0.0 <= self.diffuse_reflectance <= 1.0:
+        if grey and not 0.0 <= self.diffuse_reflectance <= 1.0:
             problems.append(f"diffuse_reflectance must lie in [0, 1] (got {self.diffuse_reflectance})")
         low = [f"{f} must be >= 1 (got {getattr(self, f)})" for f in ("int_ior", "ext_ior") if getattr(self, f) < 1.0]
         problems += low
@@ -375,7 +403,9 @@ class Scene(IRModel):
 
     _kind: ClassVar[str] = "scene"
     format: Literal["scene-ir"] = FORMAT_NAME
-    version: Literal[1] = FORMAT_VERSION
+    version: Literal[1, 2] = Field(
+        FORMAT_VERSION, description="1 for a grey scene; 2 when any value is RGB or a spectrum (colour)"
+    )
     name: Name = "scene"
     shapes: tuple[Shape, ...] = ()
     lights: tuple[Light, ...] = ()
@@ -394,6 +424,7 @@ class Scene(IRModel):
                 problems.append(f"{place} {obj.label}: name is used twice (also by {seen[obj.name]})")
             else:
                 seen[obj.name] = obj.label
+        problems += self._version()
         alt = self.reflected_lighting
         if alt is not None:
             shapes = {s.name for s in self.shapes}
@@ -407,6 +438,23 @@ class Scene(IRModel):
                     )
         self._problems(problems)
         return self
+
+    def _version(self) -> list[str]:
+        """A scene with colour is version 2: set when not given, refused when a file says 1."""
+        if self.colour_model == "mono" or self.version == COLOUR_VERSION:
+            return []
+        if "version" in self.model_fields_set:
+            label, path, _ = next(colour_values(self))
+            return [
+                f"version: {label + ' ' if label else ''}{path} is a colour, which needs version {COLOUR_VERSION} (got {self.version})"
+            ]
+        object.__setattr__(self, "version", COLOUR_VERSION)  # while being built, before anyone sees it
+        return []
+
+    @cached
+    def colour_model(self) -> str:
+        """What the scene needs: 'mono' (every value a number), 'rgb' (some RGB) or 'spectral' (a spectrum)."""
+        return scene_colour_model(self)
 
     @property
     def label(self) -> str:

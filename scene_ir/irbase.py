@@ -19,7 +19,9 @@ from pydantic_core import PydanticCustomError
 from .errors import SceneError
 
 __all__ = [
+    "COLOUR_VERSION",
     "FORMAT_NAME",
+    "FORMAT_VERSIONS",
     "FORMAT_VERSION",
     "ROLES",
     "IRModel",
@@ -37,6 +39,9 @@ __all__ = [
 
 FORMAT_NAME = "scene-ir"
 FORMAT_VERSION = 1
+#: The version of a scene file with any colour (RGB or spectral) value; grey scenes stay version 1.
+COLOUR_VERSION = 2
+FORMAT_VERSIONS = (FORMAT_VERSION, COLOUR_VERSION)
 
 #: Roles an object may carry; regions in reports are grouped by them.
 ROLES = ("wall", "standard_patch", "comparison_patch", "sphere", "light")

@@ -13,6 +13,7 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
+from .colour import Emission, is_grey, scaled_colour
 from .irbase import IRModel, Role, Vec3, _Named, _norm, moved_point, replace
 from .surfaces import SphereGeometry
 
@@ -31,22 +32,25 @@ class SphereLight(_Named, SphereGeometry):
     role: Role | None = "light"
     center: Vec3
     radius: float
-    radiance: float
+    radiance: Emission = Field(
+        description="emitted radiance: a number (grey), RGB or a spectrum scaled to its luminance"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> SphereLight:
-        problems = [p for f in ("center", "radius", "radiance") for p in self._not_finite(f, getattr(self, f))]
+        fields = ("center", "radius", "radiance") if is_grey(self.radiance) else ("center", "radius")
+        problems = [p for f in fields for p in self._not_finite(f, getattr(self, f))]
         if math.isfinite(self.radius) and self.radius <= 0.0:
             problems.append(f"radius must be > 0 (got {self.radius})")
-        if math.isfinite(self.radiance) and self.radiance < 0.0:
+        if is_grey(self.radiance) and math.isfinite(self.radiance) and self.radiance < 0.0:
             problems.append(f"radiance must be >= 0 (got {self.radiance})")
         self._problems(problems)
         return self
 
     @property
-    def intensity(self) -> float:
-        """Equivalent point-light intensity π·r²·L (W·sr⁻¹ up to the scene's scale)."""
-        return math.pi * self.radius**2 * self.radiance
+    def intensity(self) -> Any:
+        """Equivalent point-light intensity π·r²·L (W·sr⁻¹ up to the scene's scale), in the radiance's form."""
+        return scaled_colour(self.radiance, math.pi * self.radius**2)
 
     def moved(self, offset: Any, scale: float) -> SphereLight:
         """This light under p → (p − offset)·scale: centre moved, radius ×scale, radiance kept."""
@@ -65,12 +69,17 @@ class PointLight(_Named):
     type: Literal["point_light"] = "point_light"
     role: Role | None = "light"
     position: Vec3
-    intensity: float
+    intensity: Emission = Field(
+        description="radiant intensity: a number (grey), RGB or a spectrum scaled to its luminance"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> PointLight:
-        problems = self._not_finite("position", self.position) + self._not_finite("intensity", self.intensity)
-        if math.isfinite(self.intensity) and self.intensity < 0.0:
+        grey = is_grey(self.intensity)
+        problems = self._not_finite("position", self.position) + (
+            self._not_finite("intensity", self.intensity) if grey else []
+        )
+        if grey and math.isfinite(self.intensity) and self.intensity < 0.0:
             problems.append(f"intensity must be >= 0 (got {self.intensity})")
         self._problems(problems)
         return self
@@ -78,7 +87,9 @@ class PointLight(_Named):
     def moved(self, offset: Any, scale: float) -> PointLight:
         """This light under p → (p − offset)·scale: position moved, intensity ×scale² (its irradiance kept)."""
         return replace(
-            self, position=moved_point(self.position, offset, scale), intensity=self.intensity * scale * scale
+            self,
+            position=moved_point(self.position, offset, scale),
+            intensity=scaled_colour(self.intensity, scale * scale),
         )
 
 
@@ -94,14 +105,19 @@ class DirectionalLight(_Named):
     type: Literal["directional_light"] = "directional_light"
     role: Role | None = "light"
     direction: Vec3
-    irradiance: float
+    irradiance: Emission = Field(
+        description="irradiance on a surface facing the light: a number (grey), RGB or a spectrum"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> DirectionalLight:
-        problems = self._not_finite("direction", self.direction) + self._not_finite("irradiance", self.irradiance)
+        grey = is_grey(self.irradiance)
+        problems = self._not_finite("direction", self.direction) + (
+            self._not_finite("irradiance", self.irradiance) if grey else []
+        )
         if _norm(self.direction) == 0.0:
             problems.append("direction is the zero vector")
-        if math.isfinite(self.irradiance) and self.irradiance < 0.0:
+        if grey and math.isfinite(self.irradiance) and self.irradiance < 0.0:
             problems.append(f"irradiance must be >= 0 (got {self.irradiance})")
         self._problems(problems)
         return self
@@ -139,10 +155,12 @@ class UniformEnvironment(IRModel):
 
     _kind: ClassVar[str] = "environment"
     type: Literal["uniform"] = "uniform"
-    radiance: float
+    radiance: Emission = Field(description="radiance from every direction: a number (grey), RGB or a spectrum")
 
     @model_validator(mode="after")
     def _check(self) -> UniformEnvironment:
+        if not is_grey(self.radiance):
+            return self
         self._finite("radiance", self.radiance)
         if self.radiance < 0.0:
             raise self._fail(f"radiance must be >= 0 (got {self.radiance})")

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ValidationError
 
 from .errors import SceneError, read_text
 from .ir import FORMAT_NAME, FORMAT_VERSION, Scene, format_validation_error
+from .irbase import COLOUR_VERSION, FORMAT_VERSIONS
 
 __all__ = [
     "MAX_FILE_BYTES",
@@ -92,8 +93,11 @@ def from_data(data: Any, source: str = "scene") -> Scene:
         raise SceneError(source, f"top level must be a JSON object (got {type(data).__name__})")
     if data.get("format") != FORMAT_NAME:
         raise SceneError(source, f"format: expected {FORMAT_NAME!r} (got {data.get('format')!r})")
-    if data.get("version") != FORMAT_VERSION:
-        raise SceneError(source, f"version: this scene-ir reads version {FORMAT_VERSION} (got {data.get('version')!r})")
+    if data.get("version") not in FORMAT_VERSIONS:
+        raise SceneError(
+            source,
+            f"version: this scene-ir reads versions {', '.join(map(str, FORMAT_VERSIONS))} (got {data.get('version')!r})",
+        )
     try:
         # strict: no "1.0" -> 1.0 or 1.0 -> True coercions from a file;
         # validating JSON-compatible data keeps arrays valid for tuple fields.
@@ -119,7 +123,7 @@ def json_schema() -> dict[str, Any]:
     schema = Scene.model_json_schema(mode="validation")
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = f"https://scene-ir.invalid/schema/scene-v{FORMAT_VERSION}.json"
-    schema["title"] = f"scene-ir scene file, version {FORMAT_VERSION}"
+    schema["title"] = f"scene-ir scene file, versions {FORMAT_VERSION} (grey) and {COLOUR_VERSION} (colour)"
     schema.setdefault("required", [])
     for key in ("format", "version"):
         if key not in schema["required"]:
@@ -165,7 +169,7 @@ def format_record(scene: Scene) -> dict[str, Any]:
         extra["reflected_lighting"] = scene.reflected_lighting.model_dump(mode="json", exclude_none=True)
     return {
         "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
+        "version": scene.version,
         "name": scene.name,
         "render": scene.render.model_dump(mode="json"),
         "camera": {

@@ -152,7 +152,7 @@ def mutate(room, fn):
             lambda d: d["shapes"][5]["material"]["checks"][0].__setitem__(0, 1.5),
             ["shapes[5] rectangle 'mid_left'", "material", "checks[0][0]"],
         ),
-        (lambda d: d.__setitem__("version", 2), ["version"]),
+        (lambda d: d.__setitem__("version", 3), ["version"]),
         (lambda d: d.__setitem__("format", "gltf"), ["format"]),
     ],
 )

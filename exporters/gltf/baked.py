@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.frame import extent
 from scene_ir.ir import Plastic, Scene
 from scene_ir.records import Approximation, ApproximationRecord
@@ -90,6 +91,7 @@ RECORD = ApproximationRecord("the baked glTF export")
 
 def baked_approximations(scene: Scene, bake: Any) -> list[Approximation]:
     """What a baked export shows, and how it differs from the path-traced reference (:data:`RECORD`)."""
+    require_grey(scene, "the baked glTF", "writes")
     return RECORD(scene, bake) + camera_approximations(scene)
 
 
@@ -152,6 +154,7 @@ def _coat(scene: Scene, objs: list[Any], bake: Any) -> list[Approximation]:
 
 def to_gltf_baked(scene: Scene, bake: Any) -> tuple[dict[str, Any], bytes]:
     """The light bake of ``scene`` as a glTF document (dict) and buffer: what any glTF viewer can show of it."""
+    require_grey(scene, "the baked glTF", "writes")
     b = _Builder(SPHERE_SEGMENTS)
     eps = sheet_offset(scene)
     for face in bake.faces:

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
     EYES,
@@ -87,6 +88,7 @@ _light = dispatch(TIER)  # light, builder -> its nodes and KHR_lights_punctual l
 
 def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[Approximation]:
     """What the glTF file cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
+    require_grey(scene, "the glTF exporter", "writes")
     out = RECORD(scene)
     if segments == SPHERE_SEGMENTS:
         return out
@@ -534,6 +536,7 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
 def to_gltf_document(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Any:
     """IR -> ``pygltflib.GLTF2`` (pure; its binary blob holds the buffer); a kind glTF has no registration for is
     refused in one line."""
+    require_grey(scene, "the glTF exporter", "writes")
     b = _Builder(segments)
     for obj in scene.shapes:
         _node(obj, b)
@@ -551,6 +554,7 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
 
 def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.glb`` or ``.gltf`` (by extension) atomically; returns the approximations record."""
+    require_grey(scene, "the glTF exporter", "writes")
     from scene_ir.outputs import atomic_outputs
 
     path = Path(path)

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
 from scene_ir.ir import Diffuse, DirectionalLight, Disk, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
@@ -84,6 +85,7 @@ def to_mitsuba_dict(
         Fields of :class:`MitsubaOptions` to change, e.g. ``rfilter="box"``,
         ``light_weights="power"``, ``integrator="prb"``.
     """
+    require_grey(scene, "the Mitsuba exporter", "renders")
     opts = (options or MitsubaOptions()).overridden(**overrides)
     hints = scene.render
     d: dict[str, Any] = {

@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
@@ -114,6 +115,7 @@ def _camera_approximation(scene: Scene) -> Approximation:
 
 def approximations(scene: Scene) -> list[Approximation]:
     """What the USD stage cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
+    require_grey(scene, "the USD exporter", "writes")
     return RECORD(scene)
 
 
@@ -527,6 +529,7 @@ def _layer_data(stage: Any, scene: Scene) -> None:
 def to_usd(scene: Scene) -> Any:
     """IR -> an in-memory ``Usd.Stage`` holding ``scene`` (pure: writes no file); a kind USD has no registration
     for is refused in one line."""
+    require_grey(scene, "the USD exporter", "writes")
     *_, UsdShade, _ = _pxr()
     stage = _new_stage()
     prim_name = _PrimNames()
@@ -555,6 +558,7 @@ def validate(stage: Any) -> list[str]:
 
 def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.usda``, ``.usdc`` or ``.usdz`` (by extension) atomically; returns the approximations record."""
+    require_grey(scene, "the USD exporter", "writes")
     from scene_ir.outputs import atomic_outputs
 
     path = Path(path)

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from ..colour import require_grey
 from ..ir import Scene
 from ..raycast import intersect_bundle
 from ..tol import tol
@@ -87,6 +88,7 @@ def _to_vertices(f: BakedFace, values: np.ndarray, sm: _Samples, settings: BakeS
 
 def bake(scene: Scene, settings: BakeSettings | None = None) -> Bake:
     """Bake the scene's light (see the module docstring). Pure: reads only the IR."""
+    require_grey(scene, "the light bake", "bakes")
     settings = settings or BakeSettings()
     t0 = time.perf_counter()
     faces = tessellate(scene, settings)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.ir import EYES, Scene
 from scene_ir.result import RenderResult
@@ -104,6 +105,7 @@ def viewer_config(
     """``viewer.json`` of ``scene``: sizes, camera target, sphere settings, views, modes, lamps, the reflected
     room (None without reflected lighting), the approximations record and ``reference`` (the entry from
     :func:`_reference_files`, or None)."""
+    require_grey(scene, "the viewer", "draws")
     cam = scene.camera
     alt = scene.reflected_lighting
     stereo = cam.stereo is not None
@@ -149,6 +151,7 @@ def site_files(
     :func:`bakes`) is required when the scene has reflected lighting; it becomes ``reflected.glb``.
     ``viewer.json`` is the :func:`viewer_config`; the contract's schema is written beside it.
     """
+    require_grey(scene, "the viewer", "draws")
     from exporters.gltf import encode_glb, to_gltf_baked
     from scene_ir.views import reflected_scene
 
