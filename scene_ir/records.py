@@ -136,10 +136,16 @@ class RegionStat(JsonRecord):
     pixels
         How many pixels the region has.
     mean
-        Mean luminance over those pixels; None for a region no pixel shows.
+        Mean luminance (Y) over those pixels; None for a region no pixel shows.
     se
         Standard error of ``mean`` from the spread of the batch means; None with fewer than two batches or no
         pixels.
+    channels
+        For an image with more channels than ``Y`` (:func:`scene_ir.stats.channel_region_stats`): channel name →
+        (mean, se) over the region, in the image's channel order; None for a luminance image.
+    chromaticity
+        CIE 1931 (x, y) of the region's mean XYZ with their standard errors from the batches,
+        ``{"x": (x, se), "y": (y, se)}``; None where the image has no XYZ (a luminance or LMS-only image).
     """
 
     kind: str
@@ -147,15 +153,26 @@ class RegionStat(JsonRecord):
     pixels: int
     mean: float | None = None
     se: float | None = None
+    channels: Mapping[str, tuple[float | None, float | None]] | None = None
+    chromaticity: Mapping[str, tuple[float | None, float | None]] | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """``{kind, role, pixels, mean, se}``."""
-        return {"kind": self.kind, "role": self.role, "pixels": self.pixels, "mean": self.mean, "se": self.se}
+        """``{kind, role, pixels, mean, se}``, plus ``channels`` and ``chromaticity`` (``[mean, se]`` lists) where
+        the image has colour (a luminance image's sidecar is as before)."""
+        out = {"kind": self.kind, "role": self.role, "pixels": self.pixels, "mean": self.mean, "se": self.se}
+        for key in ("channels", "chromaticity"):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = {k: list(v) for k, v in value.items()}
+        return out
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> RegionStat:
         """Read :meth:`to_json`'s dict back (a sidecar's ``regions`` entry)."""
-        return cls(data["kind"], data.get("role"), int(data["pixels"]), data.get("mean"), data.get("se"))
+        extra = {
+            key: {k: tuple(v) for k, v in data[key].items()} for key in ("channels", "chromaticity") if key in data
+        }
+        return cls(data["kind"], data.get("role"), int(data["pixels"]), data.get("mean"), data.get("se"), **extra)
 
 
 @dataclass(frozen=True)

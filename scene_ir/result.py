@@ -21,7 +21,7 @@ class RenderResult:
     Attributes
     ----------
     luminance
-        (H, W) float32 linear luminance (the scene's radiance units).
+        (H, W) float32 linear luminance Y (the scene's radiance units). Every render has it, grey or colour.
     ids
         (H, W) int32 object ids (0 = nothing, k = ``scene.objects[k-1]``), or None when unknown.
     regions
@@ -45,6 +45,15 @@ class RenderResult:
         The comparison patch's response rendered with it (``exporters.mitsuba.Response``: ``to_json()``,
         ``mean`` (K, H, W) and ``batches`` (B, K, H, W)), or None; :func:`scene_ir.bundle.response_files`
         writes it.
+    channels
+        The image's channel names, e.g. ``("Y",)`` (every grey render), ``("X", "Y", "Z")``, ``("R", "G", "B")``
+        (linear Rec. 709) or ``("L", "M", "S")`` (Stockman & Sharpe 2°); :mod:`scene_ir.colour` defines them.
+    colour
+        (C, H, W) float32 mean of each of ``channels``; None for a ``("Y",)`` image (then ``luminance`` is it).
+    colour_stderr
+        (C, H, W) per-pixel standard error of ``colour``, or None.
+    colour_batches
+        (B, C, H, W) independent renders whose mean is ``colour``, or None.
     """
 
     luminance: np.ndarray
@@ -57,6 +66,18 @@ class RenderResult:
     approximations: list[Approximation] = field(default_factory=list)
     name: str = "image"
     response: Any = None
+    channels: tuple[str, ...] = ("Y",)
+    colour: np.ndarray | None = None
+    colour_stderr: np.ndarray | None = None
+    colour_batches: np.ndarray | None = None
+
+    def channel(self, name: str) -> np.ndarray:
+        """(H, W) mean of one channel (``Y`` is always there: :attr:`luminance`)."""
+        if name == "Y" and (self.colour is None or "Y" not in self.channels):
+            return self.luminance
+        if self.colour is None or name not in self.channels:
+            raise KeyError(f"{self.name} has no channel {name!r} (has {', '.join(self.channels)})")
+        return self.colour[self.channels.index(name)]
 
     def region(self, mask: np.ndarray) -> tuple[float, float, str]:
         """(mean, standard error, how the error was estimated) of the luminance over ``mask``.

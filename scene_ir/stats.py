@@ -39,6 +39,8 @@ __all__ = [
     "mean_se",
     "pixel_stats",
     "region_stats",
+    "channel_region_stats",
+    "chromaticity",
     "zscore",
     "patch_rel_se",
     "batch_seed",
@@ -167,6 +169,79 @@ def region_stats(scene: Scene, ids: np.ndarray, batches: np.ndarray) -> dict[str
         mean, se = mean_se(b[:, reg.mask].mean(axis=1)) if n else (None, None)
         out[name] = RegionStat(reg.kind, reg.role, n, mean, se)
     return out
+
+
+def channel_region_stats(
+    scene: Scene, ids: np.ndarray, batches: np.ndarray, channels: tuple[str, ...], luminance: np.ndarray | None = None
+) -> dict[str, RegionStat]:
+    """:func:`region_stats` of a multi-channel image: each channel's mean ± SE and the chromaticity, per region.
+
+    Parameters
+    ----------
+    batches
+        (B, C, H, W) independent renders of the C ``channels``.
+    luminance
+        (B, H, W) Y of the same batches when ``Y`` is not one of ``channels`` (an RGB or LMS render); without it, Y
+        comes from the channels (``Y`` itself, or Rec. 709 R, G, B).
+
+    ``mean``/``se`` are Y's, as in a luminance image. ``chromaticity`` is CIE (x, y) of the region's mean XYZ (from X,
+    Y, Z or from R, G, B through the Rec. 709 matrix), each with the standard error of the per-batch values; it is
+    None for channels that give no XYZ (L, M, S).
+    """
+    b = np.asarray(batches, dtype=np.float64)
+    if b.ndim != 4 or b.shape[1] != len(channels) or b.shape[2:] != ids.shape:
+        raise ValueError(f"batches of shape {b.shape} do not match {len(channels)} channels of {ids.shape}")
+    y = _luminance_batches(b, channels) if luminance is None else np.asarray(luminance, dtype=np.float64)
+    tri = _xyz_batches(b, channels)
+    out: dict[str, RegionStat] = {}
+    for name, reg in region_masks(scene, ids).items():
+        n = int(reg.mask.sum())
+        if not n:
+            out[name] = RegionStat(reg.kind, reg.role, 0, None, None, {c: (None, None) for c in channels})
+            continue
+        per = b[:, :, reg.mask].mean(axis=2)  # (B, C)
+        chans = {c: mean_se(per[:, k]) for k, c in enumerate(channels)}
+        mean, se = mean_se(y[:, reg.mask].mean(axis=1))
+        xy = None if tri is None else chromaticity(tri[:, :, reg.mask].mean(axis=2))
+        out[name] = RegionStat(reg.kind, reg.role, n, mean, se, chans, xy)
+    return out
+
+
+def chromaticity(per_batch_xyz: np.ndarray) -> dict[str, tuple[float | None, float | None]]:
+    """CIE (x, y) of the mean of (B, 3) per-batch XYZ, with the SE of the per-batch (x, y) (None for one batch)."""
+    xyz = np.asarray(per_batch_xyz, dtype=np.float64)
+    total = xyz.mean(axis=0).sum()
+    if total <= 0:
+        return {"x": (None, None), "y": (None, None)}
+    sums = xyz.sum(axis=1)
+    out = {}
+    for k, key in enumerate("xy"):
+        value = float(xyz[:, k].mean() / total)
+        ok = sums > 0
+        se = float(np.std(xyz[ok, k] / sums[ok], ddof=1) / math.sqrt(ok.sum())) if ok.sum() > 1 else None
+        out[key] = (value, se)
+    return out
+
+
+def _luminance_batches(b: np.ndarray, channels: tuple[str, ...]) -> np.ndarray:
+    if "Y" in channels:
+        return b[:, channels.index("Y")]
+    tri = _xyz_batches(b, channels)
+    if tri is None:
+        raise ValueError(f"channels {channels} give no luminance: pass it")
+    return tri[:, 1]
+
+
+def _xyz_batches(b: np.ndarray, channels: tuple[str, ...]) -> np.ndarray | None:
+    """(B, 3, H, W) XYZ of the batches, or None when the channels hold no XYZ."""
+    if all(c in channels for c in "XYZ"):
+        return np.stack([b[:, channels.index(c)] for c in "XYZ"], axis=1)
+    if all(c in channels for c in "RGB"):
+        from .colour import rgb_to_xyz
+
+        rgb = np.stack([b[:, channels.index(c)] for c in "RGB"], axis=1)
+        return np.einsum("ij,bjhw->bihw", rgb_to_xyz("linear-rec709"), rgb)
+    return None
 
 
 def zscore(a: float, se_a: float | None, b: float, se_b: float | None) -> float | None:
