@@ -169,3 +169,19 @@ def test_plastic_takes_colour():
     assert colour_model(p.diffuse_reflectance) == "rgb"
     with pytest.raises(SceneError, match=r"plastic material: diffuse_reflectance: rgb\[2\] must be <= 1"):
         Plastic(diffuse_reflectance={"rgb": [0.1, 0.2, 3]})
+
+
+def test_coloured_room_forms():
+    from scene_ir.colour_room import WALL_COLOURS, checker_spectrum, coloured_room
+
+    spectral, rgb = coloured_room("spectral"), coloured_room("rgb")
+    assert (spectral.colour_model, rgb.colour_model) == ("spectral", "rgb")
+    assert sf.loads(sf.dumps(spectral)) == spectral and sf.loads(sf.dumps(rgb)) == rgb
+    # the RGB form's light is the spectral light's XYZ exactly; a wall's RGB keeps white at (1, 1, 1)
+    np.testing.assert_allclose(xyz(rgb.lights[0].radiance), xyz(spectral.lights[0].radiance), rtol=1e-9)
+    roof = rgb.get("roof").material.reflectance.rgb
+    flat = [[380.0, 0.9], [780.0, 0.9]]
+    from scene_ir.colour_room import _rgb_reflectance
+
+    np.testing.assert_allclose(_rgb_reflectance(tuple(map(tuple, flat)))["rgb"], 0.9, rtol=1e-9)
+    assert min(roof) > 0.8 and len(checker_spectrum(WALL_COLOURS["floor"])) == 37

@@ -1,0 +1,109 @@
+"""A coloured room for measuring what RGB rendering does to interreflected colour (Ruppertsberg & Bloj 2006).
+
+The Snyder et al. (2005) room's geometry (:mod:`scene_ir.snyder2005`: walls, partitions, patches, lamps,
+camera) with uniform walls of Macbeth ColorChecker reflectance spectra (colour-science's ``BabelColor
+Average``), white patches, lamps of a blackbody colour and a dim equal-energy environment. Two forms of the same
+room:
+
+* ``spectral``: the reflectance spectra as measured (380–730 nm at 10 nm; the 730 nm value continues to 780 nm,
+  which the IR requires a sampled spectrum to cover) and the lamps as blackbodies;
+* ``rgb``: what an RGB renderer is given for it, as is usual practice. Each light is its linear Rec. 709 RGB
+  (its XYZ through the inverse matrix, exact for the light alone). Each reflectance is the RGB of the surface under
+  the equal-energy white divided channel by channel by the RGB of that white, so that white stays (1, 1, 1) and
+  the first reflection of an equal-energy light is exact.
+
+The two differ where light has been filtered by the lamps' spectrum and by one or more coloured reflections:
+what the comparison of the two forms measures, per region, in ΔE₀₀.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from .camera import RenderHints
+from .colour import GRID_NM, _colour, integrate, rgb_to_xyz
+from .ir import Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment, replace
+from .snyder2005 import WALLS, lamps, patches, room_camera
+
+__all__ = ["WALL_COLOURS", "coloured_room", "checker_spectrum"]
+
+#: Wall name → ColorChecker patch (colour-science's ``SDS_COLOURCHECKERS["BabelColor Average"]`` names).
+WALL_COLOURS = {
+    "floor": "orange",
+    "roof": "white 9.5 (.05 D)",
+    "back": "neutral 6.5 (.44 D)",
+    "left": "blue sky",
+    "right": "foliage",
+    "mid_left": "purplish blue",
+    "mid_right": "moderate red",
+    "mid_top": "yellow green",
+}
+
+
+def checker_spectrum(name: str) -> tuple[tuple[float, float], ...]:
+    """(nm, reflectance) samples of one ColorChecker patch, 380–780 nm (the last measured value continued)."""
+    sd = _colour().SDS_COLOURCHECKERS["BabelColor Average"][name]
+    pairs = [(float(w), float(v)) for w, v in zip(sd.wavelengths, sd.values, strict=True)]
+    if pairs[-1][0] < 780.0:
+        pairs.append((780.0, pairs[-1][1]))
+    return tuple(pairs)
+
+
+def _rgb_reflectance(spectrum: tuple[tuple[float, float], ...]) -> dict[str, Any]:
+    """The RGB an RGB renderer is given for a reflectance spectrum (module docstring), clipped to [0, 1]."""
+    nm, v = np.asarray(spectrum, dtype=np.float64).T
+    m = np.linalg.inv(rgb_to_xyz("linear-rec709"))
+    white = m @ integrate(np.ones_like(GRID_NM))
+    rgb = (m @ integrate(np.interp(GRID_NM, nm, v))) / white
+    return {"rgb": [float(c) for c in np.clip(rgb, 0.0, 1.0)]}
+
+
+def _light(form: str, kelvin: float, luminance: float) -> dict[str, Any]:
+    spec = {"blackbody": kelvin, "luminance": luminance}
+    if form == "spectral":
+        return spec
+    xyz = SphereLight(name="x", center=(0, 0, 0), radius=1, radiance=spec).radiance.xyz()
+    return {"rgb": [float(c) for c in np.linalg.solve(rgb_to_xyz("linear-rec709"), xyz)]}
+
+
+def coloured_room(
+    form: Literal["spectral", "rgb"] = "spectral",
+    lamp_kelvin: float = 3000.0,
+    light_radiance: float = 3.0,
+    ambient_radiance: float = 0.05,
+    width: int = 128,
+    height: int = 128,
+    spp: int = 256,
+) -> Scene:
+    """The coloured room in one of its two forms (module docstring); lengths as in the Snyder room.
+
+    Parameters
+    ----------
+    form
+        ``spectral`` (measured spectra, blackbody lamps) or ``rgb`` (their RGB, as an RGB renderer is given them).
+    lamp_kelvin
+        Colour temperature of the two sphere lights (K).
+    light_radiance, ambient_radiance
+        Luminance of the lamps' radiance and of the equal-energy environment (scene units).
+    width, height, spp
+        Image size (pixels) and the render hint's samples per pixel.
+    """
+    if form not in ("spectral", "rgb"):
+        raise ValueError(f"form must be 'spectral' or 'rgb' (got {form!r})")
+    shapes = []
+    for name, (c, u, v, two_sided) in WALLS.items():
+        spectrum = checker_spectrum(WALL_COLOURS[name])
+        value = {"spectrum": [list(p) for p in spectrum]} if form == "spectral" else _rgb_reflectance(spectrum)
+        material = Diffuse(reflectance=value, two_sided=two_sided)
+        shapes.append(Rectangle(name=name, role="wall", center=c, u=u, v=v, material=material))
+    light = _light(form, lamp_kelvin, light_radiance)
+    return Scene(
+        name=f"coloured_room_{form}",
+        shapes=(*shapes, *patches(-8.5)),
+        lights=tuple(replace(lamp, radiance=light) for lamp in lamps(light_radiance)),
+        environment=UniformEnvironment(radiance=ambient_radiance),
+        camera=room_camera(width, height),
+        render=RenderHints(spp=spp, max_depth=-1, seed=0),
+    )
