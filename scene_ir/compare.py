@@ -9,12 +9,23 @@ Standard errors come from :meth:`scene_ir.result.RenderResult.region`:
 independent batches when there are any (exact for any mask), else the
 per-pixel standard errors assuming independent pixels, else zero (a
 deterministic image such as a rasterized preview).
+
+Colour
+------
+Two results with colour channels (:attr:`RenderResult.channels`) are compared per channel as well: every region
+gets, for each channel both have (Y always among them), each image's mean ± SE, the relative difference and the
+z-score; where both give XYZ (X, Y, Z, or linear Rec. 709 R, G, B through its matrix) also each image's CIE 1931
+(x, y) ± SE, Δ(x, y) and CIEDE2000 ΔE₀₀ (colour-science's ``XYZ_to_Lab`` and ``delta_E(..., "CIE 2000")``) against
+the white of :func:`lab_white`, recorded in the result's ``colour`` entry. A grey image against a colour one is
+compared in Y only (the luminance comparison), which ``colour.note`` says; two grey images give exactly what they
+gave before colour.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from dataclasses import replace as with_fields
 from typing import Any
 
 import numpy as np
@@ -24,10 +35,10 @@ from .ir import Scene, replace
 from .raycast import cell_map
 from .records import JsonRecord, records_json
 from .result import RenderResult
-from .stats import Region, interior, region_masks, zscore
+from .stats import Region, chromaticity, interior, region_masks, zscore
 from .tol import tol
 
-__all__ = ["compare", "image_metrics", "region_table", "cell_table", "RegionComparison"]
+__all__ = ["compare", "image_metrics", "region_table", "cell_table", "RegionComparison", "lab_white", "LAB_WHITE"]
 
 #: Check cells with fewer interior pixels than this are not reported.
 MIN_CELL_PIXELS = 16
@@ -73,6 +84,13 @@ class RegionComparison(JsonRecord):
         The z-score of test against ref (:func:`scene_ir.stats.zscore`); None without an error bar.
     se_from
         How each standard error was estimated: ``{"ref": ..., "test": ...}`` ('batches', 'pixels' or 'none').
+    channels
+        Colour comparisons only: channel → ``{ref_mean, ref_se, test_mean, test_se, rel_diff_pct,
+        rel_diff_se_pct, z}`` (relative difference (test − ref)/ref in %); None otherwise.
+    chromaticity
+        Where both images give XYZ: ``{ref: {x: [x, se], y: [y, se]}, test: …, delta_xy, delta_xy_se, ref_lab,
+        test_lab, delta_e00}`` (Δ(x, y) the distance of the two chromaticities, its SE to first order; L*a*b*
+        and ΔE₀₀ against :func:`lab_white`); None otherwise.
     """
 
     kind: str
@@ -86,6 +104,8 @@ class RegionComparison(JsonRecord):
     bias_se_pct: float | None = None
     z: float | None = None
     se_from: dict[str, str] | None = None
+    channels: dict[str, dict[str, float | None]] | None = None
+    chromaticity: dict[str, Any] | None = None
 
     @classmethod
     def of(cls, reg: Region, ref: RenderResult, test: RenderResult) -> RegionComparison:
@@ -123,6 +143,9 @@ class RegionComparison(JsonRecord):
                 z=self.z,
                 se_from=dict(self.se_from or {}),
             )
+            for key in ("channels", "chromaticity"):
+                if getattr(self, key) is not None:
+                    out[key] = getattr(self, key)
         return out
 
 
@@ -150,7 +173,9 @@ def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2
         cam = replace(cam, width=w, height=h)
     ids, cells = cell_map(scene, cam)
     keep = interior(ids, margin)
-    regions = {name: RegionComparison.of(reg, ref, test) for name, reg in region_masks(scene, ids, keep).items()}
+    masks = region_masks(scene, ids, keep)
+    regions = {name: RegionComparison.of(reg, ref, test) for name, reg in masks.items()}
+    colour = _colour_comparison(scene, masks, regions, ref, test)
     geometry = ids > 0
     out = {
         "margin_px": margin,
@@ -161,6 +186,153 @@ def compare(scene: Scene, ref: RenderResult, test: RenderResult, margin: int = 2
         "ref": {"name": ref.name, **_timing(ref.meta)},
         "test": {"name": test.name, **_timing(test.meta)},
     }
+    if colour is not None:
+        out["colour"] = colour
+    return out
+
+
+# --------------------------------------------------------------------------- colour
+
+#: How the white of CIELAB is chosen (:func:`lab_white`), as recorded in a comparison's ``colour.lab_white``.
+LAB_WHITE = (
+    "CIE D65 chromaticity (x, y) = (0.3127, 0.3290), the white of the sRGB display and of every RGB space here, "
+    "scaled to the brightest mean Y of the reference's objects that are not lights (interior pixels)"
+)
+
+
+def lab_white(scene: Scene, masks: dict[str, Region], ref: RenderResult) -> dict[str, Any]:
+    """The reference white of every L*a*b* and ΔE₀₀ of a comparison: the one place it is defined (:data:`LAB_WHITE`).
+
+    Its chromaticity is D65's; its Y is the reference image's brightest object region that is not a light. A lamp
+    is self-luminous and many times brighter than any surface (it would push every surface's L* down); the
+    brightest surface plays the scene's white, so L* ≈ 100 there and ΔE₀₀ is measured at the scene's own
+    brightness. It depends on the reference only, so every test compared with one reference gets the same white.
+    ``{"xy", "Y", "XYZ", "from", "rule"}``; with no lit surface it falls back to the brightest region.
+    """
+    import colour
+
+    lights = {obj.name for obj in scene.lights}
+    means = {n: float(ref.luminance[r.mask].mean()) for n, r in masks.items() if r.kind == "object" and r.mask.any()}
+    surfaces = {n: y for n, y in means.items() if n not in lights and y > 0}
+    pool = surfaces or {n: y for n, y in means.items() if y > 0}
+    if not pool:
+        raise SceneError("compare", "the reference has no region brighter than 0: no white for L*a*b*")
+    name = max(pool, key=pool.__getitem__)
+    xy = np.asarray(colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"], dtype=np.float64)
+    y = pool[name]
+    return {
+        "xy": [float(v) for v in xy],
+        "Y": y,
+        "XYZ": [float(v) * y for v in colour.xy_to_XYZ(xy)],
+        "from": f"object '{name}' of the reference",
+        "rule": LAB_WHITE,
+    }
+
+
+def _xyz_matrix(channels: tuple[str, ...]) -> np.ndarray | None:
+    """(3, C) matrix from the C ``channels`` to X, Y, Z, or None where they give no XYZ (L, M, S; Y alone)."""
+    from .colour import rgb_to_xyz
+
+    for names, to_xyz in (("XYZ", None), ("RGB", rgb_to_xyz("linear-rec709"))):
+        if all(c in channels for c in names):
+            pick = np.zeros((3, len(channels)))
+            for k, c in enumerate(names):
+                pick[k, channels.index(c)] = 1.0
+            return pick if to_xyz is None else to_xyz @ pick
+    return None
+
+
+def _channels_of(img: RenderResult) -> tuple[str, ...]:
+    """The channels an image can be compared in: its own and Y (every image has Y)."""
+    own = tuple(img.channels) if img.colour is not None else ()
+    return own if "Y" in own else (*own, "Y")
+
+
+def _channel_image(img: RenderResult, c: str) -> RenderResult:
+    """One channel of ``img`` (mean, per-pixel SE, batches) as a result, to measure with :meth:`RenderResult.region`."""
+    if c == "Y":
+        return img
+    k = img.channels.index(c)
+    se = None if img.colour_stderr is None else img.colour_stderr[k]
+    batches = None if img.colour_batches is None else img.colour_batches[:, k]
+    return RenderResult(img.colour[k], stderr=se, batches=batches)
+
+
+def _channel_record(mask: np.ndarray, ref: RenderResult, test: RenderResult) -> dict[str, float | None]:
+    rm, rse, _ = ref.region(mask)
+    tm, tse, _ = test.region(mask)
+    return {
+        "ref_mean": rm,
+        "ref_se": rse,
+        "test_mean": tm,
+        "test_se": tse,
+        "rel_diff_pct": 100.0 * (tm - rm) / rm if rm else None,
+        "rel_diff_se_pct": 100.0 * math.hypot(rse, tse) / abs(rm) if rm else None,
+        "z": zscore(tm, tse, rm, rse),
+    }
+
+
+def _region_xy(img: RenderResult, m: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+    """Mean XYZ (3,) of ``img`` over ``mask`` (``m``: its channels → XYZ) and its chromaticity ± SE from the
+    batches (SE None without batches)."""
+    xyz = m @ img.colour[:, mask].astype(np.float64).mean(axis=1)
+    if img.colour_batches is not None and len(img.colour_batches) > 1:
+        per = img.colour_batches[:, :, mask].astype(np.float64).mean(axis=2) @ m.T
+        return xyz, chromaticity(per)
+    return xyz, chromaticity(xyz[None])
+
+
+def _chromaticity_record(
+    mask: np.ndarray, ref: RenderResult, test: RenderResult, white: dict[str, Any], ms: tuple[np.ndarray, np.ndarray]
+) -> dict[str, Any]:
+    """Both images' (x, y) ± SE over ``mask``, Δ(x, y) ± SE and ΔE₀₀ against ``white``."""
+    import colour
+
+    (rx, rxy), (tx, txy) = _region_xy(ref, ms[0], mask), _region_xy(test, ms[1], mask)
+    out: dict[str, Any] = {"ref": {k: list(v) for k, v in rxy.items()}, "test": {k: list(v) for k, v in txy.items()}}
+    if None in (rxy["x"][0], txy["x"][0]):
+        return {**out, "delta_xy": None, "delta_xy_se": None, "delta_e00": None}
+    d = np.array([txy[k][0] - rxy[k][0] for k in "xy"])
+    dist = float(math.hypot(*d))
+    ses = [math.hypot(rxy[k][1], txy[k][1]) if rxy[k][1] is not None and txy[k][1] is not None else None for k in "xy"]
+    ok = dist > 0 and None not in ses
+    labs = [colour.XYZ_to_Lab(v / white["Y"], np.asarray(white["xy"])) for v in (rx, tx)]
+    return {
+        **out,
+        "delta_xy": dist,
+        "delta_xy_se": float(math.hypot(d[0] * ses[0], d[1] * ses[1]) / dist) if ok else None,
+        "ref_lab": [float(v) for v in labs[0]],
+        "test_lab": [float(v) for v in labs[1]],
+        "delta_e00": float(colour.delta_E(labs[0], labs[1], method="CIE 2000")),
+    }
+
+
+def _colour_comparison(
+    scene: Scene, masks: dict[str, Region], regions: dict[str, RegionComparison], ref: RenderResult, test: RenderResult
+) -> dict[str, Any] | None:
+    """The ``colour`` entry of :func:`compare` (None for two grey images); fills ``regions``' colour fields."""
+    rc, tc = _channels_of(ref), _channels_of(test)
+    if rc == ("Y",) and tc == ("Y",):
+        return None
+    out: dict[str, Any] = {"ref_channels": list(rc), "test_channels": list(tc)}
+    if ("Y",) in (rc, tc):
+        grey = "reference" if rc == ("Y",) else "test"
+        return {**out, "compared": ["Y"], "chromaticity": False, "note": f"the {grey} is grey: compared in Y only"}
+    common = [c for c in rc if c in tc]
+    ms = (_xyz_matrix(ref.channels), _xyz_matrix(test.channels))
+    white = lab_white(scene, masks, ref) if all(m is not None for m in ms) else None
+    views = {c: (_channel_image(ref, c), _channel_image(test, c)) for c in common}
+    for name, reg in masks.items():
+        if not regions[name].pixels:
+            continue
+        chans = {c: _channel_record(reg.mask, *views[c]) for c in common}
+        xy = None if white is None else _chromaticity_record(reg.mask, ref, test, white, ms)
+        regions[name] = with_fields(regions[name], channels=chans, chromaticity=xy)
+    out.update(compared=common, chromaticity=white is not None)
+    if white is None:
+        out["note"] = "no chromaticity: one image's channels give no XYZ (L, M, S)"
+    else:
+        out["lab_white"] = white
     return out
 
 
@@ -244,19 +416,30 @@ def _timing(meta: dict[str, Any] | None) -> dict[str, Any]:
 
 
 def region_table(result: dict[str, Any], names: list[str] | None = None) -> list[str]:
-    """Lines of a short per-region table (the groups and the patches by default)."""
+    """Lines of a short per-region table (the groups and the patches by default); a colour comparison with
+    chromaticity adds the ΔE₀₀ and Δ(x, y) columns."""
     regs = result["regions"]
     if names is None:
         names = [n for n, r in regs.items() if r["kind"] == "group" or (r["role"] or "").endswith("patch")]
-    lines = [f"  {'region':<12} {'pixels':>7} {'reference':>20} {'test':>10} {'bias %':>14} {'z':>8}"]
+    colour = bool(result.get("colour", {}).get("chromaticity"))
+    head = f"  {'region':<12} {'pixels':>7} {'reference':>20} {'test':>10} {'bias %':>14} {'z':>8}"
+    lines = [head + (f" {'ΔE00':>7} {'Δ(x,y)':>8}" if colour else "")]
     for n in names:
         r = regs.get(n)
         if not r or not r["pixels"]:
             continue
         z = f"{r['z']:8.1f}" if r["z"] is not None else f"{'-':>8}"
         bias = f"{r['bias_pct']:+6.2f} ± {r['bias_se_pct']:.2f}" if r["bias_pct"] is not None else "-"
-        lines.append(
+        line = (
             f"  {n:<12} {r['pixels']:>7} {r['ref_mean']:>11.5f} ± {r['ref_se']:.5f} "
             f"{r['test_mean']:>10.5f} {bias:>14} {z}"
         )
+        lines.append(line + (_colour_columns(r.get("chromaticity")) if colour else ""))
     return lines
+
+
+def _colour_columns(xy: dict[str, Any] | None) -> str:
+    """The ΔE₀₀ and Δ(x, y) cells of one region's row."""
+    e = None if xy is None else xy.get("delta_e00")
+    d = None if xy is None else xy.get("delta_xy")
+    return (f" {e:7.2f}" if e is not None else f" {'-':>7}") + (f" {d:8.4f}" if d is not None else f" {'-':>8}")

@@ -46,6 +46,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"compared {args.test} against {args.reference}{eye_label(eye)}: relMSE {im['rel_mse']:.3e}, "
         f"mean |rel err| {im['mare']:.2%}, within 2%: {im['within_2pct']:.0%}, within 5%: {im['within_5pct']:.0%}"
     )
+    colour = result.get("colour")
+    if colour is not None:
+        print(
+            f"  channels compared: {', '.join(colour['compared'])}"
+            + (f" ({colour['note']})" if "note" in colour else "")
+        )
+        if "lab_white" in colour:
+            w = colour["lab_white"]
+            print(f"  ΔE00 against the white: D65 at Y {w['Y']:.5g} ({w['from']})")
     print("\n".join(region_table(result) + cell_table(result)))
     print(f"wrote {jpath} {ppath}")
     return 0

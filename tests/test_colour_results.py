@@ -6,6 +6,9 @@ of known size, so means, chromaticities and ΔE have true values to test against
 
 from __future__ import annotations
 
+import json
+import math
+
 import numpy as np
 import pytest
 
@@ -148,3 +151,137 @@ def test_grey_bundle_unchanged(tmp_path, room):
     back = read_bundle(paths["exr"])
     assert back.channels == ("Y",) and back.colour is None
     np.testing.assert_array_equal(back.batches, b)
+
+
+# --------------------------------------------------------------------------- comparisons
+
+
+def _xy(xyz: np.ndarray) -> np.ndarray:
+    return xyz[:2] / xyz.sum()
+
+
+def _object_masks(scene, ids, margin=2):
+    from scene_ir.stats import interior, region_masks
+
+    return {n: r for n, r in region_masks(scene, ids, interior(ids, margin)).items() if r.kind == "object"}
+
+
+def test_chromaticity_from_batches_matches_the_truth(room):
+    """Every object's (x, y) ± SE, in the render's region stats and in compare, is within 4 SE of the true (x, y)."""
+    from scene_ir.compare import compare
+
+    scene, ids = room
+    truth = _truth_xyz(scene, ids, seed=5)
+    res = make_result(scene, ids, ("R", "G", "B"), seed=5, noise=0.2)
+    masks = _object_masks(scene, ids)
+    cmp = compare(scene, res, make_result(scene, ids, ("X", "Y", "Z"), seed=5, noise=0.2), margin=2)
+    checked = 0
+    for name, reg in masks.items():
+        if reg.mask.sum() < 8:
+            continue
+        true_xy = _xy(truth[:, reg.mask][:, 0])
+        for k, key in enumerate("xy"):
+            for got, se in (res.regions[name].chromaticity[key], cmp["regions"][name]["chromaticity"]["ref"][key]):
+                assert se > 0 and abs(got - true_xy[k]) < 4 * se, (name, key, got, se, true_xy[k])
+        checked += 1
+    assert checked >= 5
+
+
+def test_delta_e00_matches_colour_science(room):
+    """Two noiseless images of different colours: each region's ΔE₀₀ is colour-science's on the true XYZ, against
+    D65 at the brightest non-light object's Y."""
+    import colour
+
+    from scene_ir.compare import compare
+
+    scene, ids = room
+    ref = make_result(scene, ids, ("X", "Y", "Z"), seed=1, noise=0.0)
+    test = make_result(scene, ids, ("R", "G", "B"), seed=2, noise=0.0)
+    ta, tb = _truth_xyz(scene, ids, 1), _truth_xyz(scene, ids, 2)
+    cmp = compare(scene, ref, test, margin=2)
+    masks = _object_masks(scene, ids)
+    lights = {o.name for o in scene.lights}
+    white_y = max(float(ta[1][r.mask].mean()) for n, r in masks.items() if r.mask.any() and n not in lights)
+    white = cmp["colour"]["lab_white"]
+    assert white["xy"] == pytest.approx([0.3127, 0.3290]) and white["Y"] == pytest.approx(white_y, rel=1e-6)
+    seen = 0
+    for name, reg in masks.items():
+        if not reg.mask.any():
+            continue
+        a, b = ta[:, reg.mask][:, 0], tb[:, reg.mask][:, 0]
+        labs = [colour.XYZ_to_Lab(v / white_y, np.array([0.3127, 0.3290])) for v in (a, b)]
+        expected = colour.delta_E(labs[0], labs[1], method="CIE 2000")
+        got = cmp["regions"][name]["chromaticity"]
+        assert got["delta_e00"] == pytest.approx(expected, rel=1e-4, abs=1e-4), name
+        assert got["delta_xy"] == pytest.approx(math.dist(_xy(a), _xy(b)), rel=1e-4, abs=1e-6)
+        seen += expected > 1.0
+    assert seen >= 3  # the two images do differ
+
+
+def test_compare_against_itself_gives_zero(room):
+    """A colour result against itself: ΔE₀₀ 0, Δ(x, y) 0 and every channel's z 0 in every region."""
+    from scene_ir.compare import compare
+
+    scene, ids = room
+    res = make_result(scene, ids, ("X", "Y", "Z"))
+    cmp = compare(scene, res, res, margin=2)
+    assert cmp["colour"]["compared"] == ["X", "Y", "Z"] and cmp["colour"]["chromaticity"]
+    regions = [r for r in cmp["regions"].values() if r["pixels"]]
+    assert len(regions) > 5
+    for r in regions:
+        assert r["chromaticity"]["delta_e00"] == 0.0 and r["chromaticity"]["delta_xy"] == 0.0
+        assert all(c["z"] == 0.0 and c["rel_diff_pct"] == 0.0 and c["ref_se"] > 0 for c in r["channels"].values())
+
+
+def test_lms_against_xyz_compares_y_only_without_chromaticity(room):
+    """LMS has no XYZ: the common channel is Y, and no ΔE is made up."""
+    from scene_ir.compare import compare
+
+    scene, ids = room
+    cmp = compare(scene, make_result(scene, ids, ("L", "M", "S")), make_result(scene, ids), margin=2)
+    assert cmp["colour"]["compared"] == ["Y"] and not cmp["colour"]["chromaticity"]
+    walls = cmp["regions"]["walls"]
+    assert "chromaticity" not in walls and walls["channels"]["Y"]["z"] == pytest.approx(walls["z"])
+
+
+def _grey_of(res: RenderResult) -> RenderResult:
+    return RenderResult(res.luminance, res.ids, {}, res.legend, {}, res.stderr, res.batches, name="grey")
+
+
+def test_grey_against_colour_compares_y_only(room):
+    """A grey reference against a colour test: Y only, said so; the luminance comparison is the grey one."""
+    from scene_ir.compare import compare, region_table
+
+    scene, ids = room
+    res = make_result(scene, ids)
+    grey = _grey_of(res)
+    mixed = compare(scene, grey, res, margin=2)
+    plain = compare(scene, grey, _grey_of(res), margin=2)
+    assert "colour" not in plain and mixed["colour"]["compared"] == ["Y"]
+    assert "grey" in mixed["colour"]["note"] and mixed["colour"]["ref_channels"] == ["Y"]
+    assert mixed["regions"] == plain["regions"]
+    assert "ΔE00" not in region_table(mixed)[0] and region_table(mixed) == region_table(plain)
+
+
+def test_cli_compare_of_two_colour_bundles_prints_delta_e(tmp_path, room, capsys):
+    """scene-ir compare on two XYZ bundles: the table has ΔE00 and Δ(x,y) columns, the JSON the white."""
+    from scene_ir.scenefile import save
+    from scene_ir_app.cli import main
+
+    scene, ids = room
+    save(scene, tmp_path / "scene.json")
+    _write(tmp_path, "ref", make_result(scene, ids, seed=1), scene)
+    _write(tmp_path, "test", make_result(scene, ids, ("R", "G", "B"), seed=2), scene)
+    code = main(
+        ["compare", str(tmp_path / "ref.exr"), str(tmp_path / "test.exr"), "--scene", str(tmp_path / "scene.json")]
+        + ["-o", str(tmp_path / "cmp")]
+    )
+    out = capsys.readouterr().out
+    assert code == 0, out
+    header = next(line for line in out.splitlines() if "region" in line and "pixels" in line)
+    assert "ΔE00" in header and "Δ(x,y)" in header
+    walls = next(line for line in out.splitlines() if line.split()[:1] == ["walls"])
+    data = json.loads((tmp_path / "cmp.json").read_text())
+    e = data["regions"]["walls"]["chromaticity"]["delta_e00"]
+    assert f"{e:.2f}" in walls.split()[-2] and e > 1.0
+    assert data["colour"]["lab_white"]["rule"].startswith("CIE D65")
