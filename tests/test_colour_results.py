@@ -285,3 +285,23 @@ def test_cli_compare_of_two_colour_bundles_prints_delta_e(tmp_path, room, capsys
     e = data["regions"]["walls"]["chromaticity"]["delta_e00"]
     assert f"{e:.2f}" in walls.split()[-2] and e > 1.0
     assert data["colour"]["lab_white"]["rule"].startswith("CIE D65")
+
+
+def test_colour_bundle_missing_a_channel_is_one_line(tmp_path, room, capsys):
+    """A sidecar naming X, Y, Z beside an EXR of Y only: compare says which file lacks which channel, exit 2."""
+    from scene_ir.images import write_exr
+    from scene_ir.scenefile import save
+    from scene_ir_app.cli import main
+
+    scene, ids = room
+    save(scene, tmp_path / "scene.json")
+    res = make_result(scene, ids)
+    _, paths = _write(tmp_path, "ref", res, scene)
+    write_exr(paths["exr"], res.luminance)
+    code = main(
+        ["compare", str(paths["exr"]), str(paths["exr"]), "--scene", str(tmp_path / "scene.json")]
+        + ["-o", str(tmp_path / "cmp")]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: {paths['exr']}: has no 'X' channel"), err
+    assert not (tmp_path / "cmp.json").exists()
