@@ -1,5 +1,9 @@
 """Display-ready stimuli: scene luminance -> cd/m² on a calibrated monitor -> drive values.
 
+This module is the grey (mono) display; a file that names ``primaries`` or ``primary_spectra`` describes a
+colour display instead (:mod:`scene_ir.display_colour`), which :func:`parse_display` and :func:`load_display`
+also read.
+
 A display file (JSON) describes the monitor::
 
     {"peak_white_cd_m2": 120.0, "black_cd_m2": 0.3, "bit_depth": 10, "gamma": 2.2}
@@ -26,9 +30,21 @@ from typing import Any
 
 import numpy as np
 
+from .display_colour import ColourDisplay, drive_to_xyz, is_colour_description, parse_colour_display, xyz_to_drive
 from .errors import SceneError, read_text
 
-__all__ = ["Display", "load_display", "parse_display", "study_scale", "to_cd", "drive_values", "cd_of_drive"]
+__all__ = [
+    "Display",
+    "ColourDisplay",
+    "load_display",
+    "parse_display",
+    "study_scale",
+    "to_cd",
+    "drive_values",
+    "cd_of_drive",
+    "xyz_to_drive",
+    "drive_to_xyz",
+]
 
 
 @dataclass(frozen=True)
@@ -57,10 +73,13 @@ def _number(where: str, v: Any, positive: bool = False) -> float:
     return float(v)
 
 
-def parse_display(data: Any, where: str = "display") -> Display:
-    """Validate a display description; errors name the field."""
+def parse_display(data: Any, where: str = "display") -> Display | ColourDisplay:
+    """Validate a display description, grey or colour (:func:`scene_ir.display_colour.parse_colour_display`);
+    errors name the field."""
     if not isinstance(data, dict):
         raise SceneError(where, "must be a JSON object")
+    if is_colour_description(data):
+        return parse_colour_display(data, where)
     unknown = set(data) - {"peak_white_cd_m2", "black_cd_m2", "bit_depth", "gamma", "lut_cd_m2"}
     if unknown:
         raise SceneError(f"{where}: {sorted(unknown)[0]}", "unknown field")
@@ -84,7 +103,7 @@ def parse_display(data: Any, where: str = "display") -> Display:
     return Display(black, peak, bits, gamma=_number(f"{where}: gamma", data["gamma"], positive=True))
 
 
-def load_display(path: str | Path) -> Display:
+def load_display(path: str | Path) -> Display | ColourDisplay:
     try:
         data = json.loads(read_text(path))
     except ValueError as exc:
@@ -92,12 +111,13 @@ def load_display(path: str | Path) -> Display:
     return parse_display(data, str(path))
 
 
-def study_scale(display: Display, luminances: list[np.ndarray], percentile: float = 99.5) -> float:
+def study_scale(display: Display | ColourDisplay, luminances: list[np.ndarray], percentile: float = 99.5) -> float:
     """The study's one scale factor k (cd/m² per scene luminance unit).
 
     The ``percentile`` of scene luminance over every condition's pixels is
     mapped to the peak white: conditions keep their luminance ratios and at
-    most (100 − percentile)% of all pixels clip.
+    most (100 − percentile)% of all pixels clip. For a colour display L is Y
+    and the peak white and black are the luminances of its white and black.
     """
     vals = np.concatenate([np.asarray(x, dtype=np.float64).ravel() for x in luminances])
     top = float(np.percentile(vals, percentile))

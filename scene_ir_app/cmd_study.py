@@ -109,7 +109,10 @@ def add_study(sub) -> None:
     s.add_argument("--resume", action="store_true", help="skip finished conditions (also the default)")
     s.add_argument("--force", action="store_true", help="render every condition again")
     s.add_argument("--retries", type=nonneg_int, default=2, help="retries of a failing condition (default 2)")
-    s.add_argument("--display", help="display file (.json): peak white, black, bit depth, gamma or LUT")
+    s.add_argument(
+        "--display",
+        help="display file (.json): peak white, black, bit depth, gamma or LUT; or a colour display's primaries",
+    )
     s.add_argument(
         "--dry-run",
         action="store_true",
