@@ -255,6 +255,10 @@ def test_drive_image_colour_grey_and_mono_cases():
     rgb = RenderResult(luminance=np.ones((2, 2), np.float32), channels=("R", "G", "B"), colour=np.ones((3, 2, 2)))
     codes, entry = drive_image(parse_display(chroma_display(16, black=0.0)), rgb, k=120.0)
     assert np.abs(codes.astype(int) - 65535).max() <= 3 and "note" not in entry
+    # LMS has no exact XYZ: its Y only, at the white's chromaticity, said in the record
+    lms = RenderResult(luminance=lum.astype(np.float32), channels=("L", "M", "S"), colour=np.stack([lum] * 3))
+    codes, entry = drive_image(colour_d, lms, k=100.0)
+    assert "Y only" in entry["note"] and np.array_equal(codes, drive_image(colour_d, RenderResult(lum), k=100.0)[0])
 
 
 def fake_study(tmp_path, images: dict) -> StudyResult:
