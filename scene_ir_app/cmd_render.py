@@ -42,10 +42,13 @@ def cmd_render(args: argparse.Namespace) -> int:
             comparison_patch(s)  # one-line error now, before a long render
             response_paths(prefix)
     from exporters.mitsuba import choose_variant
+    from exporters.mitsuba.channels import channel_plan
 
     quiet = (lambda m: None) if args.quiet else None
-    # The one place the variant is chosen for this process (the library renders in whatever it is given).
-    variant = choose_variant(args.variant, notice=quiet or say)
+    # The one place the variant is chosen for this process (the library renders in whatever it is given),
+    # of the kind the scene and its channels need (mono for grey, rgb, spectral).
+    need = channel_plan(scene, "auto", args.channels).kind
+    variant = choose_variant(args.variant, notice=quiet or say, kind=need)
     done = [(eye, s, *_render_view(s, prefix, args, variant, quiet)) for eye, s, prefix in plan]
     with atomic_outputs() as outs:  # both eyes' bundles appear together or not at all
         for eye, s, result, extra in done:
@@ -69,7 +72,7 @@ def _render_view(
     """Render one view (a single camera or one eye) as ``args`` say; (result, (sidecar keys, extra files))."""
     from exporters.mitsuba.options import GUIDE_ALPHA, GUIDED_INTEGRATOR, MAX_SPP, MitsubaOptions, TargetSE
 
-    options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter)
+    options = MitsubaOptions(variant=variant, threads=args.threads, rfilter=args.rfilter, channels=args.channels)
     if args.guided:
         options = options.overridden(integrator=GUIDED_INTEGRATOR, integrator_props=(("alpha", GUIDE_ALPHA),))
     target = None
@@ -127,7 +130,14 @@ def add_render(sub) -> None:
     s.add_argument(
         "--variant",
         default="auto",
-        help="auto (llvm_ad_mono, or scalar_rgb without libLLVM >= 16), scalar_rgb, llvm_ad_rgb, ...",
+        help="auto (the kind the scene needs: llvm_ad_mono for grey, llvm_ad_rgb for RGB, llvm_ad_spectral for "
+        "spectra; cuda_ad_* with a GPU; scalar_* without libLLVM >= 16), or a name such as llvm_ad_rgb",
+    )
+    s.add_argument(
+        "--channels",
+        choices=("Y", "XYZ", "LMS", "RGB"),
+        help="channels to render: Y (luminance), XYZ (CIE 1931), LMS (Stockman & Sharpe cones), RGB (linear "
+        "Rec. 709); default Y for a grey scene, XYZ for a colour one (the sidecar's regions carry each channel)",
     )
     s.add_argument("--batches", type=positive_int, default=16, help="independent batches for error bars (default 16)")
     s.add_argument("--threads", type=positive_int, help="render threads (default: all cores)")

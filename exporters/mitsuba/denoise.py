@@ -9,6 +9,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Scene
@@ -93,6 +94,7 @@ def render_denoised(scene: Scene, *, spp: int | None = None, **options: Any) -> 
     noise at 16 spp). The raw render's regions (with standard errors) stay in ``meta.raw_regions`` (a :class:`DenoisedMeta`);
     the denoised image has no standard error.
     """
+    require_grey(scene, "--denoise", "denoises")  # a luminance denoiser (for now: #25)
     raw = render_reference(scene, spp=spp, **{**options, "rfilter": "box"})
     raw_meta = cast(ReferenceMeta, raw.meta)
     t0 = time.perf_counter()

@@ -49,6 +49,9 @@ class ReferenceMeta(JsonRecord):
         Scene load time, every batch's render time, and the whole call's time (s; a guide's training included).
     guide
         A guided render's guide (``render --guided``): its training settings, seeds, size and ``train_s``; else None.
+    colour_approximations
+        A colour render's approximations (:func:`exporters.mitsuba.spectra.approximations`; empty: exact); None
+        for a grey luminance render (then the sidecar has no such key). Its channels are ``options.channels``.
     """
 
     versions: dict[str, str]
@@ -70,6 +73,7 @@ class ReferenceMeta(JsonRecord):
     achieved_patch_rel_se: float | None = None
     target_rounds_spp_per_batch: list[int] | None = None
     guide: dict[str, Any] | None = None
+    colour_approximations: list[str] | None = None
     renderer: str = "mitsuba"
 
     @property
@@ -95,6 +99,7 @@ class ReferenceMeta(JsonRecord):
             "achieved_patch_rel_se": self.achieved_patch_rel_se,
             "target_rounds_spp_per_batch": self.target_rounds_spp_per_batch,
             **({"guide": self.guide} if self.guide is not None else {}),
+            **({"colour_approximations": self.colour_approximations} if self.colour_approximations is not None else {}),
             "width": self.width,
             "height": self.height,
             "load_s": self.load_s,

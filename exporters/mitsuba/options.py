@@ -113,6 +113,10 @@ class MitsubaOptions:
     integrator_props
         Further integrator properties as ``(name, value)`` pairs, e.g.
         ``(("split", 4),)`` for ``splitpath``.
+    channels
+        ``Y``, ``XYZ``, ``LMS`` or ``RGB`` (:mod:`exporters.mitsuba.channels`); None: ``Y`` for a grey scene,
+        ``XYZ`` for a colour one. A render records the resolved set (the sidecar's ``channels``, left out for
+        ``Y``, so that a grey render's sidecar is what it always was).
     """
 
     variant: str | None = "auto"
@@ -125,16 +129,21 @@ class MitsubaOptions:
     rr_depth: int = RR_DEPTH
     light_weights: str = LIGHT_WEIGHTS
     integrator_props: tuple[IntegratorProp, ...] = ()
+    channels: str | None = None
 
     def overridden(self, **changes: Any) -> MitsubaOptions:
         """A copy with ``changes`` (field name -> value); a value of None leaves that field as it is."""
         return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
 
     def to_json(self) -> dict[str, Any]:
-        """The sidecar's settings, in this order: variant … light_weights (and integrator_props when set)."""
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "integrator_props"}
+        """The sidecar's settings, in this order: variant … light_weights (then integrator_props when set, and
+        channels when not None or ``Y``)."""
+        skip = ("integrator_props", "channels")
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         if self.integrator_props:
             out["integrator_props"] = dict(self.integrator_props)
+        if self.channels not in (None, "Y"):
+            out["channels"] = self.channels
         return out
 
     @classmethod

@@ -41,7 +41,11 @@ def register_integrator(plugin: str, methods: type, class_name: str) -> type:
 
 
 def lum(s: Any) -> Any:
-    """Luminance of a spectrum of the active variant (mono: its one channel)."""
+    """Luminance of a spectrum of the active variant (mono: its one channel; spectral: the mean of its wavelength
+    samples, a proxy that only ``guidedpath``'s guide training uses)."""
+    if mi.is_spectral:
+        n = dr.size_v(mi.Spectrum)
+        return sum(s[i] for i in range(1, n)) * (1.0 / n) + s[0] * (1.0 / n)
     return mi.luminance(s) if mi.is_rgb else s[0]
 
 

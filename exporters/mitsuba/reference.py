@@ -16,12 +16,23 @@ from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Scene
 from scene_ir.raycast import id_map
 from scene_ir.result import RenderResult
-from scene_ir.stats import PATCH_ROLES, Batches, batch_seed, legend, patch_rel_se, pixel_stats, region_stats
+from scene_ir.stats import (
+    PATCH_ROLES,
+    Batches,
+    batch_seed,
+    channel_region_stats,
+    legend,
+    patch_rel_se,
+    pixel_stats,
+    region_stats,
+)
 
+from .channels import ChannelPlan, channel_plan
 from .limits import warn_limits
 from .meta import ReferenceMeta
 from .options import GUIDED_INTEGRATOR, MAX_SPP, MIN_TARGET_BATCHES, MitsubaOptions, TargetSE, guide_training
 from .session import MitsubaSession
+from .spectra import approximations
 from .variant import resolve_variant
 
 __all__ = ["render_reference", "SEED_SCHEME"]
@@ -109,7 +120,8 @@ def _render(
 ) -> RenderResult:
     """:func:`render_reference` once its arguments are resolved: re-frame, load, (train,) render the batches."""
     spp, seed, batches, per_batch = _counts(scene, spp, seed, batches)
-    opts = opts.overridden(variant=resolve_variant(opts.variant, notice))
+    need = channel_plan(scene, "auto", opts.channels)
+    opts = opts.overridden(variant=resolve_variant(opts.variant, notice, need.kind), channels=need.channels)
     frame = render_frame(scene)
     # A scene far from the origin, or very small or large, is rendered re-framed
     # (same image; see scene_ir.frame): Mitsuba's float32 ray offsets would
@@ -122,7 +134,9 @@ def _render(
         guide = None
         if session.options.integrator == GUIDED_INTEGRATOR:
             guide = _set_guide(session, scene, seed, None if target else per_batch * batches, batches, target)
-        out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress)
+        plan = channel_plan(rscene, session.options.variant, session.options.channels)
+        render = None if plan.plain else (lambda s, n: plan.convert(session.render_image(s, n)))
+        out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress, render)
     run = {
         "guide": guide,
         "spp_requested": spp,
@@ -133,7 +147,9 @@ def _render(
         "target_rounds_spp_per_batch": rounds,
         "load_s": t_load,
     }
-    return _result(scene, session, out, run, t0)
+    if not plan.plain:
+        run["colour_approximations"] = approximations(scene, plan.kind, plan.channels)
+    return _result(scene, session, out, run, t0, plan)
 
 
 def _set_guide(
@@ -151,9 +167,17 @@ def _set_guide(
     return {**settings, **table.meta, "voxel_grid": list(table.res)}
 
 
-def _result(scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: float) -> RenderResult:
-    """The render result of finished batches: mean, per-pixel SE, regions and the sidecar record."""
+def _result(
+    scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: float, plan: ChannelPlan | None = None
+) -> RenderResult:
+    """The render result of finished batches: mean, per-pixel SE, regions and the sidecar record.
+
+    Batches of (H, W, 1 + C) images (a colour render: Y, then the ``plan``'s channels) give the result's
+    ``channels``, ``colour``, ``colour_stderr`` and ``colour_batches`` and per-channel regions."""
     imgs = out.stack()
+    colour = None
+    if imgs.ndim == 4:
+        imgs, colour = imgs[..., 0], np.ascontiguousarray(np.moveaxis(imgs[..., 1:], -1, 1))  # (B, C, H, W)
     mean, se = pixel_stats(imgs)
     ids, _ = id_map(scene)
     meta = ReferenceMeta(
@@ -170,14 +194,30 @@ def _result(scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: 
         wall_s=time.perf_counter() - t0,
         **run,
     )
+    if colour is None:
+        return RenderResult(
+            luminance=mean.astype(np.float32),
+            stderr=se.astype(np.float32),
+            batches=imgs,
+            ids=ids,
+            regions=region_stats(scene, ids, imgs),
+            legend=legend(scene),
+            meta=meta,
+        )
+    names = plan.names
+    cmean, cse = pixel_stats(colour)
     return RenderResult(
         luminance=mean.astype(np.float32),
         stderr=se.astype(np.float32),
         batches=imgs,
         ids=ids,
-        regions=region_stats(scene, ids, imgs),
+        regions=channel_region_stats(scene, ids, colour, names, None if "Y" in names else imgs),
         legend=legend(scene),
         meta=meta,
+        channels=names,
+        colour=cmean.astype(np.float32),
+        colour_stderr=cse.astype(np.float32),
+        colour_batches=colour,
     )
 
 

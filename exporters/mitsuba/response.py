@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, transform
 from scene_ir.ir import Scene
@@ -87,6 +88,7 @@ def render_response(
     sum of the channels. Raises :class:`SceneError` for a scene without one uniform diffuse comparison patch.
     """
     notice = notice or _stderr
+    require_grey(scene, "--comparison-response", "renders")  # its channels are luminance (for now: #25)
     name, albedo0 = comparison_patch(scene)
     spp = scene.render.spp if spp is None else spp
     seed = scene.render.seed if seed is None else seed

@@ -24,6 +24,11 @@ Check grids reach Mitsuba exactly: the (rows, cols) array itself, as a
 ``bitmap`` texture with nearest filtering and ``raw`` (no gamma), mapped with
 the rectangle's uv — never an upsampled image. Mitsuba stores it as float32,
 its working precision.
+
+Colour: the dict is for the kind of variant that renders (mono, rgb or spectral: :mod:`.spectra`, from the
+options' variant, or for ``auto`` the kind the scene and its channels need); every value goes through that
+kind's function of :data:`.spectra.VALUE`, and the film records what :class:`.channels.ChannelPlan` says. A grey
+scene's dict is the one it always had.
 """
 
 from __future__ import annotations
@@ -34,14 +39,16 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import require_grey
+from scene_ir.colour import luminance
 from scene_ir.errors import SceneError
 from scene_ir.frame import extent as scene_extent
 from scene_ir.ir import Diffuse, DirectionalLight, Disk, Plastic, PointLight, Rectangle, Scene, Sphere, SphereLight
 from scene_ir.kinds import dispatch
 from scene_ir.views import reflected_scene
 
+from .channels import ChannelPlan, channel_plan
 from .options import MitsubaOptions
+from .spectra import VALUE, grid_texture
 from .variant import import_mitsuba
 
 __all__ = ["NEAR_CLIP", "STIMULUS_INTEGRATOR", "integrator_for", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
@@ -85,8 +92,8 @@ def to_mitsuba_dict(
         Fields of :class:`MitsubaOptions` to change, e.g. ``rfilter="box"``,
         ``light_weights="power"``, ``integrator="prb"``.
     """
-    require_grey(scene, "the Mitsuba exporter", "renders")
     opts = (options or MitsubaOptions()).overridden(**overrides)
+    plan = channel_plan(scene, opts.variant, opts.channels)
     hints = scene.render
     d: dict[str, Any] = {
         "type": "scene",
@@ -96,15 +103,17 @@ def to_mitsuba_dict(
             "rr_depth": int(opts.rr_depth),
             **dict(opts.integrator_props),
         },
-        "sensor": _sensor(scene, opts, int(hints.spp if spp is None else spp)),
+        "sensor": _sensor(scene, opts, int(hints.spp if spp is None else spp), plan),
     }
-    d.update(_emitters_and_shapes(scene, opts, textures or {}))
+    d.update(_emitters_and_shapes(scene, opts, textures or {}, plan.kind))
     if scene.reflected_lighting is not None:
-        d["integrator"].update(_reflected_props(scene, opts, textures or {}))
+        d["integrator"].update(_reflected_props(scene, opts, textures or {}, plan.kind))
+    if not plan.plain and d["integrator"]["type"] == STIMULUS_INTEGRATOR:
+        d["integrator"]["colour"] = True  # return the path's spectrum, not its luminance
     return d
 
 
-def _sensor(scene: Scene, opts: MitsubaOptions, spp: int) -> dict[str, Any]:
+def _sensor(scene: Scene, opts: MitsubaOptions, spp: int, plan: ChannelPlan) -> dict[str, Any]:
     """The perspective sensor of the scene's camera, with its film and sampler."""
     cam = scene.camera
     sensor: dict[str, Any] = {
@@ -119,14 +128,7 @@ def _sensor(scene: Scene, opts: MitsubaOptions, spp: int) -> dict[str, Any]:
                 "up": [float(x) for x in cam.up],
             }
         },
-        "film": {
-            "type": "hdrfilm",
-            "width": int(cam.width),
-            "height": int(cam.height),
-            "pixel_format": "luminance",
-            "component_format": "float32",
-            "rfilter": {"type": opts.rfilter},
-        },
+        "film": plan.film(cam.width, cam.height, opts.rfilter),
         "sampler": {"type": opts.sampler, "sample_count": spp},
     }
     if cam.shift_x != 0.0:  # an off-axis eye: the same fraction of the film width (left out when 0)
@@ -134,24 +136,24 @@ def _sensor(scene: Scene, opts: MitsubaOptions, spp: int) -> dict[str, Any]:
     return sensor
 
 
-def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str, str]) -> dict[str, Any]:
-    """The environment, shapes and lights of the scene dict (keys: Mitsuba ids)."""
+def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str, str], kind: str) -> dict[str, Any]:
+    """The environment, shapes and lights of the scene dict (keys: Mitsuba ids), values for a ``kind`` variant."""
     d: dict[str, Any] = {}
     if scene.environment is not None:
         d["environment"] = {
             "type": "constant",
-            "radiance": {"type": "rgb", "value": float(scene.environment.radiance)},
+            "radiance": VALUE[kind](scene.environment.radiance),
             # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
             "sampling_weight": float(opts.env_sampling_weight)
             if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
             else 1.0,
         }
     for obj in scene.shapes:
-        d[obj.name] = _shape_entry(obj, textures.get(obj.name))
+        d[obj.name] = _shape_entry(obj, textures.get(obj.name), kind)
     powers = [lamp_power(scene, lt) for lt in scene.lights]
     top = max(powers, default=0.0)
     for light, power in zip(scene.lights, powers, strict=True):
-        d[light.name] = _light_entry(light, power / top if opts.light_weights == "power" and top > 0 else None)
+        d[light.name] = _light_entry(light, power / top if opts.light_weights == "power" and top > 0 else None, kind)
     return d
 
 
@@ -163,7 +165,7 @@ def integrator_for(scene: Scene, options: MitsubaOptions) -> MitsubaOptions:
     return options
 
 
-def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str]) -> dict[str, Any]:
+def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str], kind: str) -> dict[str, Any]:
     """``stimuluspath``'s properties for the scene's reflected lighting: the nested scene and the reflectors."""
     alt = scene.reflected_lighting
     if opts.integrator not in _PATH_LIKE:
@@ -175,7 +177,7 @@ def _reflected_props(scene: Scene, opts: MitsubaOptions, textures: dict[str, str
         raise SceneError(alt.label, "has no light: give it lights or an environment")
     return {
         "type": STIMULUS_INTEGRATOR,
-        "reflected": {"type": "scene", **_emitters_and_shapes(rscene, opts, textures)},
+        "reflected": {"type": "scene", **_emitters_and_shapes(rscene, opts, textures, kind)},
         "reflectors": ",".join(alt.objects),
     }
 
@@ -189,27 +191,23 @@ _lamp_power = dispatch(TIER)
 
 
 @_bsdf.register
-def _(mat: Plastic, obj: Any, texture: str | None) -> dict[str, Any]:
+def _(mat: Plastic, obj: Any, texture: str | None, kind: str) -> dict[str, Any]:
     return {
         "type": "plastic",
-        "diffuse_reflectance": {"type": "rgb", "value": float(mat.diffuse_reflectance)},
+        "diffuse_reflectance": VALUE[kind](mat.diffuse_reflectance),
         "int_ior": float(mat.int_ior),
         "ext_ior": float(mat.ext_ior),
     }
 
 
 @_bsdf.register
-def _(mat: Diffuse, obj: Any, texture: str | None) -> dict[str, Any]:
+def _(mat: Diffuse, obj: Any, texture: str | None, kind: str) -> dict[str, Any]:
     if mat.is_uniform:
-        refl: Any = {"type": "rgb", "value": float(mat.reflectance)}
+        refl: Any = VALUE[kind](mat.reflectance)
+    elif texture is not None:  # the XML writer's file of a grey grid
+        refl = {"type": "bitmap", "filter_type": "nearest", "wrap_mode": "clamp", "raw": True, "filename": texture}
     else:
-        refl = {"type": "bitmap", "filter_type": "nearest", "wrap_mode": "clamp", "raw": True}
-        if texture is not None:
-            refl["filename"] = texture
-        else:
-            # Bitmap row 0 maps to uv v in [0, 1/rows): the rectangle's −v edge,
-            # which is where the IR puts grid row 0. No flip needed.
-            refl["bitmap"] = np.ascontiguousarray(mat.grid, dtype=np.float32)
+        refl = grid_texture(mat, kind)  # row 0 at the rectangle's −v edge, as in the IR: no flip
     d = {"type": "diffuse", "reflectance": refl}
     return {"type": "twosided", "bsdf": d} if mat.two_sided else d
 
@@ -231,48 +229,49 @@ def _(obj: Disk) -> dict[str, Any]:
     return {"type": "disk", "to_world": {"matrix": obj.to_world.tolist()}}
 
 
-def _shape_entry(obj: Rectangle | Sphere | Disk, texture: str | None = None) -> dict[str, Any]:
-    """The Mitsuba shape of a shape, with its BSDF. ``texture``: file of the check grid (None: the array itself)."""
+def _shape_entry(obj: Rectangle | Sphere | Disk, texture: str | None = None, kind: str = "mono") -> dict[str, Any]:
+    """The Mitsuba shape of a shape, with its BSDF. ``texture``: file of the check grid (None: the array itself);
+    ``kind``: the variant kind its values are for."""
     entry = _shape_geometry(obj)
-    entry["bsdf"] = _bsdf(obj.material, obj, texture)
+    entry["bsdf"] = _bsdf(obj.material, obj, texture, kind)
     return entry
 
 
-def _light_entry(light: Light, weight: float | None) -> dict[str, Any]:
+def _light_entry(light: Light, weight: float | None, kind: str = "mono") -> dict[str, Any]:
     """The Mitsuba object of one light; ``weight``: its emitter's sampling weight (None: Mitsuba's default 1)."""
-    out = _light_object(light)
+    out = _light_object(light, kind)
     if weight is not None:
         out.get("emitter", out)["sampling_weight"] = float(weight)  # a sphere light's emitter is nested
     return out
 
 
 @_light_object.register
-def _(light: SphereLight) -> dict[str, Any]:
+def _(light: SphereLight, kind: str) -> dict[str, Any]:
     """An emitting black sphere."""
     return {
         "type": "sphere",
         "center": [float(x) for x in light.center],
         "radius": float(light.radius),
-        "emitter": {"type": "area", "radiance": {"type": "rgb", "value": float(light.radiance)}},
+        "emitter": {"type": "area", "radiance": VALUE[kind](light.radiance)},
         "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
     }
 
 
 @_light_object.register
-def _(light: PointLight) -> dict[str, Any]:
+def _(light: PointLight, kind: str) -> dict[str, Any]:
     return {
         "type": "point",
         "position": [float(x) for x in light.position],
-        "intensity": {"type": "rgb", "value": float(light.intensity)},
+        "intensity": VALUE[kind](light.intensity),
     }
 
 
 @_light_object.register
-def _(light: DirectionalLight) -> dict[str, Any]:
+def _(light: DirectionalLight, kind: str) -> dict[str, Any]:
     return {
         "type": "directional",
         "direction": [float(x) for x in light.unit_direction],
-        "irradiance": {"type": "rgb", "value": float(light.irradiance)},
+        "irradiance": VALUE[kind](light.irradiance),
     }
 
 
@@ -280,20 +279,21 @@ def lamp_power(scene: Scene, light: Light) -> float:
     """Radiant power of a light in the scene's units (radiance × area × sr).
 
     Sphere light 4π·πr²L; point light 4π·I; directional light E·πR², R the radius of the sphere around
-    the scene's surfaces and camera (what Mitsuba's ``directional`` emitter spreads its power over).
+    the scene's surfaces and camera (what Mitsuba's ``directional`` emitter spreads its power over). For a
+    colour light L, I and E are their luminance Y (:func:`scene_ir.colour.luminance`): a luminous power.
     """
     return _lamp_power(light, scene)
 
 
 @_lamp_power.register
 def _(light: SphereLight | PointLight, scene: Scene) -> float:
-    return 4.0 * math.pi * light.intensity
+    return 4.0 * math.pi * luminance(light.intensity)
 
 
 @_lamp_power.register
 def _(light: DirectionalLight, scene: Scene) -> float:
     _, diag, _ = scene_extent(scene)
-    return light.irradiance * math.pi * (diag / 2.0) ** 2
+    return luminance(light.irradiance) * math.pi * (diag / 2.0) ** 2
 
 
 def _live_transform(value: dict[str, Any], mi: Any) -> Any:

@@ -25,6 +25,7 @@ from scene_ir.errors import SceneError
 from scene_ir.ir import Scene
 from scene_ir.stats import Batches, render_batches
 
+from .channels import channel_plan
 from .options import MitsubaOptions
 from .scene import integrator_for, load, to_mitsuba_dict
 from .variant import import_mitsuba, resolve_variant, variant_scope
@@ -76,12 +77,16 @@ class MitsubaSession:
     ) -> MitsubaSession:
         """A session of ``scene``'s dict (:func:`exporters.mitsuba.to_mitsuba_dict` with ``options`` and ``spp``).
 
-        ``options.max_depth`` None becomes the scene's hint in the resolved options, and ``path`` becomes
-        ``stimuluspath`` for a scene with reflected lighting (:func:`exporters.mitsuba.scene.integrator_for`).
+        ``options.max_depth`` None becomes the scene's hint in the resolved options, ``path`` becomes
+        ``stimuluspath`` for a scene with reflected lighting (:func:`exporters.mitsuba.scene.integrator_for`), and
+        the variant and channels are resolved for what the scene needs (:func:`exporters.mitsuba.channels.channel_plan`)
+        before the dict is made for that variant's kind.
         """
         opts = integrator_for(scene, options or MitsubaOptions())
         if opts.max_depth is None:
             opts = opts.overridden(max_depth=scene.render.max_depth)
+        need = channel_plan(scene, "auto", opts.channels)
+        opts = opts.overridden(variant=resolve_variant(opts.variant, notice, need.kind), channels=need.channels)
         return cls(to_mitsuba_dict(scene, opts, spp=spp), opts, notice)
 
     def __enter__(self) -> MitsubaSession:

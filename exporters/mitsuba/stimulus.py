@@ -18,6 +18,10 @@ its later intersections, the emitters it hits and their MIS densities are all th
 Every other path is ``path``'s, drawing the same random numbers. Each path is one scene's exact estimate,
 so the image is the exact (unbiased) render of the IR's reflected-lighting model.
 
+**Colour** (property ``colour``, set by :func:`exporters.mitsuba.to_mitsuba_dict` for a colour render): the
+path's own spectrum (RGB, or its wavelength samples) is returned instead of its luminance. The comparison
+patch's response is luminance only, so ``patch`` and ``colour`` are refused together.
+
 It runs in the JIT variants (llvm_*, cuda_*) only, and is registered lazily by
 :func:`exporters.mitsuba.load` for a dict that names it.
 """
@@ -48,6 +52,16 @@ def add_binned(c: tuple, k: Any, value: Any) -> tuple:
         c[2] + dr.select(k == 2, value, 0.0),
         c[3] + dr.select(k >= 3, value, 0.0),
     )
+
+
+def zeros(colour: bool) -> tuple:
+    """The empty bins: spectra for a colour render, luminance (floats) otherwise."""
+    return tuple(mi.Spectrum(0.0) if colour else mi.Float(0.0) for _ in CHANNELS)
+
+
+def tone(s: Any, colour: bool) -> Any:
+    """What a bin adds of a path's spectrum ``s``: ``s`` itself for a colour render, else its luminance."""
+    return s if colour else lum(s)
 
 
 def shape_ptrs(scene: Any, names: list[str]) -> list[Any]:
@@ -83,6 +97,11 @@ class StimulusPathMethods:
         self.patch = str(props.get("patch", ""))
         self.reflected = props.get("reflected", None)
         self.reflectors = [n for n in str(props.get("reflectors", "")).split(",") if n]
+        self.colour = bool(props.get("colour", False))
+        if self.colour and self.patch:
+            raise ValueError(
+                f"{INTEGRATOR}: the comparison patch's response is luminance only: no 'patch' with 'colour'"
+            )
         if (self.reflected is None) != (not self.reflectors):
             raise ValueError(f"{INTEGRATOR}: give both 'reflected' and 'reflectors', or neither")
 
@@ -105,7 +124,8 @@ class StimulusPathMethods:
         active = mi.Bool(active)
         valid = mi.Bool(False)
         in_alt = mi.Bool(False)  # the path continues in the reflected scene
-        c = (mi.Float(0.0), mi.Float(0.0), mi.Float(0.0), mi.Float(0.0))
+        colour = self.colour
+        c = zeros(colour)
         beta = mi.Spectrum(1.0)
         eta = mi.Float(1.0)
         k = mi.UInt32(0)
@@ -117,12 +137,12 @@ class StimulusPathMethods:
             si = hit(scene, alt, in_alt, ray, active)
             valid |= (depth == 0) & si.is_valid()
             light = emission(scene, alt, in_alt, si, si_prev, pdf_prev, delta_prev, active)
-            c = add_binned(c, k, dr.select(active, lum(beta * light), 0.0))
+            c = add_binned(c, k, dr.select(active, tone(beta * light, colour), 0.0))
             in_alt |= (depth == 0) & si.is_valid() & is_one_of(si.shape, reflectors)
             active &= si.is_valid() & (depth + 1 < self.max_depth)
             k += dr.select(active & is_one_of(si.shape, patch), 1, 0)
             bsdf = si.bsdf(ray)
-            c = add_binned(c, k, lum(beta * nee_one(scene, sampler, si, bsdf, active, alt, in_alt)))
+            c = add_binned(c, k, tone(beta * nee_one(scene, sampler, si, bsdf, active, alt, in_alt), colour))
             si_prev = si
             ray, beta, eta, pdf_prev, delta_prev, depth, active = scatter(
                 sampler, si, bsdf, active, beta, eta, depth, self.rr_depth

@@ -20,6 +20,8 @@ from typing import Any
 
 from scene_ir.errors import SceneError
 
+from .spectra import KINDS, variant_kind
+
 __all__ = [
     "VARIANTS",
     "MIN_LLVM",
@@ -31,8 +33,20 @@ __all__ = [
     "variant_scope",
 ]
 
-#: Variants this exporter supports (monochrome scenes: rgb and mono give the same luminance).
-VARIANTS = ("scalar_rgb", "llvm_ad_rgb", "llvm_ad_mono", "cuda_ad_rgb", "cuda_ad_mono")
+#: Variants this exporter supports (grey scenes: rgb and mono give the same luminance; RGB scenes need rgb or
+#: spectral; spectra need spectral: :mod:`.spectra`).
+VARIANTS = (
+    "scalar_rgb",
+    "llvm_ad_rgb",
+    "llvm_ad_mono",
+    "cuda_ad_rgb",
+    "cuda_ad_mono",
+    "scalar_spectral",
+    "llvm_ad_spectral",
+    "cuda_ad_spectral",
+)
+#: What a scene with each kind of values renders in when there is no libLLVM.
+_SCALAR = {"mono": "scalar_rgb", "rgb": "scalar_rgb", "spectral": "scalar_spectral"}
 #: Oldest libLLVM major version Dr.Jit's llvm backend renders with (older ones abort the process).
 MIN_LLVM = 16
 _LLVM_DIRS = ("/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib", "/usr/local/lib", "/usr/lib64")
@@ -76,14 +90,18 @@ def cuda_usable() -> bool:
         return False
 
 
-def resolve_variant(requested: str | None = "auto", notice: Callable[[str], None] | None = None) -> str:
+def resolve_variant(
+    requested: str | None = "auto", notice: Callable[[str], None] | None = None, kind: str = "mono"
+) -> str:
     """The variant a request means here, checked, without activating it.
 
-    ``auto`` takes ``cuda_ad_mono`` when a CUDA device is usable
-    (:func:`cuda_usable`), else ``llvm_ad_mono`` when a libLLVM ≥ 16 is present (2.9–3.6×
+    ``kind`` is what the scene needs (:func:`exporters.mitsuba.spectra.needed_kind`: ``mono`` for a grey
+    scene, ``rgb``, ``spectral``). ``auto`` takes ``cuda_ad_<kind>`` when a CUDA device is usable
+    (:func:`cuda_usable`), else ``llvm_ad_<kind>`` when a libLLVM ≥ 16 is present (for grey scenes 2.9–3.6×
     faster than the published scalar configuration at equal error on 2 cores,
-    same expected image; see docs/bench), else ``scalar_rgb`` with a one-line
-    ``notice``. ``None`` means the active variant (``auto`` when none is).
+    same expected image; see docs/bench), else ``scalar_rgb`` (``scalar_spectral``) with a one-line
+    ``notice``. ``None`` means the active variant (``auto`` when none is). A variant that cannot hold the
+    scene (mono for RGB, rgb for spectra) is a one-line error.
     Asking for an llvm variant without the library is an error, not a crash.
     """
     mi, _ = import_mitsuba()
@@ -91,15 +109,20 @@ def resolve_variant(requested: str | None = "auto", notice: Callable[[str], None
         requested = mi.variant() or "auto"
     if requested != "auto" and requested not in VARIANTS:
         raise SceneError("variant", f"unknown variant {requested!r}; choose auto or one of {', '.join(VARIANTS)}")
+    if requested != "auto" and KINDS.index(variant_kind(requested)) < KINDS.index(kind):
+        raise SceneError(
+            "variant",
+            f"{requested} cannot hold this scene: it needs a {kind} variant (use auto, or e.g. llvm_ad_{kind})",
+        )
     lib = llvm_library()
     if requested == "auto" and cuda_usable():
-        requested = "cuda_ad_mono"  # a usable CUDA device: the GPU variant (same luminance, grey IR)
+        requested = f"cuda_ad_{kind}"  # a usable CUDA device: the GPU variant of the kind the scene needs
     if requested == "auto":
-        # llvm_ad_mono: the IR is grey, so mono gives the rgb variant's luminance
+        # llvm_ad_mono for a grey IR: mono gives the rgb variant's luminance
         # bit for bit, and measured fastest of the unbiased configurations (docs/bench).
-        requested = "llvm_ad_mono" if lib else "scalar_rgb"
+        requested = f"llvm_ad_{kind}" if lib else _SCALAR[kind]
         if not lib and notice:
-            notice("notice: no libLLVM >= 16 found; rendering with scalar_rgb (slower). apt-get install libllvm19")
+            notice(f"notice: no libLLVM >= 16 found; rendering with {requested} (slower). apt-get install libllvm19")
     if requested.startswith("llvm") and not lib:
         raise SceneError("variant", f"{requested} needs libLLVM >= {MIN_LLVM} (apt-get install libllvm19)")
     if requested not in mi.variants():
@@ -114,13 +137,14 @@ def _set_variant(mi: Any, variant: str) -> None:
         raise SceneError("variant", f"{variant} cannot be used here: {exc}") from None
 
 
-def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None) -> str:
-    """Pick (:func:`resolve_variant`) and activate a Mitsuba variant for the whole process; returns its name.
+def choose_variant(requested: str = "auto", notice: Callable[[str], None] | None = None, kind: str = "mono") -> str:
+    """Pick (:func:`resolve_variant`, for a scene that needs ``kind``) and activate a Mitsuba variant for the whole
+    process; returns its name.
 
     For applications, once per process: for an llvm variant it also sets
     ``DRJIT_LIBLLVM_PATH`` (when unset) to the library :func:`llvm_library` found.
     """
-    variant = resolve_variant(requested, notice)
+    variant = resolve_variant(requested, notice, kind)
     if variant.startswith("llvm"):
         lib = llvm_library()
         if lib:
