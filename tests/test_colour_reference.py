@@ -222,3 +222,17 @@ def test_the_comparison_response_and_denoising_refuse_colour():
         em.render_response(s, spp=2, batches=2, **QUIET)
     with pytest.raises(SceneError, match="--denoise denoises grey scenes only"):
         em.render_denoised(s, spp=2, **QUIET)
+
+
+def test_render_cli_writes_a_colour_sidecar(tmp_path, capsys):
+    """``scene-ir render --channels``: the sidecar records the channels, the variant, the approximations (an RGB
+    scene's LMS is rendered spectral from Mitsuba's upsampling) and each region's channel means."""
+    path = tmp_path / "s.json"
+    save(furnace(RGBEmission(rgb=(0.2, 0.5, 0.9))), path)
+    out = tmp_path / "out"
+    rc = main(["render", str(path), "-o", str(out), "--channels", "LMS", "--spp", "4", "--batches", "2", "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    meta = json.loads(out.with_suffix(".json").read_text())
+    flat = json.dumps(meta)
+    assert '"channels": "LMS"' in flat and "_spectral" in flat and "upsampled" in flat, flat[:400]
+    assert '"L": [' in flat and '"S": [' in flat  # LMS regions: channel means ± SE (no chromaticity)

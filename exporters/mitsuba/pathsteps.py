@@ -45,7 +45,7 @@ def lum(s: Any) -> Any:
     samples, a proxy that only ``guidedpath``'s guide training uses)."""
     if mi.is_spectral:
         n = dr.size_v(mi.Spectrum)
-        return sum(s[i] for i in range(1, n)) * (1.0 / n) + s[0] * (1.0 / n)
+        return sum((s[i] for i in range(1, n)), s[0]) * (1.0 / n)
     return mi.luminance(s) if mi.is_rgb else s[0]
 
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.colour import require_grey
 from scene_ir.ir import Scene, replace
 from scene_ir.outputs import atomic_outputs
 from scene_ir.records import Approximation, ApproximationRecord
@@ -33,6 +34,7 @@ def write_xml(scene: Scene, path: str | os.PathLike[str], *, variant: str | None
     ``options``: :func:`exporters.mitsuba.to_mitsuba_dict`'s. All files appear together or not at all.
     Returns the paths written.
     """
+    require_grey(scene, "the Mitsuba XML writer", "writes")  # colour renders through the reference only (#25)
     path = Path(path)
     tex_dir = path.with_name(path.stem + "_textures")
     grids = [s for s in scene.shapes if not s.material.is_uniform]
