@@ -54,6 +54,7 @@ __all__ = [
     "colour_model",
     "colour_values",
     "is_grey",
+    "light_rgb",
     "luminance",
     "require_grey",
     "spectrum_on_grid",
@@ -360,6 +361,14 @@ def xyz(value: Any) -> np.ndarray:
     if is_grey(value):
         return float(value) * integrate(np.ones_like(GRID_NM))
     return value.xyz()
+
+
+def light_rgb(value: Any, space: str = "linear-rec709") -> np.ndarray:
+    """Linear RGB in ``space`` of a light value: a grey number v is the equal-energy white of luminance v (a number
+    is a flat spectrum, also for light), RGB is converted exactly, a spectrum is its XYZ through the inverse matrix."""
+    if isinstance(value, _RGB):
+        return value.in_space(space)
+    return np.linalg.solve(rgb_to_xyz(space), xyz(value))
 
 
 def spectrum_on_grid(value: Any) -> np.ndarray:

@@ -48,7 +48,7 @@ from scene_ir.views import reflected_scene
 
 from .channels import ChannelPlan, channel_plan
 from .options import MitsubaOptions
-from .spectra import VALUE, grid_texture
+from .spectra import LIGHT, VALUE, grid_texture
 from .variant import import_mitsuba
 
 __all__ = ["NEAR_CLIP", "STIMULUS_INTEGRATOR", "integrator_for", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
@@ -142,7 +142,7 @@ def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str,
     if scene.environment is not None:
         d["environment"] = {
             "type": "constant",
-            "radiance": VALUE[kind](scene.environment.radiance),
+            "radiance": LIGHT[kind](scene.environment.radiance),
             # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
             "sampling_weight": float(opts.env_sampling_weight)
             if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
@@ -252,7 +252,7 @@ def _(light: SphereLight, kind: str) -> dict[str, Any]:
         "type": "sphere",
         "center": [float(x) for x in light.center],
         "radius": float(light.radius),
-        "emitter": {"type": "area", "radiance": VALUE[kind](light.radiance)},
+        "emitter": {"type": "area", "radiance": LIGHT[kind](light.radiance)},
         "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
     }
 
@@ -262,7 +262,7 @@ def _(light: PointLight, kind: str) -> dict[str, Any]:
     return {
         "type": "point",
         "position": [float(x) for x in light.position],
-        "intensity": VALUE[kind](light.intensity),
+        "intensity": LIGHT[kind](light.intensity),
     }
 
 
@@ -271,7 +271,7 @@ def _(light: DirectionalLight, kind: str) -> dict[str, Any]:
     return {
         "type": "directional",
         "direction": [float(x) for x in light.unit_direction],
-        "irradiance": VALUE[kind](light.irradiance),
+        "irradiance": LIGHT[kind](light.irradiance),
     }
 
 

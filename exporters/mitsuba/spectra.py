@@ -4,7 +4,7 @@ One function per kind turns an IR colour value (:mod:`scene_ir.colour`) into the
 spectrum (:data:`VALUE`):
 
 * **mono**: a grey number v is ``{"type": "rgb", "value": v}`` (as every grey scene has always been);
-* **rgb**: grey as in mono; RGB is its three components in linear Rec. 709 (:meth:`RGBReflectance.in_space`,
+* **rgb**: a grey reflectance as in mono, a grey light the equal-energy white of its luminance (:data:`LIGHT`); RGB is its three components in linear Rec. 709 (:meth:`RGBReflectance.in_space`,
   an exact 3×3 transform), Mitsuba's rgb variants' working space;
 * **spectral**: grey is ``uniform``; a spectrum is a ``regular`` spectrum of its values on
   :data:`scene_ir.colour.GRID_NM` (360–830 nm, 1 nm: Mitsuba's own wavelength range), exactly the values the
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import colour_values, is_grey, spectrum_on_grid
+from scene_ir.colour import colour_values, is_grey, light_rgb, spectrum_on_grid
 from scene_ir.errors import SceneError
 
-__all__ = ["KINDS", "VALUE", "variant_kind", "needed_kind", "grid_texture", "approximations", "regular"]
+__all__ = ["KINDS", "LIGHT", "VALUE", "variant_kind", "needed_kind", "grid_texture", "approximations", "regular"]
 
 #: Kinds of Mitsuba variant, least first: what each holds exactly (grey; + RGB; + spectra).
 KINDS = ("mono", "rgb", "spectral")
@@ -86,8 +86,19 @@ def _spectral(value: Any) -> dict[str, Any]:
     return regular(spectrum_on_grid(value))
 
 
-#: kind -> the function from an IR colour value to its Mitsuba spectrum dict.
+def _rgb_light(value: Any) -> dict[str, Any]:
+    if not is_grey(value):
+        return _rgb(value)
+    return {"type": "rgb", "value": [float(c) for c in light_rgb(value)]}
+
+
+#: kind -> the function from an IR colour value (a reflectance) to its Mitsuba spectrum dict.
 VALUE: dict[str, Callable[[Any], dict[str, Any]]] = {"mono": _mono, "rgb": _rgb, "spectral": _spectral}
+#: kind -> the same for a light's value. It differs from :data:`VALUE` in one place: a grey light in an rgb
+#: variant is the equal-energy white of its luminance (a number is a flat spectrum, for light as in the spectral
+#: variant's ``uniform``), not the RGB space's white (v, v, v), so that an RGB scene's grey lamps have the same
+#: colour whichever variant renders it.
+LIGHT: dict[str, Callable[[Any], dict[str, Any]]] = {"mono": _mono, "rgb": _rgb_light, "spectral": _spectral}
 
 
 def grid_texture(mat: Any, kind: str) -> dict[str, Any]:

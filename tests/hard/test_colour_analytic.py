@@ -25,7 +25,9 @@ from scene_ir.colour import (
     SampledEmission,
     SampledReflectance,
     integrate,
+    light_rgb,
     rgb_to_xyz,
+    xyz,
 )
 from scene_ir.stats import mean_se
 from tests.hard.test_punctual import F32_FLOOR, SIZE, box_expected, plane_scene
@@ -99,5 +101,23 @@ def test_rgb_patch_under_a_point_light_in_llvm_ad_rgb(record):
     zs = channel_z(rgb, truth, keep)
     xyz = render(s, "XYZ")
     zs += channel_z(xyz, rgb_to_xyz("linear-rec709") @ truth, keep)
+    record(z=[z for z, *_ in zs])
+    assert all(abs(z) < min(4.0, z_threshold(6)) for z, *_ in zs), zs
+
+
+def test_a_grey_light_is_the_equal_energy_white_in_every_variant(record):
+    """A grey number is a flat spectrum, for light too: a grey lamp over an RGB patch (llvm_ad_rgb) gives the patch's
+    RGB times the equal-energy white's RGB, and over a flat spectral patch (llvm_ad_spectral) the equal-energy XYZ.
+    Both are the same colour, so a scene keeps its colours whichever variant its values call for."""
+    g, keep = geometry()
+    albedo = RGBReflectance(rgb=(0.3, 0.6, 0.9))
+    rgb = render(coloured_plane(2.0, albedo), "RGB")
+    assert rgb.meta["variant"].endswith("_rgb")
+    truth = g * 2.0 * np.multiply(light_rgb(2.0) / 2.0, albedo.rgb)
+    zs = channel_z(rgb, truth, keep)
+    flat = SampledReflectance(spectrum=((380.0, 0.5), (780.0, 0.5)))
+    spectral = render(coloured_plane(2.0, flat), "XYZ")
+    assert spectral.meta["variant"].endswith("_spectral")
+    zs += channel_z(spectral, g * 0.5 * xyz(2.0), keep)
     record(z=[z for z, *_ in zs])
     assert all(abs(z) < min(4.0, z_threshold(6)) for z, *_ in zs), zs
