@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -48,7 +49,7 @@ from scene_ir.views import reflected_scene
 
 from .channels import ChannelPlan, channel_plan
 from .options import MitsubaOptions
-from .spectra import LIGHT, VALUE, grid_texture
+from .spectra import VALUE, grid_texture, light_values
 from .variant import import_mitsuba
 
 __all__ = ["NEAR_CLIP", "STIMULUS_INTEGRATOR", "integrator_for", "to_mitsuba_dict", "load", "to_live", "lamp_power"]
@@ -139,10 +140,11 @@ def _sensor(scene: Scene, opts: MitsubaOptions, spp: int, plan: ChannelPlan) -> 
 def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str, str], kind: str) -> dict[str, Any]:
     """The environment, shapes and lights of the scene dict (keys: Mitsuba ids), values for a ``kind`` variant."""
     d: dict[str, Any] = {}
+    light_value = light_values(kind, scene.colour_model)
     if scene.environment is not None:
         d["environment"] = {
             "type": "constant",
-            "radiance": LIGHT[kind](scene.environment.radiance),
+            "radiance": light_value(scene.environment.radiance),
             # weight 0 needs another emitter to sample (Mitsuba refuses a scene with no emitter mass)
             "sampling_weight": float(opts.env_sampling_weight)
             if any(lamp_power(scene, lt) > 0 for lt in scene.lights)
@@ -153,7 +155,8 @@ def _emitters_and_shapes(scene: Scene, opts: MitsubaOptions, textures: dict[str,
     powers = [lamp_power(scene, lt) for lt in scene.lights]
     top = max(powers, default=0.0)
     for light, power in zip(scene.lights, powers, strict=True):
-        d[light.name] = _light_entry(light, power / top if opts.light_weights == "power" and top > 0 else None, kind)
+        weight = power / top if opts.light_weights == "power" and top > 0 else None
+        d[light.name] = _light_entry(light, weight, light_value)
     return d
 
 
@@ -237,41 +240,42 @@ def _shape_entry(obj: Rectangle | Sphere | Disk, texture: str | None = None, kin
     return entry
 
 
-def _light_entry(light: Light, weight: float | None, kind: str = "mono") -> dict[str, Any]:
-    """The Mitsuba object of one light; ``weight``: its emitter's sampling weight (None: Mitsuba's default 1)."""
-    out = _light_object(light, kind)
+def _light_entry(light: Light, weight: float | None, value: Callable[[Any], dict] = VALUE["mono"]) -> dict[str, Any]:
+    """The Mitsuba object of one light; ``weight``: its emitter's sampling weight (None: Mitsuba's default 1);
+    ``value``: its colour value's Mitsuba spectrum (:func:`.spectra.light_values`)."""
+    out = _light_object(light, value)
     if weight is not None:
         out.get("emitter", out)["sampling_weight"] = float(weight)  # a sphere light's emitter is nested
     return out
 
 
 @_light_object.register
-def _(light: SphereLight, kind: str) -> dict[str, Any]:
+def _(light: SphereLight, value: Callable[[Any], dict]) -> dict[str, Any]:
     """An emitting black sphere."""
     return {
         "type": "sphere",
         "center": [float(x) for x in light.center],
         "radius": float(light.radius),
-        "emitter": {"type": "area", "radiance": LIGHT[kind](light.radiance)},
+        "emitter": {"type": "area", "radiance": value(light.radiance)},
         "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}},
     }
 
 
 @_light_object.register
-def _(light: PointLight, kind: str) -> dict[str, Any]:
+def _(light: PointLight, value: Callable[[Any], dict]) -> dict[str, Any]:
     return {
         "type": "point",
         "position": [float(x) for x in light.position],
-        "intensity": LIGHT[kind](light.intensity),
+        "intensity": value(light.intensity),
     }
 
 
 @_light_object.register
-def _(light: DirectionalLight, kind: str) -> dict[str, Any]:
+def _(light: DirectionalLight, value: Callable[[Any], dict]) -> dict[str, Any]:
     return {
         "type": "directional",
         "direction": [float(x) for x in light.unit_direction],
-        "irradiance": LIGHT[kind](light.irradiance),
+        "irradiance": value(light.irradiance),
     }
 
 

@@ -27,7 +27,17 @@ import numpy as np
 from scene_ir.colour import colour_values, is_grey, light_rgb, spectrum_on_grid
 from scene_ir.errors import SceneError
 
-__all__ = ["KINDS", "LIGHT", "VALUE", "variant_kind", "needed_kind", "grid_texture", "approximations", "regular"]
+__all__ = [
+    "KINDS",
+    "LIGHT",
+    "VALUE",
+    "light_values",
+    "variant_kind",
+    "needed_kind",
+    "grid_texture",
+    "approximations",
+    "regular",
+]
 
 #: Kinds of Mitsuba variant, least first: what each holds exactly (grey; + RGB; + spectra).
 KINDS = ("mono", "rgb", "spectral")
@@ -99,6 +109,14 @@ VALUE: dict[str, Callable[[Any], dict[str, Any]]] = {"mono": _mono, "rgb": _rgb,
 #: variant's ``uniform``), not the RGB space's white (v, v, v), so that an RGB scene's grey lamps have the same
 #: colour whichever variant renders it.
 LIGHT: dict[str, Callable[[Any], dict[str, Any]]] = {"mono": _mono, "rgb": _rgb_light, "spectral": _spectral}
+
+
+def light_values(kind: str, scene_model: str) -> Callable[[Any], dict[str, Any]]:
+    """The function from a light's value to its Mitsuba spectrum in a ``kind`` variant, for a scene of colour model
+    ``scene_model``. A grey scene's lights stay as they have always been in every variant (an rgb variant gives
+    them as (v, v, v), Mitsuba's luminance of which is v exactly: a grey scene's luminance is the same in mono and
+    rgb, bit for bit); a scene with colour gets :data:`LIGHT`."""
+    return VALUE[kind] if scene_model == "mono" else LIGHT[kind]
 
 
 def grid_texture(mat: Any, kind: str) -> dict[str, Any]:
