@@ -60,8 +60,8 @@ def _rgb_reflectance(spectrum: tuple[tuple[float, float], ...]) -> dict[str, Any
     return {"rgb": [float(c) for c in np.clip(rgb, 0.0, 1.0)]}
 
 
-def _light(form: str, kelvin: float, luminance: float) -> dict[str, Any]:
-    spec = {"blackbody": kelvin, "luminance": luminance}
+def _light(form: str, kelvin: float | None, luminance: float) -> dict[str, Any]:
+    spec = {"blackbody": kelvin, "luminance": luminance} if kelvin else {"illuminant": "E", "luminance": luminance}
     if form == "spectral":
         return spec
     xyz = SphereLight(name="x", center=(0, 0, 0), radius=1, radiance=spec).radiance.xyz()
@@ -70,12 +70,13 @@ def _light(form: str, kelvin: float, luminance: float) -> dict[str, Any]:
 
 def coloured_room(
     form: Literal["spectral", "rgb"] = "spectral",
-    lamp_kelvin: float = 3000.0,
+    lamp_kelvin: float | None = 3000.0,
     light_radiance: float = 3.0,
     ambient_radiance: float = 0.05,
     width: int = 128,
     height: int = 128,
     spp: int = 256,
+    max_depth: int = -1,
 ) -> Scene:
     """The coloured room in one of its two forms (module docstring); lengths as in the Snyder room.
 
@@ -84,11 +85,13 @@ def coloured_room(
     form
         ``spectral`` (measured spectra, blackbody lamps) or ``rgb`` (their RGB, as an RGB renderer is given them).
     lamp_kelvin
-        Colour temperature of the two sphere lights (K).
+        Colour temperature of the two sphere lights (K); None: the equal-energy white E, under which the RGB form's
+        first reflection is exact.
     light_radiance, ambient_radiance
         Luminance of the lamps' radiance and of the equal-energy environment (scene units).
-    width, height, spp
-        Image size (pixels) and the render hint's samples per pixel.
+    width, height, spp, max_depth
+        Image size (pixels), the render hints' samples per pixel and path depth (−1: unlimited; 2: direct light
+        only, one reflection).
     """
     if form not in ("spectral", "rgb"):
         raise ValueError(f"form must be 'spectral' or 'rgb' (got {form!r})")
@@ -105,5 +108,5 @@ def coloured_room(
         lights=tuple(replace(lamp, radiance=light) for lamp in lamps(light_radiance)),
         environment=UniformEnvironment(radiance=ambient_radiance),
         camera=room_camera(width, height),
-        render=RenderHints(spp=spp, max_depth=-1, seed=0),
+        render=RenderHints(spp=spp, max_depth=max_depth, seed=0),
     )
