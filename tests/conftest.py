@@ -1,5 +1,6 @@
 """Fixtures shared by the suite (helpers that are not fixtures live in tests/helpers.py)."""
 
+import json
 import os
 import re
 import shutil
@@ -167,3 +168,16 @@ def usd_out(room, tmp_path_factory):
     out = {v: usd_dcc.write_dcc_usd(room, d / f"{v}.usda", variant=v) for v in usd_dcc.VARIANTS}
     out["y_up_m"] = usd_dcc.write_dcc_usd(room, d / "y_up_m.usdc", up_axis="Y", meters_per_unit=1.0)
     return out
+
+
+@pytest.fixture
+def record(request):
+    """A test's measured numbers, appended to $SCENE_IR_RECORD (JSON lines) when it is set; nothing otherwise."""
+
+    def _record(**values):
+        path = os.environ.get("SCENE_IR_RECORD")
+        if path:
+            with open(path, "a") as f:
+                f.write(json.dumps({"test": request.node.nodeid, **values}, default=float) + "\n")
+
+    return _record

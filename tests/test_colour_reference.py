@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 
 import numpy as np
 import pytest
@@ -38,19 +37,6 @@ QUIET = {"notice": lambda m: None}
 F32_FLOOR = 4 * 2.0**-24
 #: The equal-energy white's XYZ (Y = 1).
 WHITE_XYZ = integrate(np.ones_like(GRID_NM))
-
-
-@pytest.fixture
-def record(request):
-    """As tests/hard's: each test's measured numbers appended to $SCENE_IR_RECORD (JSON lines) when it is set."""
-
-    def _record(**values):
-        path = os.environ.get("SCENE_IR_RECORD")
-        if path:
-            with open(path, "a") as f:
-                f.write(json.dumps({"test": request.node.nodeid, **values}, default=float) + "\n")
-
-    return _record
 
 
 def colour_scene(scene, **changes):

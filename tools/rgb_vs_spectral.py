@@ -19,6 +19,26 @@ from scene_ir.colour_room import coloured_room
 from scene_ir.compare import compare
 
 
+def table(cmp: dict) -> str:
+    """The Markdown table of a comparison: Y of each render ± SE, ΔY % ± SE, z, (x, y) of each, Δ(x, y), ΔE₀₀."""
+    rows = [
+        "| region | Y spectral | Y rgb | ΔY % | z | (x, y) spectral | (x, y) rgb | Δ(x, y) | ΔE₀₀ |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in cmp["regions"].items():
+        y = (r.get("channels") or {}).get("Y")
+        ch = r.get("chromaticity")
+        if not y or y.get("ref_mean") is None or not ch:
+            continue
+        xy = [f"({ch[k]['x'][0]:.4f}, {ch[k]['y'][0]:.4f})" for k in ("ref", "test")]
+        rows.append(
+            f"| {name} | {y['ref_mean']:.5g} ± {y['ref_se']:.2g} | {y['test_mean']:.5g} ± {y['test_se']:.2g} | "
+            f"{y['rel_diff_pct']:+.2f} ± {y['rel_diff_se_pct']:.2f} | {y['z']:+.1f} | {xy[0]} | {xy[1]} | "
+            f"{ch['delta_xy']:.4f} | {ch['delta_e00']:.2f} |"
+        )
+    return "\n".join(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out")
@@ -38,17 +58,7 @@ def main() -> None:
         times[form] = time.perf_counter() - t0
     scene = coloured_room("spectral", lamp_kelvin=kelvin, width=a.size, height=a.size, max_depth=a.depth)
     cmp = compare(scene, results["spectral"], results["rgb"])
-    rows = ["| region | Y spectral | Y rgb | ΔY % | z | Δ(x, y) | ΔE₀₀ |", "|---|---|---|---|---|---|---|"]
-    for name, r in cmp["regions"].items():
-        y = (r.get("channels") or {}).get("Y")
-        ch = r.get("chromaticity")
-        if not y or y.get("ref_mean") is None or not ch:
-            continue
-        rows.append(
-            f"| {name} | {y['ref_mean']:.4f} ± {y['ref_se']:.4f} | {y['test_mean']:.4f} ± {y['test_se']:.4f} | "
-            f"{y['rel_diff_pct']:+.2f} | {y['z']:+.1f} | {ch['delta_xy']:.4f} | {ch['delta_e00']:.2f} |"
-        )
-    print("\n".join(rows))
+    print(table(cmp))
     meta = {k: vars(a)[k] for k in ("size", "spp", "batches", "depth", "kelvin")}
     with open(a.out, "w") as f:
         json.dump({"settings": meta, "seconds": times, "comparison": cmp}, f, indent=1, default=str)
