@@ -96,8 +96,16 @@ def region_table(regions: dict[str, dict[str, Any]], roles: Sequence[str]) -> li
                 lines.append(f"  {name:<12} ({r['role']}): not visible")
                 continue
             se = f" ± {r['se']:.5f}" if r["se"] is not None else ""
-            lines.append(f"  {name:<12} ({r['role']}): L = {r['mean']:.5f}{se}  ({r['pixels']} px)")
+            lines.append(f"  {name:<12} ({r['role']}): L = {r['mean']:.5f}{se}{_xy(r)}  ({r['pixels']} px)")
     return lines
+
+
+def _xy(region: Any) -> str:
+    """``, (x, y) = (0.4321, 0.3987)`` for a region with a chromaticity (a colour render), else nothing."""
+    xy = region.get("chromaticity") if hasattr(region, "get") else None
+    if not xy or xy["x"][0] is None:
+        return ""
+    return f", (x, y) = ({xy['x'][0]:.4f}, {xy['y'][0]:.4f})"
 
 
 def default_cache_dir() -> Path:
