@@ -23,6 +23,11 @@ behind still blocks the view). Everything else is computed per pixel on the IR:
   scene's own (:func:`scene_ir.shade.shade`).
 * **Output.** Linear float32, with no 8-bit step, no gamma and no exposure
   bracketing.
+* **Colour.** A colour scene is baked and shaded per channel (:mod:`scene_ir.bake.channels`): linear
+  Rec. 709 R, G, B for an RGB scene, spectral bands for a spectral one. ``channels`` (as the reference's
+  ``render --channels``: ``Y``, ``XYZ``, ``RGB``, ``LMS``; default ``Y`` for grey, ``XYZ`` for colour) are
+  computed from them; a grey scene in colour channels is its Y times the equal-energy white (exact). A grey
+  scene in ``Y`` takes exactly the path it always took.
 
 The bake is cached on disk by the scene's content hash (``cache_dir``), so a
 second preview of the same scene (a new size, a new viewpoint) skips it. Every
@@ -42,9 +47,10 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.bake import Bake, BakeSettings, cached_bake
+from scene_ir.bake import Bake, BakeSettings, bake_channels, cached_bake
 from scene_ir.bake import bake as bake_light
-from scene_ir.colour import require_grey
+from scene_ir.bake.bands import worst_error
+from scene_ir.bake.channels import CHANNEL_SETS, output_channels
 from scene_ir.errors import SceneError
 from scene_ir.frame import render_frame, smallest_gap, transform
 from scene_ir.geometry import camera_matrix
@@ -66,7 +72,7 @@ from scene_ir.raycast import camera_rays, clip_range, has_surface
 from scene_ir.records import Approximation, ApproximationRecord, JsonRecord
 from scene_ir.result import RenderResult
 from scene_ir.shade import shade
-from scene_ir.stats import legend, region_stats
+from scene_ir.stats import channel_region_stats, legend, region_stats
 from scene_ir.views import reflected_scene
 
 __all__ = [
@@ -91,10 +97,50 @@ REFLECTION_BOUNCES = 2
 RECORD = ApproximationRecord(TIER)
 
 
-def approximations(scene: Scene) -> list[Approximation]:
-    """What the preview does differently from the path-traced reference (:data:`RECORD`)."""
-    require_grey(scene, "the preview", "draws")
-    return RECORD(scene)
+def approximations(scene: Scene, channels: str | None = None) -> list[Approximation]:
+    """What the preview does differently from the path-traced reference (:data:`RECORD`), rendering ``channels``
+    (None: the default, :func:`scene_ir.bake.channels.output_channels`)."""
+    chans = output_channels(scene, channels, TIER)
+    out = RECORD(scene)
+    if scene.colour_model == "mono" and chans != "Y":
+        out.append(
+            Approximation(
+                "colour-grey",
+                f"grey scene as {chans}",
+                f"every value is a flat spectrum, so each pixel's {chans} is its Y times the equal-energy white's",
+                "none beyond float rounding",
+            )
+        )
+    return out
+
+
+@RECORD.entry(scene=lambda s: s.colour_model != "mono")
+def _colour(scene: Scene) -> list[Approximation]:
+    ch = bake_channels(scene)
+    if ch.model == "rgb":
+        return [
+            Approximation(
+                "colour-rgb",
+                "colour (RGB scene)",
+                "light bake and shading in 3 channels, linear Rec. 709: each value as its Rec. 709 RGB (a grey light "
+                "as the equal-energy white's RGB, a grey reflectance as (v, v, v)); each reflection multiplies R, G, "
+                "B channel by channel; XYZ from RGB by the Rec. 709 matrix",
+                "exact for the RGB scene as given; light reflected more than once differs from a spectral render of "
+                "the spectra the RGB stands for; LMS is refused (no spectra)",
+            )
+        ]
+    dxy, dy = worst_error(ch.n)
+    return [
+        Approximation(
+            "colour-bands",
+            "colour (spectral scene)",
+            f"light bake and shading in {ch.n} equal bands over 360-830 nm (6-7 nm each): each spectrum as its "
+            "band means, each reflection multiplying band by band; X, Y, Z and L, M, S from the colour-matching "
+            "functions' integral over each band; RGB from XYZ",
+            f"for the 24 ColorChecker spectra under 3000 K and D65, one and two bounces against the 1 nm integral: "
+            f"(x, y) within {dxy:.5f}, Y within {dy:.3%}",
+        )
+    ]
 
 
 @RECORD.entry()
@@ -453,20 +499,27 @@ class PreviewOptions:
         logger, which the CLI prints).
     cache_dir
         Where light bakes are kept by scene content hash (None: bake every time).
+    channels
+        ``Y``, ``XYZ``, ``RGB`` or ``LMS`` (:func:`scene_ir.bake.channels.output_channels`; None: ``Y`` for grey,
+        ``XYZ`` for colour).
     """
 
     notice: Any = None
     cache_dir: str | Path | None = None
+    channels: str | None = None
 
 
-def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | None = None) -> RenderResult:
+def render_preview(
+    scene: Scene, notice: Any = None, cache_dir: str | Path | None = None, channels: str | None = None
+) -> RenderResult:
     """Rasterize the id pass, shade every pixel from the (cached) light bake, return linear luminance.
 
     ``notice`` (default: print to stderr) hears when the depth buffer cannot
     resolve the scene's smallest gap. ``cache_dir``: where bakes are kept by
-    content hash (None: bake every time).
+    content hash (None: bake every time). ``channels``: ``Y``, ``XYZ``, ``RGB`` or ``LMS`` (a colour result has
+    ``channels`` and ``colour`` (C, H, W); its ``luminance`` is Y).
     """
-    require_grey(scene, "the preview", "draws")
+    chans = output_channels(scene, channels, TIER)
 
     notice = notice or logging.getLogger("exporters.preview").warning  # the CLI prints it
     t0 = time.perf_counter()
@@ -480,7 +533,11 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
     t2 = time.perf_counter()
     points, dirs = _hit_points(ps.ir, ids)
     lum = shade(b, ps.ir, ids.reshape(-1), points, dirs, REFLECTION_BOUNCES, reflected=alt)
-    lum = lum.reshape(ids.shape).astype(np.float32)
+    colour = None
+    if chans == "Y" and b.channels.grey:  # a grey luminance preview: the path it always took
+        lum = lum.reshape(ids.shape).astype(np.float32)
+    else:
+        lum, colour = b.channels.image(lum, chans, ids.shape)
     t3 = time.perf_counter()
     cam = ps.ir.camera
     meta = PreviewMeta(
@@ -498,6 +555,14 @@ def render_preview(scene: Scene, notice: Any = None, cache_dir: str | Path | Non
         shade_s=t3 - t2,
         wall_s=time.perf_counter() - t0,
     )
+    if colour is None:
+        return RenderResult(
+            lum, ids, region_stats(scene, ids, lum), legend(scene), meta, approximations=approximations(scene, chans)
+        )
+    names = CHANNEL_SETS[chans]
+    lum_b = None if "Y" in names else lum[None]
+    regions = channel_region_stats(scene, ids, colour[None], names, luminance=lum_b)
     return RenderResult(
-        lum, ids, region_stats(scene, ids, lum), legend(scene), meta, approximations=approximations(scene)
-    )
+        lum, ids, regions, legend(scene), meta, approximations=approximations(scene, chans), channels=names,
+        colour=colour,
+    )  # fmt: skip

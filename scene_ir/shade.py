@@ -24,6 +24,10 @@ linear outgoing radiance towards the eye:
   their mirror rays see the room as the alternative lights light it, and their lamps. Every other
   pixel is shaded as in the scene without it.
 
+**Colour.** A colour bake (:mod:`scene_ir.bake.channels`) is shaded per channel, with the same rays: every
+value above is then (N, C), the light and albedo of each channel its own (a plastic base's factor per channel);
+Fresnel, visibility and geometry are shared. A grey bake is shaded as it always was, (N,).
+
 Pure numpy: no renderer.
 """
 
@@ -31,10 +35,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .bake import Bake, BakedFace, interpolate, punctual_irradiance, ray_eps
+from .bake import MONO, Bake, BakeChannels, BakedFace, interpolate, punctual_irradiance, ray_eps
 from .bake.shapes import shape_bake
 from .ir import Diffuse, DirectionalLight, Plastic, PointLight, Scene, SphereLight, not_supported
 from .kinds import dispatch
@@ -63,12 +68,17 @@ def diffuse_fresnel(eta: float, n: int = 4096) -> float:
     return float(2.0 * np.mean(fresnel(mu, eta) * mu))
 
 
-def plastic_base_factor(mat: Plastic) -> float:
-    """ρ/(1 − F_dr,int) · (1 − F_dr,ext) / η²: the plastic base's radiance is this · (1 − F(θ_o)) · E/π."""
-    rho = mat.diffuse_reflectance
+def plastic_base_factor(mat: Plastic, ch: BakeChannels = MONO) -> Any:
+    """ρ/(1 − F_dr,int) · (1 − F_dr,ext) / η²: the plastic base's radiance is this · (1 − F(θ_o)) · E/π.
+
+    A float for grey channels; (C,) per channel of ``ch`` otherwise.
+    """
+    rho = ch.reflectance(mat.diffuse_reflectance)
+    eta = mat.eta
+    if not ch.grey:
+        return rho / (1.0 - diffuse_fresnel(1.0 / eta)) * (1.0 - diffuse_fresnel(eta)) / eta**2
     if rho <= 0:
         return 0.0
-    eta = mat.eta
     return rho / (1.0 - diffuse_fresnel(1.0 / eta)) * (1.0 - diffuse_fresnel(eta)) / eta**2
 
 
@@ -91,11 +101,13 @@ _light_irradiance = dispatch(TIER)
 @_light_irradiance.register
 def _(light: SphereLight, b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
     """Visibility (interpolated from the bake) · π r² L cos θ / max(d, r)², at the points themselves."""
+    ch = b.channels
     vis = interpolate(b, face, face.visibility[light.name], p)
     d = light.frame.center - p
     dist = np.linalg.norm(d, axis=1)
     cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-    return vis * light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+    lit = ch.col(vis) * ch.emission(light.intensity) * ch.col(np.maximum(cos, 0.0))
+    return lit / ch.col(np.maximum(dist, light.radius) ** 2)
 
 
 @_light_irradiance.register
@@ -103,7 +115,7 @@ def _(
     light: PointLight | DirectionalLight, b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray
 ) -> np.ndarray:
     """Exact, with one shadow ray per point."""
-    return punctual_irradiance(scene, light, p, n)
+    return punctual_irradiance(scene, light, p, n, b.channels)
 
 
 def _irradiance(b: Bake, scene: Scene, face: BakedFace, p: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -137,7 +149,7 @@ _reflect = dispatch(TIER, owner=1)
 
 @_reflect.register
 def _(mat: Diffuse, h: _Hits) -> np.ndarray:
-    """ρ/π · E, ρ the check under each point."""
+    """ρ/π · E, ρ the check under each point (per channel)."""
     albedo = shape_bake(h.face.obj).albedo_at(h.face, h.p, h.b.settings)
     return albedo / math.pi * _irradiance(h.b, h.scene, h.face, h.p, h.n)
 
@@ -158,7 +170,8 @@ def shade(
     bounces: int = 2,
     reflected: Bake | None = None,
 ) -> np.ndarray:
-    """Radiance leaving each hit point towards −``dirs`` (N,); ``ids`` 0 means the ray escaped.
+    """Radiance leaving each hit point towards −``dirs`` (N,), or (N, C) in a colour bake's channels; ``ids`` 0
+    means the ray escaped.
 
     ``reflected``: the bake of :func:`scene_ir.views.reflected_scene` (needed, and used only, when the
     scene has reflected lighting): the pixels of its objects are shaded in that scene.
@@ -170,7 +183,7 @@ def shade(
         raise ValueError(f"{alt.label}: shading needs the reflected scene's bake (reflected=...)")
     ks = [k for k, obj in enumerate(scene.objects, start=1) if obj.name in alt.objects]
     m = np.isin(ids, ks)
-    out = np.empty(len(ids))
+    out = np.empty(b.channels.shape(len(ids)))
     out[~m] = _shade(b, scene, ids[~m], points[~m], dirs[~m], bounces)
     out[m] = _shade(reflected, reflected_scene(scene), ids[m], points[m], dirs[m], bounces)
     return out
@@ -178,8 +191,9 @@ def shade(
 
 def _shade(b: Bake, scene: Scene, ids: np.ndarray, points: np.ndarray, dirs: np.ndarray, bounces: int) -> np.ndarray:
     """:func:`shade` of a scene whose reflected lighting (if any) is ignored."""
+    ch = b.channels
     env = scene.environment.radiance if scene.environment is not None else 0.0
-    out = np.full(len(ids), float(env))
+    out = np.full(len(ids), float(env)) if ch.grey else np.full(ch.shape(len(ids)), ch.emission(env))
     for k in np.unique(ids[ids > 0]):
         m = np.nonzero(ids == k)[0]
         out[m] = _shade_object(b, scene, int(k), points[m], dirs[m], bounces)
@@ -196,7 +210,7 @@ def _shade_object(b: Bake, scene: Scene, k: int, p: np.ndarray, d: np.ndarray, b
     else:
         sides = [(faces[0], front, False), (faces[1], ~front, True)]
     n = surface_normals(scene, np.full(len(p), k), p)
-    out = np.zeros(len(p))
+    out = np.zeros(b.channels.shape(len(p)))
     for face, sel, back in sides:
         if not sel.any() or face.kind == "black":
             continue
@@ -219,15 +233,16 @@ def _plastic(
     bounces: int,
 ) -> np.ndarray:
     """Smooth plastic: Fresnel-weighted mirror reflection plus the base under the coat."""
+    ch = b.channels
     eta = mat.eta
     cos_o = np.clip(-np.einsum("ij,ij->i", d, n), 0.0, 1.0)
     f = fresnel(cos_o, eta)
     # (1 − F(θ_i)) averaged over the cosine-weighted incident hemisphere is (1 − F_dr,ext)
-    base = plastic_base_factor(mat) * (1.0 - f) * e / math.pi
+    base = plastic_base_factor(mat, ch) * ch.col(1.0 - f) * e / math.pi
     if bounces <= 0:
         return base
     r = d - 2.0 * np.einsum("ij,ij->i", d, n)[:, None] * n
     origin = p + ray_eps(scene) * n
     hid, t = intersect(scene, origin, r)
     hit = origin + np.where(np.isfinite(t), t, 0.0)[:, None] * r
-    return f * _shade(b, scene, hid, hit, r, bounces - 1) + base
+    return ch.col(f) * _shade(b, scene, hid, hit, r, bounces - 1) + base

@@ -23,7 +23,10 @@ def cmd_preview(args: argparse.Namespace) -> int:
     plan = [(eye, s, bundle_paths(eye_prefix(args.output, eye), error_bars=False)) for eye, s in views(scene)]
     cache = None if args.no_cache else (args.cache or default_cache_dir())
     preview = tier("preview")
-    done = [(eye, s, paths, preview.render(s, PreviewOptions(cache_dir=cache))) for eye, s, paths in plan]
+    done = [
+        (eye, s, paths, preview.render(s, PreviewOptions(cache_dir=cache, channels=args.channels)))
+        for eye, s, paths in plan
+    ]
     with atomic_outputs() as outs:
         for eye, s, paths, result in done:
             write_bundle(paths, result, s, args.scene, extra=eye_record(scene, eye), outs=outs)
@@ -57,4 +60,10 @@ def add_preview(sub) -> None:
         "--cache", help="folder of light bakes by scene content (default $SCENE_IR_CACHE or ~/.cache/scene-ir)"
     )
     s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
+    s.add_argument(
+        "--channels",
+        choices=("Y", "XYZ", "RGB", "LMS"),
+        help="channels to draw: Y (luminance), XYZ (CIE 1931), RGB (linear Rec. 709), LMS (Stockman & Sharpe "
+        "cones; spectral or grey scenes only); default Y for a grey scene, XYZ for a colour one",
+    )
     s.set_defaults(func=cmd_preview)

@@ -160,7 +160,7 @@ class PreviewTier(Tier):
         o = self.options(options)
         from exporters.preview import render_preview
 
-        return render_preview(scene, notice=o.notice, cache_dir=o.cache_dir)
+        return render_preview(scene, notice=o.notice, cache_dir=o.cache_dir, channels=o.channels)
 
 
 class ViewerTier(Tier):

@@ -16,7 +16,7 @@ from scene_ir.snyder2005 import snyder2005
 from scene_ir_app import cli
 
 GREY_ONLY = {
-    "preview": (["preview", "{scene}", "-o", "{out}/p"], "the preview draws grey scenes only"),
+    "preview": (["preview", "{scene}", "-o", "{out}/p"], "the light bake needs a spectrum for every value"),
     "glb": (["export", "{scene}", "-o", "{out}/x.glb"], "the glTF exporter writes grey scenes only"),
     "usda": (["export", "{scene}", "-o", "{out}/x.usda"], "the USD exporter writes grey scenes only"),
     "site": (["site", "{scene}", "-o", "{out}/site"], "grey scenes only"),

@@ -28,6 +28,10 @@ interpolated to the vertices within each check cell (never across a check
 edge, where light can change abruptly: a wall meeting a partition).
 Spheres reflect diffusely in the solve (plastic: with albedo F(0) + ρ).
 
+Colour scenes bake in several channels (:mod:`.channels`): linear Rec. 709 R, G, B for an RGB scene,
+:data:`SPECTRAL_BANDS` equal bands over 360–830 nm for a spectral one (:mod:`.bands`, where the count is
+measured). Every per-vertex array then carries the channels last, (N, C); a grey bake is as it always was.
+
 :func:`radiance_image` looks the bake up at the pixels a camera sees, so that
 the bake can be checked against a path tracer without any rasterizer.
 :func:`cached_bake` stores a bake on disk by the scene's content hash.
@@ -43,7 +47,9 @@ patterns in :mod:`.sampling`, interpolation grids in :mod:`.interp`. Everything 
 
 from __future__ import annotations
 
+from .bands import SPECTRAL_BANDS
 from .cache import BAKE_FORMAT, bake_key, cached_bake
+from .channels import MONO, BakeChannels, bake_channels
 from .faces import Bake, BakedFace, BakeSettings
 from .lookup import interpolate, lookup, radiance_image
 from .radiosity import bake
@@ -53,6 +59,10 @@ from .visibility import light_visibility, punctual_irradiance, punctual_visibili
 
 __all__ = [
     "BAKE_FORMAT",
+    "MONO",
+    "SPECTRAL_BANDS",
+    "BakeChannels",
+    "bake_channels",
     "BakeSettings",
     "BakedFace",
     "Bake",

@@ -11,6 +11,7 @@ import numpy as np
 from ..ir import Scene
 from ..outputs import atomic_outputs
 from ..scenefile import canonical_hash, to_data
+from .channels import bake_channels
 from .faces import Bake, BakedFace, BakeSettings
 from .radiosity import bake
 
@@ -41,10 +42,16 @@ def cached_bake(scene: Scene, cache_dir: str | Path, settings: BakeSettings | No
 
 
 def bake_key(scene: Scene, settings: BakeSettings) -> str:
-    """Hash of everything a bake reads: the scene without its camera and render hints, and the settings."""
+    """Hash of everything a bake reads: the scene without its camera and render hints, and the settings.
+
+    A colour scene's key also names its bake channels (:mod:`.channels`); a grey scene's key is as before colour.
+    """
     data = {k: v for k, v in to_data(scene).items() if k not in ("camera", "render")}
     data["bake_settings"] = asdict(settings)
     data["bake_format"] = BAKE_FORMAT
+    channels = bake_channels(scene).key()
+    if channels is not None:
+        data["bake_channels"] = channels
     return canonical_hash(data)[:32]
 
 
@@ -77,4 +84,4 @@ def _load(path: Path, scene: Scene, settings: BakeSettings) -> Bake:
             vis = {lt.name: z[f"f{i}_vis_{lt.name}"] for lt in scene.lights if f"f{i}_vis_{lt.name}" in z.files}
             faces.append(BakedFace(scene.objects[index - 1], index, kinds[kind], visibility=vis, **arr))
             i += 1
-        return Bake(faces, settings, float(z["time_s"]))
+        return Bake(faces, settings, float(z["time_s"]), bake_channels(scene))

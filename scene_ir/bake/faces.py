@@ -9,6 +9,7 @@ from enum import StrEnum
 import numpy as np
 
 from ..ir import Rectangle, Sphere, SphereLight
+from .channels import MONO, BakeChannels
 
 __all__ = ["Bake", "BakeSettings", "BakedFace", "FaceKind"]
 
@@ -55,13 +56,13 @@ class BakedFace:
     positions: np.ndarray  # (N, 3)
     normals: np.ndarray  # (N, 3)
     triangles: np.ndarray  # (M, 3) uint32, counter-clockwise seen from the normal's side
-    albedo: np.ndarray  # (N,) diffuse reflectance (plastic: its base), or radiance for emitters
+    albedo: np.ndarray  # (N,) or (N, C) diffuse reflectance (plastic: its base), or radiance for emitters
     local: np.ndarray | None = None  # (N, 2) rectangle (s, t) of each vertex
     probes: np.ndarray | None = None  # (N, 3) where each vertex's lighting is evaluated
     visibility: dict[str, np.ndarray] = field(default_factory=dict)
-    direct: np.ndarray | None = None  # (N,) irradiance from the lights
-    environment: np.ndarray | None = None  # (N,) irradiance from the environment
-    indirect: np.ndarray | None = None  # (N,) irradiance from other surfaces
+    direct: np.ndarray | None = None  # (N,) or (N, C) irradiance from the lights
+    environment: np.ndarray | None = None  # (N,) or (N, C) irradiance from the environment
+    indirect: np.ndarray | None = None  # (N,) or (N, C) irradiance from other surfaces
 
     def __post_init__(self) -> None:
         self.kind = FaceKind(self.kind)  # call sites pass plain strings; an unknown one raises ValueError
@@ -80,17 +81,21 @@ class BakedFace:
         if self.kind == "emitter":
             return self.albedo.copy()
         if self.kind == "black":
-            return np.zeros(len(self.positions))
+            return np.zeros(np.shape(self.albedo))
         return self.albedo / math.pi * (self.direct + self.environment + self.indirect)
 
 
 @dataclass
 class Bake:
-    """The bake of one scene: a face list (rectangles give a front and a back face), its settings and time (s)."""
+    """The bake of one scene: a face list (rectangles give a front and a back face), its settings and time (s).
+
+    ``channels``: what its per-vertex arrays hold (:mod:`.channels`): grey (N,) or colour (N, C).
+    """
 
     faces: list[BakedFace]
     settings: BakeSettings
     time_s: float
+    channels: BakeChannels = MONO
 
     def faces_of(self, index: int) -> list[BakedFace]:
         """The faces of object ``index`` (1-based): [front, back] for a rectangle, [face] for a sphere."""

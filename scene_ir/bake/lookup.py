@@ -22,28 +22,35 @@ def lookup(
     """Per-vertex quantity ``what`` (a :class:`BakedFace` attribute) at surface ``points`` hit along ``dirs``.
 
     ``ids`` are the hit objects (0: nothing, value 0). Planar shapes (rectangles, disks) seen along
-    ``dirs`` from their front use the front face, otherwise the back face.
+    ``dirs`` from their front use the front face, otherwise the back face. Returns (N,), or (N, C) for a
+    colour bake.
     """
-    out = np.zeros(len(ids))
+    out = np.zeros(b.channels.shape(len(ids)))
     for k in np.unique(ids[ids > 0]):
         m = ids == k
         obj = scene.objects[k - 1]
         faces = b.faces_of(int(k))
         vals = [interpolate(b, f, getattr(f, what), points[m]) for f in faces]
         front = shape_bake(obj).front(obj, dirs[m])
-        out[m] = vals[0] if front is None else np.where(front, vals[0], vals[1])
+        out[m] = vals[0] if front is None else np.where(b.channels.col(front), vals[0], vals[1])
     return out
 
 
 def interpolate(b: Bake, face: BakedFace, values: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Per-vertex ``values`` of one face interpolated at surface ``points`` on it (N, 3)."""
-    return shape_bake(face.obj).interpolate(face, values, points, b.settings)
+    """Per-vertex ``values`` of one face ((V,) or (V, C): each channel alike) interpolated at surface ``points``
+    on it (N, 3) → (N,) or (N, C)."""
+    strategy = shape_bake(face.obj)
+    if values.ndim == 1:
+        return strategy.interpolate(face, values, points, b.settings)
+    cols = [strategy.interpolate(face, values[:, c], points, b.settings) for c in range(values.shape[1])]
+    return np.stack(cols, axis=-1)
 
 
 def radiance_image(b: Bake, scene: Scene, camera: Camera | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(luminance (H, W), ids (H, W)): the bake's outgoing radiance at each pixel centre's first hit.
+    """(radiance (H, W), ids (H, W)): the bake's outgoing radiance at each pixel centre's first hit.
 
-    Plastic coats contribute nothing here (their reflection depends on the view).
+    Plastic coats contribute nothing here (their reflection depends on the view). A colour bake gives
+    (H, W, C) in its channels (:mod:`.channels`).
     """
     cam = camera or scene.camera
     o, d = camera_rays(cam)
@@ -51,4 +58,4 @@ def radiance_image(b: Bake, scene: Scene, camera: Camera | None = None) -> tuple
     flat_d = d.reshape(-1, 3)
     pts = o + np.where(np.isfinite(t), t, 0.0).reshape(-1, 1) * flat_d
     lum = lookup(b, scene, ids.reshape(-1), pts, flat_d)
-    return lum.reshape(ids.shape), ids
+    return lum.reshape(ids.shape + lum.shape[1:]), ids

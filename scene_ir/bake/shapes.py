@@ -24,6 +24,7 @@ from ..ir import Diffuse, Disk, Plastic, Rectangle, Sphere, SphereLight
 from ..kinds import dispatch
 from ..tol import tol
 from . import interp
+from .channels import MONO, BakeChannels
 from .faces import BakedFace, BakeSettings
 
 __all__ = ["REFLECTING", "Reflects", "Samples", "ShapeBake", "disk_mesh", "reflects", "shape_bake"]
@@ -47,7 +48,8 @@ class Samples:
 @dataclass(frozen=True)
 class Reflects:
     """What a material reflects in the bake: front and back face kinds, and (rows, cols) albedos per check
-    cell: ``albedo`` on the faces (plastic: its base) and ``solve`` in the diffuse radiosity solve."""
+    cell (colour: (rows, cols, C)): ``albedo`` on the faces (plastic: its base) and ``solve`` in the diffuse
+    radiosity solve."""
 
     front: str
     back: str
@@ -55,20 +57,30 @@ class Reflects:
     solve: np.ndarray
 
 
-#: ``reflects(material, shape)``: the material's :class:`Reflects`.
+#: ``reflects(material, shape, channels=MONO)``: the material's :class:`Reflects` in the bake's channels.
 reflects = dispatch(TIER, owner=1)
 
 
 @reflects.register
-def _(mat: Diffuse, obj: Any) -> Reflects:
-    return Reflects("diffuse", "diffuse" if mat.two_sided else "black", mat.grid, mat.grid)
+def _(mat: Diffuse, obj: Any, ch: BakeChannels = MONO) -> Reflects:
+    back = "diffuse" if mat.two_sided else "black"
+    if ch.grey:
+        return Reflects("diffuse", back, mat.grid, mat.grid)
+    grid = np.array([[ch.reflectance(v) for v in row] for row in mat.values], dtype=np.float64)
+    return Reflects("diffuse", back, grid, grid)
 
 
 @reflects.register
-def _(mat: Plastic, obj: Any) -> Reflects:
+def _(mat: Plastic, obj: Any, ch: BakeChannels = MONO) -> Reflects:
     # the coat's mirror reflection enters the diffuse solve as albedo F(0) on top of the base's ρ
-    solve = np.full((1, 1), mat.normal_fresnel + mat.diffuse_reflectance)
-    return Reflects("plastic", "black", np.full((1, 1), mat.diffuse_reflectance), solve)
+    rho = ch.reflectance(mat.diffuse_reflectance)
+    shape = (1, 1, *np.shape(rho))
+    return Reflects("plastic", "black", np.full(shape, rho), np.full(shape, mat.normal_fresnel + rho))
+
+
+def _cells(grid: np.ndarray) -> np.ndarray:
+    """A (rows, cols) or (rows, cols, C) grid as one row per cell: (rows·cols,) or (rows·cols, C)."""
+    return grid.reshape(-1, *grid.shape[2:])
 
 
 def disk_mesh(settings: BakeSettings) -> tuple[int, int]:
@@ -79,10 +91,12 @@ def disk_mesh(settings: BakeSettings) -> tuple[int, int]:
 class ShapeBake:
     """The bake of one shape kind (this base: one face, no gather points, nothing to refine)."""
 
-    def faces(self, obj: Any, index: int, settings: BakeSettings) -> list[BakedFace]:
+    def faces(self, obj: Any, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
         raise NotImplementedError
 
-    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    def gather(
+        self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
+    ) -> tuple[np.ndarray, ...] | None:
         """(positions, normals, solve albedo) of the face's gather points, or None (it has none)."""
         return None
 
@@ -103,8 +117,8 @@ class ShapeBake:
         return None
 
     def albedo_at(self, face: BakedFace, p: np.ndarray, settings: BakeSettings) -> np.ndarray:
-        """The face's diffuse albedo at points p (N, 3): its uniform value."""
-        return np.full(len(p), face.albedo[0])
+        """The face's diffuse albedo at points p (N, 3): its uniform value ((N,) or (N, C))."""
+        return np.full((len(p), *face.albedo.shape[1:]), face.albedo[0])
 
     def refine_vertices(self, face: BakedFace, incident: np.ndarray, settings: BakeSettings) -> np.ndarray | None:
         """Vertices that get a final gather (``incident``: the face's gather points' incident radiance); None."""
@@ -115,10 +129,12 @@ class ShapeBake:
         return float(obj.radius)
 
 
-def _two_faces(obj: Any, index: int, mesh: Any, local: np.ndarray, probes: np.ndarray) -> list[BakedFace]:
+def _two_faces(
+    obj: Any, index: int, mesh: Any, local: np.ndarray, probes: np.ndarray, ch: BakeChannels
+) -> list[BakedFace]:
     """Front and back face of a planar shape's mesh (the back reversed, black unless the material is two-sided)."""
-    rf = reflects(obj.material, obj)
-    rho = rf.albedo.ravel()[mesh.cells]
+    rf = reflects(obj.material, obj, ch)
+    rho = _cells(rf.albedo)[mesh.cells]
     P, n, T = mesh.world, mesh.world_normals, mesh.triangles
     front = BakedFace(obj, index, rf.front, P, n, T, rho, local, probes)
     back = BakedFace(obj, index, rf.back, P.copy(), -n, T[:, ::-1].copy(), rho.copy(), local, probes)
@@ -148,7 +164,7 @@ class _Planar(ShapeBake):
 class RectangleBake(_Planar):
     """Rectangles: ``subdiv``² sub-quads per check cell (own vertices per cell), ``gather_per_check``² patches."""
 
-    def faces(self, obj: Rectangle, index: int, settings: BakeSettings) -> list[BakedFace]:
+    def faces(self, obj: Rectangle, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
         rows, cols = cells = obj.material.cells
         mesh = obj.mesh(settings.subdiv, cells)
         st = np.ascontiguousarray(mesh.positions[:, :2])
@@ -163,13 +179,18 @@ class RectangleBake(_Planar):
         # Lighting is probed a hair inside the check cell: a vertex on a seam (a wall
         # meeting a partition) would otherwise see past the other surface.
         probe = st + tol.probe_inset * (centre - st)
-        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]))
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch)
 
-    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...]:
+    def gather(
+        self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
+    ) -> tuple[np.ndarray, ...]:
         obj, g = face.obj, settings.gather_per_check
         st, (R, C) = interp.patch_grid(obj.material.cells, g)
-        solve = reflects(obj.material, obj).solve
-        rho = solve[np.arange(R) // g][:, np.arange(C) // g].reshape(-1) if face.kind in REFLECTING else np.zeros(R * C)
+        solve = reflects(obj.material, obj, ch).solve
+        if face.kind in REFLECTING:
+            rho = _cells(solve[np.arange(R) // g][:, np.arange(C) // g])
+        else:
+            rho = np.zeros(ch.shape(R * C))
         return obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1)), rho
 
     def _patch_index(self, obj: Rectangle, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
@@ -212,17 +233,20 @@ class RectangleBake(_Planar):
 class DiskBake(_Planar):
     """Disks: :func:`disk_mesh` rings of segments, polar gather patches (:func:`scene_ir.bake.interp.disk_patches`)."""
 
-    def faces(self, obj: Disk, index: int, settings: BakeSettings) -> list[BakedFace]:
+    def faces(self, obj: Disk, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
         mesh = obj.mesh(*disk_mesh(settings))
         st = np.ascontiguousarray(mesh.positions[:, :2])
         probe = st * (1.0 - tol.probe_inset)  # a hair inside the rim
-        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]))
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch)
 
-    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...]:
+    def gather(
+        self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
+    ) -> tuple[np.ndarray, ...]:
         obj = face.obj
         st, _ = interp.disk_patches(settings.gather_per_check)
-        rho = reflects(obj.material, obj).solve[0, 0] if face.kind in REFLECTING else 0.0
-        return obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1)), np.full(len(st), rho)
+        rho = reflects(obj.material, obj, ch).solve[0, 0] if face.kind in REFLECTING else 0.0
+        pos, nrm = obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1))
+        return pos, nrm, np.full(ch.shape(len(st)), rho)
 
     def _patch_index(self, obj: Disk, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
         _, grid = interp.disk_patches(settings.gather_per_check)
@@ -242,18 +266,20 @@ class DiskBake(_Planar):
 class SphereBake(ShapeBake):
     """Spheres: the UV sphere of ``sphere_segments``, ``sphere_points`` Fibonacci gather points."""
 
-    def faces(self, obj: Sphere, index: int, settings: BakeSettings) -> list[BakedFace]:
+    def faces(self, obj: Sphere, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
         mesh = obj.mesh(settings.sphere_segments)
-        rf = reflects(obj.material, obj)
+        rf = reflects(obj.material, obj, ch)
         return [
-            BakedFace(obj, index, rf.front, mesh.world, mesh.normals, mesh.triangles, rf.albedo.ravel()[mesh.cells])
+            BakedFace(obj, index, rf.front, mesh.world, mesh.normals, mesh.triangles, _cells(rf.albedo)[mesh.cells])
         ]
 
-    def gather(self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    def gather(
+        self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
+    ) -> tuple[np.ndarray, ...] | None:
         if face.kind not in REFLECTING:  # a sphere light's face is an emitter
             return None
         obj = face.obj
-        return obj.point_at(dirs), dirs, np.full(len(dirs), reflects(obj.material, obj).solve[0, 0])
+        return obj.point_at(dirs), dirs, np.full(ch.shape(len(dirs)), reflects(obj.material, obj, ch).solve[0, 0])
 
     def targets(self, obj: Any, fis: list[int], m: np.ndarray, dflat: np.ndarray, hitp: np.ndarray, sm: Samples,
                 target: np.ndarray, settings: BakeSettings) -> None:  # fmt: skip
@@ -275,13 +301,10 @@ class SphereBake(ShapeBake):
 class SphereLightBake(SphereBake):
     """Sphere lights: the UV sphere as an emitter (``albedo`` holds the radiance)."""
 
-    def faces(self, obj: SphereLight, index: int, settings: BakeSettings) -> list[BakedFace]:
+    def faces(self, obj: SphereLight, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
         mesh = obj.mesh(settings.sphere_segments)
-        return [
-            BakedFace(
-                obj, index, "emitter", mesh.world, mesh.normals, mesh.triangles, np.full(len(mesh.world), obj.radiance)
-            )
-        ]
+        radiance = np.full(ch.shape(len(mesh.world)), ch.emission(obj.radiance))
+        return [BakedFace(obj, index, "emitter", mesh.world, mesh.normals, mesh.triangles, radiance)]
 
 
 #: ``shape_bake(obj)``: the :class:`ShapeBake` of the object's kind.

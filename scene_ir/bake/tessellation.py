@@ -8,16 +8,18 @@ from __future__ import annotations
 
 from ..ir import Scene
 from ..raycast import has_surface
+from .channels import MONO, BakeChannels
 from .faces import BakedFace, BakeSettings
 from .shapes import shape_bake
 
 __all__ = ["tessellate"]
 
 
-def tessellate(scene: Scene, settings: BakeSettings) -> list[BakedFace]:
-    """Every surface's faces, in scene order (light not yet computed); point and directional lights have none."""
+def tessellate(scene: Scene, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
+    """Every surface's faces, in scene order (light not yet computed), their values in channels ``ch``;
+    point and directional lights have none."""
     faces: list[BakedFace] = []
     for k, obj in enumerate(scene.objects, start=1):
         if has_surface(obj):
-            faces.extend(shape_bake(obj).faces(obj, k, settings))
+            faces.extend(shape_bake(obj).faces(obj, k, settings, ch))
     return faces

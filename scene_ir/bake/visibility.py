@@ -17,6 +17,7 @@ from ..ir import DirectionalLight, PointLight, Scene, SphereLight
 from ..kinds import dispatch
 from ..raycast import has_surface, intersect_bundle, occluded
 from ..tol import tol
+from .channels import MONO, BakeChannels
 from .faces import BakedFace, BakeSettings
 from .sampling import tangent_frame
 from .shapes import REFLECTING, TIER, shape_bake
@@ -115,36 +116,39 @@ def light_visibility(scene: Scene, p: np.ndarray, n: np.ndarray, light: Any, sam
     return _visibility(light, scene, p, n, samples)
 
 
-#: ``_unshadowed(light, p, n)``: irradiance (scene radiance × sr) the light gives points p (N, 3) with normals n,
-#: ignoring occlusion (cos θ clamped at 0).
+#: ``_unshadowed(light, p, n, ch=MONO)``: irradiance (scene radiance × sr) the light gives points p (N, 3) with
+#: normals n, ignoring occlusion (cos θ clamped at 0), in channels ``ch``: (N,) grey, (N, C) colour.
 _unshadowed = dispatch(TIER)
 
 
 @_unshadowed.register
-def _(light: SphereLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+def _(light: SphereLight, p: np.ndarray, n: np.ndarray, ch: BakeChannels = MONO) -> np.ndarray:
     """π r² L cos θ / max(d, r)²."""
     d = light.frame.center - p
     dist = np.linalg.norm(d, axis=1)
     cos = np.einsum("ij,ij->i", d / np.maximum(dist, tol.tiny)[:, None], n)
-    return light.intensity * np.maximum(cos, 0.0) / np.maximum(dist, light.radius) ** 2
+    return ch.emission(light.intensity) * ch.col(np.maximum(cos, 0.0)) / ch.col(np.maximum(dist, light.radius) ** 2)
 
 
 @_unshadowed.register
-def _(light: PointLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+def _(light: PointLight, p: np.ndarray, n: np.ndarray, ch: BakeChannels = MONO) -> np.ndarray:
     """I cos θ / d²."""
     w, dist = _towards(light, p)
     cos = np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
-    return np.divide(light.intensity * cos, dist**2, out=np.zeros(len(p)), where=dist > 0)
+    out = np.zeros(ch.shape(len(p)))
+    return np.divide(ch.emission(light.intensity) * ch.col(cos), ch.col(dist**2), out=out, where=ch.col(dist > 0))
 
 
 @_unshadowed.register
-def _(light: DirectionalLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+def _(light: DirectionalLight, p: np.ndarray, n: np.ndarray, ch: BakeChannels = MONO) -> np.ndarray:
     """E cos θ."""
     w, _ = _towards(light, p)
-    return light.irradiance * np.maximum(np.einsum("ij,ij->i", w, n), 0.0)
+    return ch.emission(light.irradiance) * ch.col(np.maximum(np.einsum("ij,ij->i", w, n), 0.0))
 
 
-def punctual_irradiance(scene: Scene, light: PointLight | DirectionalLight, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+def punctual_irradiance(
+    scene: Scene, light: PointLight | DirectionalLight, p: np.ndarray, n: np.ndarray, ch: BakeChannels = MONO
+) -> np.ndarray:
     """Exact direct irradiance of a point (I cos θ / d²) or directional (E cos θ) light with one shadow ray each.
 
     Parameters
@@ -155,24 +159,28 @@ def punctual_irradiance(scene: Scene, light: PointLight | DirectionalLight, p: n
         The light.
     p, n
         (N, 3) surface points (scene units) and the unit normals of the side that is lit.
+    ch
+        The channels (:mod:`scene_ir.bake.channels`; grey by default).
 
     Returns
     -------
     numpy.ndarray
-        (N,) irradiance in the scene's radiance units × sr.
+        (N,) irradiance in the scene's radiance units × sr; (N, C) in colour channels.
     """
-    return punctual_visibility(scene, p, n, light) * _unshadowed(light, p, n)
+    return ch.col(punctual_visibility(scene, p, n, light)) * _unshadowed(light, p, n, ch)
 
 
-def _direct_irradiance(scene: Scene, p: np.ndarray, n: np.ndarray, vis: dict[str, np.ndarray]) -> np.ndarray:
+def _direct_irradiance(
+    scene: Scene, p: np.ndarray, n: np.ndarray, vis: dict[str, np.ndarray], ch: BakeChannels = MONO
+) -> np.ndarray:
     """Σ over lights of visibility · unshadowed irradiance (sphere lights as seen whole from outside)."""
-    e = np.zeros(len(p))
+    e = np.zeros(ch.shape(len(p)))
     for light in scene.lights:
-        e += vis[light.name] * _unshadowed(light, p, n)
+        e += ch.col(vis[light.name]) * _unshadowed(light, p, n, ch)
     return e
 
 
-def _light_vertices(scene: Scene, faces: list[BakedFace], settings: BakeSettings) -> None:
+def _light_vertices(scene: Scene, faces: list[BakedFace], settings: BakeSettings, ch: BakeChannels = MONO) -> None:
     """Per-vertex visibility of every light and the direct irradiance it gives."""
     for f in faces:
         if f.kind in REFLECTING:
@@ -180,6 +188,6 @@ def _light_vertices(scene: Scene, faces: list[BakedFace], settings: BakeSettings
             f.visibility = {
                 lt.name: light_visibility(scene, probe, f.normals, lt, settings.light_samples) for lt in scene.lights
             }
-            f.direct = _direct_irradiance(scene, f.positions, f.normals, f.visibility)
+            f.direct = _direct_irradiance(scene, f.positions, f.normals, f.visibility, ch)
         else:
-            f.direct = np.zeros(len(f.positions))
+            f.direct = np.zeros(ch.shape(len(f.positions)))
