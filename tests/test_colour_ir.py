@@ -63,7 +63,9 @@ def test_colour_round_trips_and_says_version_2(room_data, value, model):
 def test_colour_in_a_version_1_file_is_refused(room_data):
     d = _coloured(room_data)
     d["version"] = 1
-    with pytest.raises(SceneError, match=r"version: rectangle 'floor' material\.checks\[0\]\[0\] is a colour, which needs version 2"):
+    with pytest.raises(
+        SceneError, match=r"version: rectangle 'floor' material\.checks\[0\]\[0\] is a colour, which needs version 2"
+    ):
         sf.from_data(d)
 
 
@@ -119,7 +121,12 @@ def test_flat_spectrum_grey_and_white_rgb_have_the_same_luminance():
     lamp = PointLight(name="p", position=(0, 0, 0), intensity={"illuminant": "E", "luminance": 5.0})
     np.testing.assert_allclose(spectrum_on_grid(lamp.intensity), 5.0, rtol=1e-12)
     np.testing.assert_allclose(xyz(lamp.intensity), xyz(5.0), rtol=1e-12)
-    for named in ({"blackbody": 2856.0}, {"illuminant": "A"}, {"illuminant": "D65"}, {"spectrum": [[380, 1], [780, 9]]}):
+    for named in (
+        {"blackbody": 2856.0},
+        {"illuminant": "A"},
+        {"illuminant": "D65"},
+        {"spectrum": [[380, 1], [780, 9]]},
+    ):
         light = PointLight(name="p", position=(0, 0, 0), intensity={**named, "luminance": 3.0})
         assert luminance(light.intensity) == pytest.approx(3.0, rel=1e-12)
 
@@ -157,11 +164,15 @@ def test_scaling_a_light_keeps_its_form():
 
 def test_grey_only_steps_refuse_colour_in_one_line(room_data):
     scene = sf.from_data(_coloured(room_data))
-    with pytest.raises(SceneError, match=r"^rectangle 'floor': material\.checks\[0\]\[0\] is RGB; the preview draws grey"):
+    with pytest.raises(
+        SceneError, match=r"^rectangle 'floor': material\.checks\[0\]\[0\] is RGB; the preview draws grey"
+    ):
         require_grey(scene, "the preview")
     with pytest.raises(SceneError, match="has colour; this step reads grey albedos only"):
         scene.shapes[0].material.grid  # noqa: B018
-    assert scene.shapes[0].material.luminance_grid[0, 0] == pytest.approx(0.2126 * 0.8 + 0.7152 * 0.2 + 0.0722 * 0.1, abs=1e-4)
+    assert scene.shapes[0].material.luminance_grid[0, 0] == pytest.approx(
+        0.2126 * 0.8 + 0.7152 * 0.2 + 0.0722 * 0.1, abs=1e-4
+    )
 
 
 def test_plastic_takes_colour():
