@@ -18,6 +18,7 @@ import exporters.mitsuba as em
 from exporters.mitsuba.channels import ChannelPlan, channel_plan
 from exporters.mitsuba.spectra import needed_kind
 from scene_ir import Diffuse, PointLight, Rectangle, SceneError, UniformEnvironment, replace
+from scene_ir.bundle import read_bundle
 from scene_ir.colour import (
     GRID_NM,
     Illuminant,
@@ -154,7 +155,7 @@ def test_spectral_white_furnace_per_channel(channel, record):
 def test_rgb_white_furnace_in_llvm_ad_rgb(record):
     rgb = (0.2, 0.5, 0.9)
     r = render(furnace(RGBEmission(rgb=rgb)), "RGB")
-    assert r.meta["variant"].endswith("_rgb") and r.meta["channels"] == "RGB"
+    assert r.meta["variant"].endswith("_rgb") and r.meta["channel_set"] == "RGB"
     zs = [z_of(r, "w2", c, v) for c, v in zip("RGB", rgb, strict=True)]
     record(z=[z for z, _, _ in zs])
     assert all(abs(z) < z_threshold(3) for z, _, _ in zs), zs
@@ -220,5 +221,10 @@ def test_render_cli_writes_a_colour_sidecar(tmp_path, capsys):
     assert rc == 0, capsys.readouterr().err
     meta = json.loads(out.with_suffix(".json").read_text())
     flat = json.dumps(meta)
-    assert '"channels": "LMS"' in flat and "_spectral" in flat and "upsampled" in flat, flat[:400]
+    assert meta["channel_set"] == "LMS" and meta["channels"] == ["L", "M", "S"], flat[:400]
+    assert "_spectral" in flat and "upsampled" in flat, flat[:400]
     assert '"L": [' in flat and '"S": [' in flat  # LMS regions: channel means ± SE (no chromaticity)
+    back = read_bundle(out.with_suffix(".exr"))  # the bundle reads back with its channels (and compares)
+    assert back.channels == ("L", "M", "S") and back.colour.shape[0] == 3
+    cmp = ["compare", str(out.with_suffix(".exr")), str(out.with_suffix(".exr")), "--scene", str(path), "-o"]
+    assert main([*cmp, str(tmp_path / "c")]) == 0

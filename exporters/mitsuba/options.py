@@ -137,20 +137,22 @@ class MitsubaOptions:
 
     def to_json(self) -> dict[str, Any]:
         """The sidecar's settings, in this order: variant … light_weights (then integrator_props when set, and
-        channels when not None or ``Y``)."""
+        ``channel_set`` when the channels are not None or ``Y``)."""
         skip = ("integrator_props", "channels")
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
         if self.integrator_props:
             out["integrator_props"] = dict(self.integrator_props)
         if self.channels not in (None, "Y"):
-            out["channels"] = self.channels
+            out["channel_set"] = self.channels  # not "channels": a colour sidecar's list of channel names
         return out
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> MitsubaOptions:
         """The inverse of :meth:`to_json`."""
         props = tuple(sorted(data.get("integrator_props", {}).items()))
-        return cls(**{**data, "integrator_props": props})
+        given = data.get("channel_set")
+        data = {k: v for k, v in data.items() if k not in ("channel_set", "channels")}
+        return cls(**{**data, "integrator_props": props, "channels": given})
 
 
 @dataclass(frozen=True)
