@@ -17,8 +17,7 @@ from scene_ir_app import cli
 
 GREY_ONLY = {
     "preview": (["preview", "{scene}", "-o", "{out}/p"], "the preview draws grey scenes only"),
-    "glb": (["export", "{scene}", "-o", "{out}/x.glb"], "the glTF exporter writes grey scenes only"),
-    "usda": (["export", "{scene}", "-o", "{out}/x.usda"], "the USD exporter writes grey scenes only"),
+    # glTF and USD export colour since issue #29 (tests/test_formats_colour.py)
     "site": (["site", "{scene}", "-o", "{out}/site"], "grey scenes only"),
 }
 

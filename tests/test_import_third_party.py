@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from exporters import gltf, import_scene, usd
+from scene_ir.colour import luminance
 from scene_ir.images import srgb_decode
 from scene_ir.recognize import ImportOptions, ImportRefused
 from scene_ir_app.cli import main
@@ -79,10 +80,10 @@ def assert_same_spheres_and_lights(imp, ref, ior: float, light_rel: float = 1e-1
         m = imp.get(lt.name)
         if point_lights:
             assert m.type == "point_light" and np.allclose(m.position, lt.center, atol=1e-5)
-            assert m.intensity == pytest.approx(lt.intensity, rel=light_rel)
+            assert luminance(m.intensity) == pytest.approx(lt.intensity, rel=light_rel)  # a blackbody's Y, or grey
         else:
             assert m.type == "sphere_light" and np.allclose(m.center, lt.center, atol=1e-4)
-            assert m.radius == pytest.approx(lt.radius, abs=1e-3) and m.radiance == pytest.approx(3.0, rel=light_rel)
+            assert m.radius == pytest.approx(lt.radius, abs=1e-3) and luminance(m.radiance) == pytest.approx(3.0, rel=light_rel)
     assert len(imp.lights) == len(ref.lights) and len(imp.shapes) == len(ref.shapes)
 
 
@@ -282,6 +283,8 @@ def test_blender_usd_imports_with_point_lights_and_its_world(room):
     assert scene.environment.radiance == pytest.approx(0.05, rel=1e-6)  # the 1×1 EXR world colour
     assert_same_camera(scene, room, deg=1e-4)
     assert any("colour temperature 6500 K" in a.approximation for a in rep.approximations)
+    # Blender writes enableColorTemperature 6500 K: a blackbody at the light's luminance (issue #29)
+    assert scene.get("light_left").intensity.blackbody == 6500.0
 
 
 @pytest.mark.slow

@@ -251,7 +251,8 @@ def test_materials_map_exactly_where_the_models_agree(material, kind, exact):
         (SourceMaterial("metal", metallic=1.0), "metal \\(metallic 1\\)"),
         (SourceMaterial("satin", roughness=0.5), "roughness 0.5"),
         (SourceMaterial("glass", unsupported=("KHR_materials_transmission",)), "KHR_materials_transmission"),
-        (SourceMaterial("tinted", base_color=(0.5, 0.2, 0.2), specular=0.0), "not grey"),
+        # a tinted base colour now imports as RGB (tests/test_formats_colour.py); a tinted specular layer does not
+        (SourceMaterial("tinted", specular_color=(0.5, 0.2, 0.2)), "specularColor is not grey"),
         (SourceMaterial("flat", unlit=True), "unlit"),
     ],
 )

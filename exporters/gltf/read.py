@@ -207,6 +207,7 @@ def _material(d: _Doc, index: int | None) -> tuple[SourceMaterial, int, np.ndarr
     colour = spec.get("specularColorFactor", [1.0, 1.0, 1.0])
     strength = ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)
     scene_ir = mat.get("extras", {}).get("scene_ir", {})
+    scene_ir = scene_ir if isinstance(scene_ir, dict) else {}
     exact = [("ext_ior", float(scene_ir["ext_ior"]))] if "ext_ior" in scene_ir else []
     exact += [("plastic", 1.0)] if scene_ir.get("material") == "plastic" else []
     out = SourceMaterial(
@@ -223,6 +224,8 @@ def _material(d: _Doc, index: int | None) -> tuple[SourceMaterial, int, np.ndarr
         opacity=float(base[3]) if mat.get("alphaMode") == "BLEND" else 1.0,
         unsupported=tuple(unsupported),
         exact=tuple(exact),
+        exact_value=scene_ir.get("value"),
+        exact_checks=scene_ir.get("checks"),
     )
     return out, uv_set, xf
 
@@ -325,6 +328,8 @@ def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight
     if "range" in lt:
         notes.append(f"range {lt['range']:g} ignored (a physical light has no cut-off)")
     fwd = -check_matrix(m, node_label, "world transform")[:3, 2] / np.linalg.norm(m[:3, 2])
+    extras = node.get("extras") if isinstance(node.get("extras"), dict) else {}
+    ours = extras.get("scene_ir") if isinstance(extras.get("scene_ir"), dict) else {}
     return SourceLight(
         label,
         name,
@@ -333,9 +338,10 @@ def _light(d: _Doc, ni: int, node: dict[str, Any], m: np.ndarray) -> SourceLight
         tuple(lt.get("color", [1.0, 1.0, 1.0])),
         tuple(m[:3, 3]),
         tuple(fwd),
-        role=_role(node["extras"] if isinstance(node.get("extras"), dict) else {}),
+        role=_role(extras),
         notes=tuple(notes),
         refusal=refusal,
+        exact=ours.get("value"),
     )
 
 

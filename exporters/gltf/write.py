@@ -41,7 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import require_grey
+from scene_ir.colour import is_grey
+from scene_ir.colour_io import colour_approximations, to_json, written_rgb
 from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
     EYES,
@@ -62,6 +63,9 @@ from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record
 from scene_ir.views import reflected_approximations
 
+from .colours import base_colour as _base_colour
+from .colours import emission
+from .colours import punctual as _punctual
 from .common import (
     ARRAY_BUFFER,
     ELEMENT_ARRAY_BUFFER,
@@ -88,7 +92,6 @@ _light = dispatch(TIER)  # light, builder -> its nodes and KHR_lights_punctual l
 
 def approximations(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> list[Approximation]:
     """What the glTF file cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
-    require_grey(scene, "the glTF exporter", "writes")
     out = RECORD(scene)
     if segments == SPHERE_SEGMENTS:
         return out
@@ -256,6 +259,12 @@ def _diffuse_and_metadata(scene: Scene) -> list[Approximation]:
 
 
 @RECORD.entry()
+def _colour(scene: Scene) -> list[Approximation]:
+    """Linear Rec. 709 RGB for colour, the exact values in extras (none for a grey scene)."""
+    return colour_approximations(scene, "extras.scene_ir (materials' and light nodes' 'value')")
+
+
+@RECORD.entry()
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
     """The record's entry for a scene with reflected lighting (none without)."""
     return reflected_approximations(
@@ -296,43 +305,57 @@ def camera_approximations(scene: Scene) -> list[Approximation]:
 
 @_material.register
 def _diffuse_material(mat: Diffuse, obj: Any, G: Any) -> Any:
-    """Matte: metallic 0, roughness 1, no specular; checks multiply a white base (their COLOR_0)."""
-    rho = 1.0 if not mat.is_uniform else float(mat.reflectance)
+    """Matte: metallic 0, roughness 1, no specular; checks multiply a white base (their COLOR_0). Colour: the
+    exact values in the material's ``extras.scene_ir.value`` (uniform) or ``.checks``."""
+    rho = 1.0 if not mat.is_uniform else mat.reflectance
+    extras = {}
+    if not mat.is_grey:
+        key, val = (
+            ("value", to_json(rho)) if mat.is_uniform else ("checks", [[to_json(x) for x in r] for r in mat.values])
+        )
+        extras = {"scene_ir": {key: val}}
     return G.Material(
         name=obj.name,
         pbrMetallicRoughness=G.PbrMetallicRoughness(
-            baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+            baseColorFactor=_base_colour(rho), metallicFactor=0.0, roughnessFactor=1.0
         ),
         doubleSided=bool(mat.two_sided),
         extensions={"KHR_materials_specular": {"specularFactor": 0.0}},
+        extras=extras,
     )
 
 
 @_material.register
 def _plastic_material(mat: Plastic, obj: Any, G: Any) -> Any:
     """A dark dielectric: base = the diffuse reflectance, metallic 0, roughness 0, KHR_materials_ior = η."""
-    rho = float(mat.diffuse_reflectance)
+    rho = mat.diffuse_reflectance
+    extras = {"material": "plastic", "ext_ior": mat.ext_ior}
+    if not is_grey(rho):
+        extras["value"] = to_json(rho)
     return G.Material(
         name=obj.name,
         pbrMetallicRoughness=G.PbrMetallicRoughness(
-            baseColorFactor=[rho, rho, rho, 1.0], metallicFactor=0.0, roughnessFactor=0.0
+            baseColorFactor=_base_colour(rho), metallicFactor=0.0, roughnessFactor=0.0
         ),
         extensions={"KHR_materials_ior": {"ior": mat.eta}},
-        extras={"scene_ir": {"material": "plastic", "ext_ior": mat.ext_ior}},
+        extras={"scene_ir": extras},
     )
 
 
 def _emitter_material(G: Any, light: SphereLight) -> Any:
+    """Black, no specular; emissiveFactor x emissiveStrength = the radiance (colour: :func:`light_split`)."""
     ext: dict[str, Any] = {"KHR_materials_specular": {"specularFactor": 0.0}}
-    if light.radiance > 0:
-        ext["KHR_materials_emissive_strength"] = {"emissiveStrength": float(light.radiance)}
+    strength, colour, extras = emission(light.radiance)
+    if strength > 0:
+        ext["KHR_materials_emissive_strength"] = {"emissiveStrength": strength}
     return G.Material(
         name=light.name,
         pbrMetallicRoughness=G.PbrMetallicRoughness(
             baseColorFactor=[0.0, 0.0, 0.0, 1.0], metallicFactor=0.0, roughnessFactor=1.0
         ),
-        emissiveFactor=[1.0, 1.0, 1.0] if light.radiance > 0 else [0.0, 0.0, 0.0],
+        emissiveFactor=colour if strength > 0 else [0.0, 0.0, 0.0],
         extensions=ext,
+        extras=extras,
     )
 
 
@@ -403,13 +426,14 @@ class _Builder:
         p, n, i = self._sphere
         return self.mesh(obj.name, {"POSITION": p, "NORMAL": n}, i, material)
 
-    def punctual(self, light: PointLight | DirectionalLight, kind: str, intensity: float, **place: Any) -> None:
+    def punctual(self, light: PointLight | DirectionalLight, kind: str, intensity: Any, **place: Any) -> None:
         """A KHR_lights_punctual light of ``kind`` ('point': candela, 'directional': lux) on a node without a mesh."""
-        self.lights.append({"name": light.name, "type": kind, "color": [1.0, 1.0, 1.0], "intensity": float(intensity)})
+        extras = {"type": light.type, "role": light.role}
+        self.lights.append(_punctual(light.name, kind, intensity, extras))
         self.node(
             name=light.name,
             extensions={"KHR_lights_punctual": {"light": len(self.lights) - 1}},
-            extras={"scene_ir": {"type": light.type, "role": light.role}},
+            extras={"scene_ir": extras},
             **place,
         )
 
@@ -456,7 +480,13 @@ def _(obj: Rectangle, b: _Builder) -> None:
     scale child."""
     mat = obj.material
     m = obj.mesh(1, mat.cells)
-    colours = None if mat.is_uniform else np.repeat(mat.grid.reshape(-1)[m.cells][:, None], 3, axis=1)
+    if mat.is_uniform:
+        colours = None
+    elif mat.is_grey:
+        colours = np.repeat(mat.grid.reshape(-1)[m.cells][:, None], 3, axis=1)
+    else:  # linear Rec. 709 RGB per cell (float32); the exact values in the material's extras
+        cells = np.array([written_rgb(x, True) for row in mat.values for x in row])
+        colours = cells[m.cells]
     attrs, idx = b.shape_mesh(m, colours)
     mesh = b.mesh(obj.name, attrs, idx, _material(mat, obj, b.G))
     # Parent: rotation + translation (orthonormal, so every validator decomposes it
@@ -496,7 +526,7 @@ def _(obj: Disk, b: _Builder) -> None:
 def _(light: SphereLight, b: _Builder) -> None:
     """An emissive sphere plus a KHR_lights_punctual point light of intensity π r² L at its centre."""
     mesh = b.sphere_mesh(light, _emitter_material(b.G, light))
-    b.lights.append({"name": light.name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": light.intensity})
+    b.lights.append(_punctual(light.name, "point", light.intensity, {}))
     t, r = [float(x) for x in light.center], float(light.radius)
     b.node(
         name=light.name,
@@ -526,7 +556,7 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
     """What glTF cannot hold, for the importer and the user: roles, environment, hints, image size, the record."""
     return {
         **format_record(scene),
-        "environment": None if scene.environment is None else {"radiance": scene.environment.radiance},
+        "environment": None if scene.environment is None else {"radiance": to_json(scene.environment.radiance)},
         "units": "lengths in scene units (metres); radiance in nits; point-light intensity in candela; "
         "directional-light intensity in lux",
         "approximations": [a.to_json() for a in approximations(scene, segments)],
@@ -536,7 +566,6 @@ def _document_extras(scene: Scene, segments: tuple[int, int]) -> dict[str, Any]:
 def to_gltf_document(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Any:
     """IR -> ``pygltflib.GLTF2`` (pure; its binary blob holds the buffer); a kind glTF has no registration for is
     refused in one line."""
-    require_grey(scene, "the glTF exporter", "writes")
     b = _Builder(segments)
     for obj in scene.shapes:
         _node(obj, b)
@@ -554,7 +583,6 @@ def to_gltf(scene: Scene, segments: tuple[int, int] = SPHERE_SEGMENTS) -> tuple[
 
 def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.glb`` or ``.gltf`` (by extension) atomically; returns the approximations record."""
-    require_grey(scene, "the glTF exporter", "writes")
     from scene_ir.outputs import atomic_outputs
 
     path = Path(path)

@@ -347,16 +347,12 @@ def _light(st: _Stage, prim: Any) -> SourceLight:
     lt = UsdLux.LightAPI(prim)
     value, colour = _emission(lt, prim)
     base["colour"] = colour
-    notes: tuple[str, ...] = ()
+    base["exact"] = _json_value(prim)
+    base["notes"] = ()
     if lt.GetEnableColorTemperatureAttr().Get():
-        kelvin = number(lt.GetColorTemperatureAttr().Get(), where, "inputs:colorTemperature", lo=1.0, hi=1e6)
-        rgb = UsdLux.BlackbodyTemperatureAsRgb(kelvin)
-        value *= 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]  # UsdLux normalises it to luminance 1
-        notes = (
-            f"colour temperature {kelvin:g} K: its tint ({rgb[0]:.4g}, {rgb[1]:.4g}, {rgb[2]:.4g}) dropped, "
-            "its luminance kept",
-        )
-    base["notes"] = notes
+        kelvin = number(lt.GetColorTemperatureAttr().Get(), where, "inputs:colorTemperature", lo=500.0, hi=1e5)
+        base["colour_value"] = {"blackbody": kelvin}
+        base["notes"] = (_colour_temperature_note(kelvin, UsdLux.BlackbodyTemperatureAsRgb(kelvin)),)
     refusal = _light_refusal(prim, lt)
     if refusal:
         return SourceLight(**base, kind="point", value=0.0, refusal=refusal)
@@ -379,6 +375,29 @@ def _light(st: _Stage, prim: Any) -> SourceLight:
     if angle > 0:
         base["notes"] += (f"angular diameter {angle:g}° read as collimated (its penumbra dropped)",)
     return SourceLight(**base, kind="directional", value=value * size, direction=tuple(d / np.linalg.norm(d)))
+
+
+def _json_value(prim: Any) -> Any:
+    """The exact IR value scene-ir kept in a light's customData ``scene_ir:value`` (a JSON string), or None."""
+    text = prim.GetCustomDataByKey("scene_ir:value")
+    try:
+        return json.loads(text) if isinstance(text, str) else None
+    except ValueError:
+        return None
+
+
+def _colour_temperature_note(kelvin: float, usd_rgb: Any) -> str:
+    """What a colour temperature becomes, against UsdLux's own definition of it."""
+    from scene_ir.colour import Blackbody
+    from scene_ir.colour_io import rec709
+
+    ours = rec709(Blackbody(blackbody=kelvin))
+    return (
+        f"colour temperature {kelvin:g} K read as Planck's blackbody of the light's luminance (UsdLux defines its "
+        "colour as BlackbodyTemperatureAsRgb: linear Rec. 709 of luminance 1, no adaptation to the D65 white, "
+        f"multiplying inputs:color): UsdLux's rgb ({usd_rgb[0]:.4g}, {usd_rgb[1]:.4g}, {usd_rgb[2]:.4g}), "
+        f"Planck's ({ours[0]:.4g}, {ours[1]:.4g}, {ours[2]:.4g})"
+    )
 
 
 #: A field of view, degrees: open interval (0, 180).

@@ -181,7 +181,7 @@ def material_of(prim: Any, folder: Path, layer_dir: Path) -> tuple[SourceMateria
     exact = [("ext_ior", float(ext))] if ext is not None else []
     exact += [("plastic", 1.0)] if prim.GetCustomDataByKey("scene_ir:material") == "plastic" else []
     radiance = prim.GetCustomDataByKey("scene_ir:radiance")
-    exact += [("radiance", float(radiance))] if radiance is not None else []
+    exact += [("radiance", float(radiance))] if isinstance(radiance, (int, float)) else []
     emissive = _value(surface, "emissiveColor") or (0.0, 0.0, 0.0)
     out = SourceMaterial(
         name=mat.GetPrim().GetName(),
@@ -196,8 +196,26 @@ def material_of(prim: Any, folder: Path, layer_dir: Path) -> tuple[SourceMateria
         opacity=float(_value(surface, "opacity")),
         unsupported=tuple(unsupported),
         exact=tuple(exact),
+        exact_value=_json_data(prim, "scene_ir:value"),
+        exact_checks=_json_data(prim, "scene_ir:checks"),
     )
     return out, sh
+
+
+def _json_data(prim: Any, key: str) -> Any:
+    """A JSON string scene-ir kept in the prim's customData, decoded; None when absent or not JSON."""
+    import json
+
+    text = prim.GetCustomDataByKey(key)
+    try:
+        return json.loads(text) if isinstance(text, str) else None
+    except ValueError:
+        return None
+
+
+def _triple(c: float | tuple[float, float, float]) -> tuple[float, float, float]:
+    """A colour input's three channels: a grey number in each, or the RGB as given."""
+    return (c, c, c) if isinstance(c, (int, float)) else tuple(c)
 
 
 def preview_surface(
@@ -205,14 +223,14 @@ def preview_surface(
     path: str,
     reader_varname: str | None,
     *,
-    diffuse: float | None,
+    diffuse: float | tuple[float, float, float] | None,
     roughness: float,
     ior: float | None = None,
-    emissive: float | None = None,
+    emissive: float | tuple[float, float, float] | None = None,
 ) -> Any:
     """A ``UsdShade.Material`` at ``path`` whose UsdPreviewSurface has ``diffuse`` (or reads the colour primvar
     ``reader_varname``), ``roughness``, metallic 0 and ``ior`` (None: matte, ior 1 and no specular colour), and
-    ``emissive`` radiance where given (float32 inputs). Used by the USD export (:mod:`.write`)."""
+    ``emissive`` radiance where given (float32 inputs; ``diffuse`` and ``emissive`` a grey number or linear RGB). Used by the USD export (:mod:`.write`)."""
     Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt = _pxr()
     mat = UsdShade.Material.Define(stage, path)
     sh = UsdShade.Shader.Define(stage, path + "/surface")
@@ -225,7 +243,7 @@ def preview_surface(
         out = rd.CreateOutput("result", Sdf.ValueTypeNames.Float3)
         diff.ConnectToSource(out)
     else:
-        diff.Set(Gf.Vec3f(diffuse, diffuse, diffuse))
+        diff.Set(Gf.Vec3f(*_triple(diffuse)))
     sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
     sh.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
     sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(0)
@@ -235,6 +253,6 @@ def preview_surface(
     if ior is None:
         sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.0, 0.0, 0.0))
     if emissive is not None:
-        sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(emissive, emissive, emissive))
+        sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*_triple(emissive)))
     mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
     return mat

@@ -52,7 +52,8 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import require_grey
+from scene_ir.colour import is_grey
+from scene_ir.colour_io import colour_approximations, written_rgb
 from scene_ir.errors import SceneError
 from scene_ir.geometry import camera_matrix
 from scene_ir.ir import (
@@ -75,6 +76,7 @@ from scene_ir.records import Approximation, ApproximationRecord
 from scene_ir.scenefile import format_record
 from scene_ir.views import reflected_approximations
 
+from .colours import cell_rgb, exact, keep_exact, lux_value, surface_colour
 from .common import FOCAL_LENGTH, SPHERE_SEGMENTS, _pxr
 from .shading import preview_surface as _surface
 
@@ -115,7 +117,6 @@ def _camera_approximation(scene: Scene) -> Approximation:
 
 def approximations(scene: Scene) -> list[Approximation]:
     """What the USD stage cannot hold exactly, and what was done instead (:data:`RECORD`, in its order)."""
-    require_grey(scene, "the USD exporter", "writes")
     return RECORD(scene)
 
 
@@ -251,6 +252,12 @@ def _diffuse(scene: Scene) -> list[Approximation]:
 
 
 @RECORD.entry()
+def _colour(scene: Scene) -> list[Approximation]:
+    """Linear Rec. 709 RGB for colour, the exact values in customData (none for a grey scene)."""
+    return colour_approximations(scene, "the prims' customData (scene_ir:value, scene_ir:checks)")
+
+
+@RECORD.entry()
 def _reflected_approximation(scene: Scene) -> list[Approximation]:
     """The record's entry for a scene with reflected lighting (none without)."""
     return reflected_approximations(
@@ -336,8 +343,7 @@ def _(obj: Rectangle, stage: Any, pn: str) -> tuple[Any, str]:
     m = obj.mesh(1, obj.material.cells)
     faces = _quads(m.triangles)
     mesh = _mesh_prim(stage, f"/World/{pn}", m, faces, ((-1, -1, 0), (1, 1, 0)), _two_sided(obj))
-    base = _base(obj.material, obj).reshape(-1)[m.cells[faces[:, 0]]]
-    colours = np.repeat(base[:, None], 3, axis=1).astype(np.float32)
+    colours = _base(obj.material, obj).reshape(-1, 3)[m.cells[faces[:, 0]]].astype(np.float32)
     mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(Vt.Vec3fArray.FromNumpy(colours))
     mesh.AddTransformOp(UsdGeom.XformOp.PrecisionDouble).Set(_matrix(Gf, obj.to_world))
     return mesh.GetPrim(), "displayColor"
@@ -355,16 +361,16 @@ def _sphere_mesh(stage: Any, path: str, obj: Sphere | SphereLight) -> Any:
     return sph
 
 
-def _display_colour(prim: Any, rho: float) -> None:
+def _display_colour(prim: Any, rgb: np.ndarray) -> None:
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
-    UsdGeom.Mesh(prim).CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(rho, rho, rho)]))
+    UsdGeom.Mesh(prim).CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*(float(c) for c in rgb))]))
 
 
 @_prim.register
 def _(obj: Sphere, stage: Any, pn: str) -> tuple[Any, None]:
     """A sphere mesh (:func:`_sphere_mesh`) with one displayColor."""
     prim = _sphere_mesh(stage, f"/World/{pn}", obj).GetPrim()
-    _display_colour(prim, float(_base(obj.material, obj)[0, 0]))
+    _display_colour(prim, _base(obj.material, obj)[0, 0])
     return prim, None
 
 
@@ -380,31 +386,35 @@ def _(obj: Disk, stage: Any, pn: str) -> tuple[Any, None]:
     prim.SetCustomDataByKey("scene_ir:shape", "disk")
     exact = {"center": Gf.Vec3d(*obj.center), "normal": Gf.Vec3d(*obj.normal), "radius": float(obj.radius)}
     prim.SetCustomDataByKey("scene_ir:disk", exact)
-    _display_colour(prim, float(_base(obj.material, obj)[0, 0]))
+    _display_colour(prim, _base(obj.material, obj)[0, 0])
     return prim, None
 
 
 @_base.register
 def _(mat: Diffuse, obj: Any) -> np.ndarray:
-    return mat.grid
+    """(rows, cols, 3) linear Rec. 709 RGB of the cells (grey: the value in each channel)."""
+    return cell_rgb(mat)
 
 
 @_base.register
 def _(mat: Plastic, obj: Any) -> np.ndarray:
-    return np.full((1, 1), float(mat.diffuse_reflectance))
+    return written_rgb(mat.diffuse_reflectance, True).reshape(1, 1, 3)
 
 
 @_look.register
 def _(mat: Diffuse, obj: Any, stage: Any, pn: str, prim: Any, varname: str | None) -> Any:
     """Matte: the colour primvar (checks) or the uniform reflectance, roughness 1, no specular."""
-    rho = None if varname else mat.reflectance
+    keep_exact(prim, mat)
+    rho = None if varname else surface_colour(mat.reflectance, True)
     return _surface(stage, f"/World/Looks/{pn}", varname, diffuse=rho, roughness=1.0)
 
 
 @_look.register
 def _(mat: Plastic, obj: Any, stage: Any, pn: str, prim: Any, varname: str | None) -> Any:
     """Plastic: the base reflectance, roughness 0, ior = η; ext_ior and the kind in the prim's customData."""
-    rho = mat.diffuse_reflectance
+    if not is_grey(mat.diffuse_reflectance):
+        exact(prim, "value", mat.diffuse_reflectance)
+    rho = surface_colour(mat.diffuse_reflectance, True)
     look = _surface(stage, f"/World/Looks/{pn}", None, diffuse=rho, roughness=0.0, ior=mat.eta)
     prim.SetCustomDataByKey("scene_ir:ext_ior", mat.ext_ior)
     prim.SetCustomDataByKey("scene_ir:material", "plastic")
@@ -416,12 +426,16 @@ def _(light: SphereLight, stage: Any, path: str) -> None:
     """An emissive, black, non-specular sphere mesh: emissiveColor = radiance (float32; exact in customData)."""
     _, _, _, _, _, UsdShade, _ = _pxr()
     sph = _sphere_mesh(stage, path, light)
+    emissive = surface_colour(light.radiance)
     look = _surface(
-        stage, f"/World/Looks/{path.rsplit('/', 1)[1]}", None, diffuse=0.0, roughness=1.0, emissive=light.radiance
+        stage, f"/World/Looks/{path.rsplit('/', 1)[1]}", None, diffuse=0.0, roughness=1.0, emissive=emissive
     )
     UsdShade.MaterialBindingAPI.Apply(sph.GetPrim()).Bind(look)
     prim = sph.GetPrim()
-    prim.SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
+    if is_grey(light.radiance):
+        prim.SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
+    else:
+        exact(prim, "value", light.radiance)
     prim.SetCustomDataByKey("scene_ir:type", light.type)
     _tag(prim, light)
 
@@ -433,11 +447,12 @@ def _(light: PointLight, stage: Any, path: str) -> None:
     lt = UsdLux.SphereLight.Define(stage, path)
     lt.CreateTreatAsPointAttr(True)
     lt.CreateRadiusAttr(0.0)
-    lt.CreateIntensityAttr(4.0 * float(light.intensity))
+    value, colour = lux_value(lt, light.intensity)
+    lt.CreateIntensityAttr(4.0 * value)
     lt.CreateNormalizeAttr(True)
     lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.position))
-    lt.GetPrim().SetCustomDataByKey("scene_ir:intensity", float(light.intensity))
-    _lux_common(lt, light)
+    lt.GetPrim().SetCustomDataByKey("scene_ir:intensity", value)
+    _lux_common(lt, light, colour)
 
 
 @_light.register
@@ -446,20 +461,21 @@ def _(light: DirectionalLight, stage: Any, path: str) -> None:
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
     lt = UsdLux.DistantLight.Define(stage, path)
     lt.CreateAngleAttr(0.0)
-    lt.CreateIntensityAttr(float(light.irradiance))
+    value, colour = lux_value(lt, light.irradiance)
+    lt.CreateIntensityAttr(value)
     lt.CreateNormalizeAttr(True)
     x, y, z, w = light.rotation_from_minus_z
     lt.AddOrientOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Quatd(w, x, y, z))
-    lt.GetPrim().SetCustomDataByKey("scene_ir:irradiance", float(light.irradiance))
+    lt.GetPrim().SetCustomDataByKey("scene_ir:irradiance", value)
     lt.GetPrim().SetCustomDataByKey("scene_ir:direction", Gf.Vec3d(*light.unit_direction))
-    _lux_common(lt, light)
+    _lux_common(lt, light, colour)
 
 
-def _lux_common(lt: Any, light: PointLight | DirectionalLight) -> None:
-    """What every UsdLux light gets: exposure 0, white, its kind and name in customData."""
+def _lux_common(lt: Any, light: PointLight | DirectionalLight, colour: list[float] | None = None) -> None:
+    """What every UsdLux light gets: exposure 0, white (or its colour), its kind and name in customData."""
     Gf, *_ = _pxr()
     lt.CreateExposureAttr(0.0)
-    lt.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))
+    lt.CreateColorAttr(Gf.Vec3f(*(colour or (1.0, 1.0, 1.0))))
     lt.GetPrim().SetCustomDataByKey("scene_ir:type", light.type)
     _tag(lt.GetPrim(), light)
 
@@ -471,11 +487,14 @@ def _add_lights(stage: Any, scene: Scene, prim_name: _PrimNames) -> None:
         _light(light, stage, f"/World/{prim_name(light.name)}")
     if scene.environment is not None:
         dome = UsdLux.DomeLight.Define(stage, "/World/environment")
-        dome.CreateIntensityAttr(float(scene.environment.radiance))
+        value, colour = lux_value(dome, scene.environment.radiance)
+        dome.CreateIntensityAttr(value)
         dome.CreateExposureAttr(0.0)
         dome.CreateNormalizeAttr(False)
-        dome.CreateColorAttr(Gf.Vec3f(1.0, 1.0, 1.0))  # authored: some readers keep their own world colour otherwise
-        dome.GetPrim().SetCustomDataByKey("scene_ir:radiance", float(scene.environment.radiance))
+        # authored: some readers keep their own world colour otherwise
+        dome.CreateColorAttr(Gf.Vec3f(*(colour or (1.0, 1.0, 1.0))))
+        if colour is None:
+            dome.GetPrim().SetCustomDataByKey("scene_ir:radiance", value)
 
 
 def _add_camera(stage: Any, scene: Scene) -> None:
@@ -529,7 +548,6 @@ def _layer_data(stage: Any, scene: Scene) -> None:
 def to_usd(scene: Scene) -> Any:
     """IR -> an in-memory ``Usd.Stage`` holding ``scene`` (pure: writes no file); a kind USD has no registration
     for is refused in one line."""
-    require_grey(scene, "the USD exporter", "writes")
     *_, UsdShade, _ = _pxr()
     stage = _new_stage()
     prim_name = _PrimNames()
@@ -558,7 +576,6 @@ def validate(stage: Any) -> list[str]:
 
 def write(scene: Scene, path: str | Path) -> list[Approximation]:
     """Write ``.usda``, ``.usdc`` or ``.usdz`` (by extension) atomically; returns the approximations record."""
-    require_grey(scene, "the USD exporter", "writes")
     from scene_ir.outputs import atomic_outputs
 
     path = Path(path)

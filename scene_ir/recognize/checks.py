@@ -3,8 +3,8 @@
 A texture is read through the rectangle's texture coordinates: they must be one affine map of the
 rectangle whose axes follow its edges, and its edges must fall on texel boundaries. The texels it
 covers must form a grid of uniform cells of k×k′ texels (k found from where texel values change);
-each cell becomes one IR check, decoded as the file says (sRGB or linear codes) and multiplied by the
-material's factor.
+each cell becomes one IR check, decoded per channel as the file says (sRGB or linear codes) and multiplied by
+the material's factor. Grids are linear RGB, (rows, cols, 3); a cell whose channels agree becomes a grey check.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def grey(rgb, what: str) -> float:
     """The common value of a grey colour's channels, or :class:`Refused` naming ``what``."""
     r, g, b = (float(x) for x in rgb[:3])
     if max(abs(r - g), abs(g - b)) > tol.import_grey * max(abs(r), abs(g), abs(b), tol.tiny):
-        raise Refused(f"{what} is not grey ({r:.6g}, {g:.6g}, {b:.6g}): scene-ir scenes are grey")
+        raise Refused(f"{what} is not grey ({r:.6g}, {g:.6g}, {b:.6g}): scene-ir reads a grey value here")
     return r
 
 
@@ -153,8 +153,8 @@ def _block_size(T: np.ndarray, axis: int) -> int:
 
 
 def grid_from_texture(frame: RectFrame, tex: Texture, approximate: bool) -> tuple[np.ndarray, dict, list[str]]:
-    """The check grid (rows along v, cols along u; linear codes decoded, before the material factor), a
-    description, and the approximations made (filtering)."""
+    """The check grid (rows along v, cols along u, RGB: (rows, cols, 3); codes decoded per channel, before the
+    material factor), a description, and the approximations made (filtering)."""
     if frame.uv_map is None:
         raise Refused(f"has texture '{tex.name}' but no texture coordinates")
     si, ti, swap = _axis_texels(frame.uv_map, tex)
@@ -175,12 +175,10 @@ def grid_from_texture(frame: RectFrame, tex: Texture, approximate: bool) -> tupl
             f"grid of {kt}x{ks}-texel cells has texels that differ"
         )
     cell = first[:, 0, :, 0].astype(np.float64)
-    if np.any(cell.max(axis=-1) != cell.min(axis=-1)):
-        i, j = (int(x) for x in np.argwhere(cell.max(axis=-1) != cell.min(axis=-1))[0])
-        raise Refused(f"texture '{tex.name}' cell (row {i}, column {j}) is not grey (codes {cell[i, j].tolist()})")
-    value = cell[..., 0] / tex.max_code
+    cell = np.repeat(cell, 3, axis=-1) if cell.shape[-1] == 1 else cell
+    value = cell / tex.max_code
     value = srgb_decode(value) if tex.encoding == "srgb" else value
-    value = value * grey(tex.scale, f"texture '{tex.name}' scale") + grey(tex.bias, f"texture '{tex.name}' bias")
+    value = value * np.asarray(tex.scale, dtype=np.float64) + np.asarray(tex.bias, dtype=np.float64)
     notes = []
     if not tex.nearest:
         k = min(ks, kt)
@@ -199,11 +197,12 @@ def grid_from_texture(frame: RectFrame, tex: Texture, approximate: bool) -> tupl
 
 
 def grid_from_colours(frame: RectFrame, pos: np.ndarray, tri: np.ndarray, colours: np.ndarray) -> np.ndarray:
-    """The check grid of a rectangle whose faces carry constant linear vertex colours (one or more faces per cell)."""
+    """The check grid (rows, cols, 3) of a rectangle whose faces carry constant linear vertex colours (one or more
+    faces per cell)."""
     tc = colours[tri]
     if np.abs(tc - tc[:, :1]).max() > tol.import_grey * max(float(np.abs(tc).max()), tol.tiny):
         raise Refused("vertex colours vary across a face (scene-ir reads one colour per check cell)")
-    val = np.array([grey(c, "vertex colour") for c in tc[:, 0]])
+    val = tc[:, 0, :3].astype(np.float64)
     st = frame.local(pos)
     lines = [np.unique(np.round(st[np.unique(tri), k], 6)) for k in (0, 1)]
     counts = []
@@ -216,9 +215,11 @@ def grid_from_colours(frame: RectFrame, pos: np.ndarray, tri: np.ndarray, colour
     cen = st[tri].mean(axis=1)
     j = np.clip(np.floor((cen[:, 0] + 1) / 2 * cols), 0, cols - 1).astype(int)
     i = np.clip(np.floor((cen[:, 1] + 1) / 2 * rows), 0, rows - 1).astype(int)
-    grid = np.full((rows, cols), np.nan)
+    grid = np.full((rows, cols, 3), np.nan)
     for a, b, x in zip(i, j, val, strict=True):
-        if not np.isnan(grid[a, b]) and abs(grid[a, b] - x) > tol.import_grey * max(abs(x), tol.tiny):
+        if not np.isnan(grid[a, b, 0]) and np.abs(grid[a, b] - x).max() > tol.import_grey * max(
+            float(np.abs(x).max()), tol.tiny
+        ):
             raise Refused(f"faces of cell (row {a}, column {b}) have different vertex colours")
         grid[a, b] = x
     if np.isnan(grid).any():

@@ -151,7 +151,8 @@ def check_meta(meta: Any, where: str) -> dict:
     if env is not None:
         if not isinstance(env, dict):
             raise SceneError(where, f"environment {_show(env)} is not a record")
-        number(env.get("radiance"), where, "environment.radiance", lo=0.0)
+        if not isinstance(env.get("radiance"), dict):  # a colour is the IR's own record, validated by the IR
+            number(env.get("radiance"), where, "environment.radiance", lo=0.0)
     if "render" in meta and not isinstance(meta["render"], dict):
         raise SceneError(where, f"render {_show(meta['render'])} is not a record")
     if "name" in meta and not isinstance(meta["name"], str):

@@ -20,6 +20,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numpy as np
+
 from .checks import grey
 from .shapes import Refused
 from .source import SourceMaterial
@@ -29,14 +31,15 @@ __all__ = ["Surface", "classify"]
 
 @dataclass(frozen=True)
 class Surface:
-    """What a material is in the IR: ``kind``, the base ``factor`` (linear, multiplies textures and vertex
-    colours), the coat's indices, the emitted ``radiance``, a description and the approximations made."""
+    """What a material is in the IR: ``kind``, the base ``factor`` (linear Rec. 709 RGB, multiplies textures and
+    vertex colours), the coat's indices, the emitted ``radiance`` (linear RGB), a description and the
+    approximations made."""
 
     kind: Literal["diffuse", "plastic", "emitter"]
-    factor: float = 1.0
+    factor: tuple[float, float, float] = (1.0, 1.0, 1.0)
     int_ior: float = 1.5
     ext_ior: float = 1.0
-    radiance: float = 0.0
+    radiance: tuple[float, float, float] = (0.0, 0.0, 0.0)
     desc: str = ""
     notes: list[str] = field(default_factory=list)
 
@@ -85,7 +88,15 @@ def _specular(m: SourceMaterial) -> tuple[float, float]:
     return m.specular, m.ior
 
 
-def _plastic(base: float, ior: float, exact: dict[str, float], notes: list[str]) -> Surface:
+def _rgb(c) -> tuple[float, float, float]:
+    return tuple(float(x) for x in np.asarray(c, dtype=np.float64)[:3])
+
+
+def _show(c: tuple[float, float, float]) -> str:
+    return f"{c[0]:.4g}" if c[0] == c[1] == c[2] else "(" + ", ".join(f"{x:.4g}" for x in c) + ")"
+
+
+def _plastic(base: tuple[float, float, float], ior: float, exact: dict[str, float], notes: list[str]) -> Surface:
     """A smooth coat of relative index ``ior`` (the medium outside: scene-ir's own ext_ior, else 1)."""
     ext = float(exact.get("ext_ior", 1.0))
     desc = f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})"
@@ -97,15 +108,15 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
     notes: list[str] = []
     who = f"material '{m.name}'"
     _gates(m, approximate, notes)
-    emission = grey(m.emission, f"{who} emission")
+    emission = _rgb(m.emission)
     exact = dict(m.exact)
-    if "radiance" in exact and math.isclose(exact["radiance"], emission, rel_tol=1e-6):
-        emission = exact["radiance"]  # a scene-ir file: the float64 value beside the float32 colour
-    base = grey(m.base_color, f"{who} base colour")
-    if emission > 0.0:
-        if base > 0.0:
-            notes.append(f"{who}: emitter's base colour {base:.4g} dropped (a scene-ir light reflects nothing)")
-        return Surface("emitter", radiance=emission, desc=f"emitter, radiance {emission:.6g}", notes=notes)
+    if "radiance" in exact and all(math.isclose(exact["radiance"], e, rel_tol=1e-6) for e in emission):
+        emission = (float(exact["radiance"]),) * 3  # a scene-ir file: the float64 value beside the float32 colour
+    base = _rgb(m.base_color)
+    if max(emission) > 0.0:
+        if max(base) > 0.0:
+            notes.append(f"{who}: emitter's base colour {_show(base)} dropped (a scene-ir light reflects nothing)")
+        return Surface("emitter", radiance=emission, desc=f"emitter, radiance {_show(emission)}", notes=notes)
     weight, ior = _specular(m)
     if m.metallic > 0.0:
         _refuse_or_note(
@@ -141,9 +152,9 @@ def classify(m: SourceMaterial, approximate: bool = False) -> Surface:
             f"ior {ior:g}); read as Lambertian"
         )
         return Surface("diffuse", factor=base, desc="Lambertian (rough specular dropped)", notes=notes)
-    if base > 0.0 and "plastic" not in exact:
+    if max(base) > 0.0 and "plastic" not in exact:
         notes.append(
-            f"{who}: smooth coat over base {base:.4g}: the file's model mixes the layers without the "
+            f"{who}: smooth coat over base {_show(base)}: the file's model mixes the layers without the "
             "internal reflections of scene-ir's plastic"
         )
     return _plastic(base, ior, exact, notes)

@@ -7,6 +7,8 @@ import re
 
 import numpy as np
 
+from ..colour import scaled_colour
+from ..colour_io import from_rgb, matching, parse
 from ..errors import SceneError
 from ..geometry import snapped as _v
 from ..images import srgb_decode
@@ -26,7 +28,7 @@ from ..ir import (
     UniformEnvironment,
 )
 from ..tol import tol
-from .checks import grey, grid_from_colours, grid_from_texture, rect_frame
+from .checks import grid_from_colours, grid_from_texture, rect_frame
 from .materials import Surface, classify
 from .report import ImportReport
 from .shapes import DiskFit, Refused, SphereFit, fit_disk, fit_sphere, planar_parts, rectangle_of, unnoised, weld
@@ -83,30 +85,51 @@ def _fit(mesh: SourceMesh) -> tuple[SphereFit, np.ndarray, float, bool]:
     return f, f.center, f.radius, False
 
 
-def _uniform_value(mesh: SourceMesh, surf: Surface, shape: str = "sphere") -> float:
-    """A sphere's or disk's single reflectance: the factor times a uniform texture or uniform vertex colours."""
-    value = surf.factor
+def _uniform_value(mesh: SourceMesh, surf: Surface, shape: str = "sphere"):
+    """A sphere's or disk's single reflectance (an IR value): the factor times a uniform texture or uniform vertex
+    colours, per channel."""
+    value = np.asarray(surf.factor, dtype=np.float64)
     tex = mesh.material.base_texture
     if tex is not None:
         codes = tex.codes[..., :3]
         if np.any(codes != codes.reshape(-1, codes.shape[-1])[0]):
             raise Refused(f"has a varying texture '{tex.name}': a scene-ir {shape} has one reflectance")
         c = codes.reshape(-1, codes.shape[-1])[0] / tex.max_code
-        value *= grey(srgb_decode(c) if tex.encoding == "srgb" else c, f"texture '{tex.name}'")
+        c = srgb_decode(c) if tex.encoding == "srgb" else c
+        value = value * (np.repeat(c, 3) if len(c) == 1 else c[:3])
     if mesh.colors is not None:
         col = mesh.colors[np.unique(mesh.triangles)]
         if np.abs(col - col[0]).max() > tol.import_grey * max(float(np.abs(col).max()), tol.tiny):
             raise Refused(f"has varying vertex colours: a scene-ir {shape} has one reflectance")
-        value *= grey(col[0], "vertex colour")
-    return value
+        value = value * col[0, :3]
+    return _reflectance(value, mesh.material.exact_value)
+
+
+def _reflectance(rgb: np.ndarray, exact=None):
+    """The IR reflectance of a linear RGB (grey when the channels agree; the writer's exact value where kept)."""
+    rgb = np.clip(np.asarray(rgb, dtype=np.float64), 0.0, None)
+    if rgb.max() > 1.0:
+        raise Refused(f"has a reflectance above 1 ({rgb.max():.6g})")
+    return matching(rgb, exact, reflectance=True)
+
+
+def _cells(grid: np.ndarray, exact) -> tuple[tuple, ...]:
+    """The IR cells of an RGB grid (rows, cols, 3), each the writer's exact value where it kept one that matches."""
+    ok = isinstance(exact, (list, tuple)) and len(exact) == grid.shape[0]
+    ok = ok and all(isinstance(r, (list, tuple)) and len(r) == grid.shape[1] for r in exact)
+    return tuple(
+        tuple(_reflectance(grid[i, j], exact[i][j] if ok else None) for j in range(grid.shape[1]))
+        for i in range(grid.shape[0])
+    )
 
 
 def _rect_material(mesh: SourceMesh, frame, surf: Surface, approximate: bool, rep: ImportReport):
     """The IR material of one rectangle of ``mesh`` (checks from its texture or vertex colours)."""
     if surf.kind == "plastic":
-        return Plastic(diffuse_reflectance=surf.factor, int_ior=surf.int_ior, ext_ior=surf.ext_ior), surf.desc
+        rho = _reflectance(surf.factor, mesh.material.exact_value)
+        return Plastic(diffuse_reflectance=rho, int_ior=surf.int_ior, ext_ior=surf.ext_ior), surf.desc
     two = bool(mesh.material.double_sided)
-    grid, desc = np.full((1, 1), 1.0), surf.desc
+    grid, desc = np.full((1, 1, 3), 1.0), surf.desc
     tex = mesh.material.base_texture
     if tex is not None:
         grid, info, notes = grid_from_texture(frame, tex, approximate)
@@ -118,19 +141,23 @@ def _rect_material(mesh: SourceMesh, frame, surf: Surface, approximate: bool, re
         )
     if mesh.colors is not None:
         cgrid = grid_from_colours(frame, mesh.positions, mesh.triangles, mesh.colors)
-        if tex is not None and cgrid.size > 1:
+        if tex is not None and cgrid.shape[:2] != (1, 1):
             raise Refused("has both a check texture and vertex colours that vary (scene-ir reads one of the two)")
         if tex is None:
             desc = f"checks {cgrid.shape[0]}x{cgrid.shape[1]} from vertex colours, {surf.desc}"
         grid = grid * cgrid
-    grid = np.clip(grid * surf.factor, 0.0, None)
-    if grid.max() > 1.0:
-        raise Refused(f"has a reflectance above 1 ({grid.max():.6g})")
-    if grid.size == 1:  # the file's cells are kept as they are, even when their values agree
+    grid = grid * np.asarray(surf.factor, dtype=np.float64)
+    if grid.shape[:2] == (1, 1):  # the file's cells are kept as they are, even when their values agree
+        rho = _reflectance(grid[0, 0], mesh.material.exact_value)
         if mesh.colors is not None:
-            desc = f"uniform reflectance {grid.flat[0]:.6g}, {surf.desc}"
-        return Diffuse(reflectance=float(grid.flat[0]), two_sided=two), desc
-    return Diffuse(checks=tuple(tuple(float(x) for x in row) for row in grid), two_sided=two), desc
+            desc = f"uniform reflectance {_show(rho)}, {surf.desc}"
+        return Diffuse(reflectance=rho, two_sided=two), desc
+    return Diffuse(checks=_cells(grid, mesh.material.exact_checks), two_sided=two), desc
+
+
+def _show(value) -> str:
+    """A value for the report: a grey number, or the colour's record."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value.model_dump(mode="json"))
 
 
 def _rectangles(mesh: SourceMesh, surf: Surface, names: _Names, opts: ImportOptions, rep: ImportReport):
@@ -284,7 +311,7 @@ def _bulb(mesh: SourceMesh, surf: Surface, names: _Names, rep: ImportReport, lig
             f"is emissive but not a sphere ({exc}); scene-ir's lights are spheres, points and directions"
         ) from None
     name = names(mesh.name)
-    L = surf.radiance * scale
+    L = matching(np.asarray(surf.radiance) * scale, mesh.material.exact_value)
     for k, lt in enumerate(lights):
         if lt is None or lt.kind not in ("point", "sphere"):
             continue
@@ -293,19 +320,23 @@ def _bulb(mesh: SourceMesh, surf: Surface, names: _Names, rep: ImportReport, lig
         lights[k] = None  # consumed: either merged or refused here
         _merge(lt, name, radius, L, rep, scale)
     _note_sphere(mesh, fit, exact, rep)
-    rep.add(mesh.label, f"sphere light '{name}' (radius {radius:.6g}, radiance {L:.6g})")
+    rep.add(mesh.label, f"sphere light '{name}' (radius {radius:.6g}, radiance {_show(L)})")
     return SphereLight(name=name, role=mesh.role or "light", center=_v(center), radius=float(radius), radiance=L)
 
 
-def _merge(lt: SourceLight, name: str, radius: float, L: float, rep: ImportReport, scale: float) -> None:
-    value = lt.value * grey(lt.colour, f"{lt.label} colour") * scale
+def _merge(lt: SourceLight, name: str, radius: float, L, rep: ImportReport, scale: float) -> None:
+    from ..colour_io import written_rgb
+
+    value = _file_rgb(lt) * scale
+    ours = written_rgb(L) * (math.pi * radius**2 if lt.kind == "point" else 1.0)
+    v, e = _show(from_rgb(value)), _show(from_rgb(ours))
     if lt.kind == "point":
-        expect, what = math.pi * radius**2 * L, f"intensity {value:.6g}, not pi*r^2*L = {math.pi * radius**2 * L:.6g}"
+        what = f"intensity {v}, not pi*r^2*L = {e}"
     else:
-        expect, what = L, f"radiance {value:.6g} (radius {lt.radius:.6g}), not the sphere's {L:.6g}"
+        what = f"radiance {v} (radius {lt.radius:.6g}), not the sphere's {e}"
         if abs(lt.radius - radius) > tol.import_light_match * radius:
-            expect = -1.0
-    if abs(value - expect) <= tol.import_light_match * max(expect, tol.tiny):
+            ours = -np.ones(3)
+    if np.abs(value - ours).max() <= tol.import_light_match * max(float(ours.max()), tol.tiny):
         rep.add(lt.label, f"{lt.kind} light merged into sphere light '{name}' (the same light)", "merged")
     else:
         rep.refuse(
@@ -325,13 +356,13 @@ def _light(lt: SourceLight, names: _Names, rep: ImportReport, scale: float):
         role = lt.role or "light"
         if lt.kind == "point":
             obj = PointLight(name=name, role=role, position=_v(lt.position), intensity=value)
-            desc = f"point light '{name}' (intensity {value:.6g})"
+            desc = f"point light '{name}' (intensity {_show(value)})"
         elif lt.kind == "directional":
             obj = DirectionalLight(name=name, role=role, direction=_v(lt.direction), irradiance=value)
-            desc = f"directional light '{name}' (irradiance {value:.6g})"
+            desc = f"directional light '{name}' (irradiance {_show(value)})"
         else:
             obj = SphereLight(name=name, role=role, center=_v(lt.position), radius=lt.radius, radiance=value)
-            desc = f"sphere light '{name}' (radius {lt.radius:.6g}, radiance {value:.6g})"
+            desc = f"sphere light '{name}' (radius {lt.radius:.6g}, radiance {_show(value)})"
     except SceneError as exc:
         rep.refuse(lt.label, str(exc))
         return None
@@ -339,19 +370,29 @@ def _light(lt: SourceLight, names: _Names, rep: ImportReport, scale: float):
     return obj
 
 
-def _light_value(lt: SourceLight, scale: float, rep: ImportReport) -> float | None:
-    """A file light's value in the IR's units (grey colour × value × ``scale``), its notes recorded; None and a
-    refusal when it cannot be read."""
+def _file_rgb(lt: SourceLight) -> np.ndarray:
+    """value × colour of a file light, linear Rec. 709 RGB (a colour-temperature light: its blackbody's RGB)."""
+    if lt.colour_value is not None:
+        from ..colour_io import written_rgb
+
+        return lt.value * np.asarray(lt.colour, dtype=np.float64) * written_rgb(parse(lt.colour_value))
+    return lt.value * np.asarray(lt.colour, dtype=np.float64)
+
+
+def _light_value(lt: SourceLight, scale: float, rep: ImportReport):
+    """A file light's value in the IR's units (value × colour × ``scale``: a number when the colour is grey, else
+    RGB, or the writer's exact value), its notes recorded; None and a refusal when it cannot be read."""
     if lt.refusal:
         rep.refuse(lt.label, lt.refusal)
         return None
     for n in lt.notes:
         rep.approx(lt.label, n)
-    try:
-        return lt.value * grey(lt.colour, "colour") * scale
-    except Refused as exc:
-        rep.refuse(lt.label, str(exc))
-        return None
+    rgb = _file_rgb(lt) * scale
+    if lt.colour_value is not None and lt.exact is None:
+        grey = from_rgb(lt.colour)
+        if isinstance(grey, float):  # a blackbody under a grey colour: the spectrum at the light's luminance
+            return scaled_colour(parse(lt.colour_value), lt.value * grey * scale)
+    return matching(rgb, lt.exact)
 
 
 def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
@@ -364,7 +405,7 @@ def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
     if not envs:
         if "environment" in src.meta:
             env = src.meta["environment"]
-            return None if env is None else UniformEnvironment(radiance=float(env["radiance"]))
+            return None if env is None else UniformEnvironment(radiance=env["radiance"])
         why = "the format cannot hold one" if not src.has_environment_slot else "it has no dome light"
         rep.add("environment", f"the file has none ({why}); none imported: give --environment L", "info")
         return None
@@ -374,7 +415,7 @@ def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
     value = _light_value(lt, opts.light_scale, rep)
     if value is None:
         return None
-    rep.add(lt.label, f"uniform environment (radiance {value:.6g})")
+    rep.add(lt.label, f"uniform environment (radiance {_show(value)})")
     return UniformEnvironment(radiance=value)
 
 

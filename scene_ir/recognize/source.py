@@ -83,6 +83,11 @@ class SourceMaterial:
     #: (what, exact value) pairs that let a file written by scene-ir itself round-trip exactly
     #: (e.g. ("ext_ior", 1.000277), ("plastic", 1.0)); ignored in files that do not carry them.
     exact: tuple[tuple[str, float], ...] = ()
+    #: The exact IR colour value (its scene-file record) a scene-ir writer kept beside the file's RGB: of the base
+    #: colour (a uniform reflectance) or the emission (``value``), or of every cell of a check grid (``checks``,
+    #: rows of records). Used only where the file's RGB is still what that value is written as.
+    exact_value: object = None
+    exact_checks: object = None
 
 
 @dataclass(frozen=True)
@@ -128,7 +133,10 @@ class SourceLight:
     ``kind``: ``"point"`` (``value`` = intensity per steradian, like candela, at ``position``),
     ``"directional"`` (``value`` = irradiance, like lux, travelling along ``direction``), ``"sphere"``
     (``value`` = radiance of a sphere of ``radius`` around ``position``) or ``"environment"``
-    (``value`` = uniform radiance). ``colour`` is the linear colour it multiplies (grey is needed).
+    (``value`` = uniform radiance). ``colour`` is the linear Rec. 709 colour it multiplies. ``exact`` is the exact
+    IR value (its scene-file record) a scene-ir writer kept beside value × colour; ``colour_value`` a colour the
+    file defines otherwise (USD's colour temperature: a ``Blackbody`` record of luminance 1) that multiplies
+    ``value`` instead of ``colour``.
     ``notes`` are approximations the reader made (e.g. a distant light's angular size dropped);
     ``refusal`` is set when the reader found the light cannot be modelled (e.g. a spot light).
     """
@@ -144,6 +152,8 @@ class SourceLight:
     role: str | None = None
     notes: tuple[str, ...] = ()
     refusal: str | None = None
+    exact: object = None
+    colour_value: object = None
 
 
 @dataclass(frozen=True)
