@@ -206,7 +206,7 @@ def _environment(scene: Scene) -> list[Approximation]:
             "environment",
             "environment",
             "glTF has no ambient or environment light: uniform radiance "
-            f"{scene.environment.radiance} kept in extras.scene_ir.environment only",
+            f"{to_json(scene.environment.radiance)} kept in extras.scene_ir.environment only",
             "viewers show no ambient light",
         )
     ]
