@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .colour import _RGB, GRID_NM, Emission, Reflectance, integrate, is_grey, rgb_to_xyz, scene_colour_model
+from .errors import SceneError
 from .records import Approximation
 from .tol import tol
 
@@ -90,10 +91,16 @@ def parse(data: Any, reflectance: bool = False) -> Any | None:
 def from_rgb(rgb: Any, reflectance: bool = False) -> Any:
     """The IR value of a file's linear Rec. 709 RGB: a grey number when the channels agree (within
     ``tol.import_grey``, so that grey files stay grey), else RGB in ``linear-rec709``."""
-    r, g, b = (float(x) for x in np.asarray(rgb, dtype=np.float64)[:3])
+    a = np.asarray(rgb, dtype=np.float64).reshape(-1)
+    r, g, b = (float(x) for x in (np.repeat(a, 3) if a.size == 1 else a[:3]))
     if max(abs(r - g), abs(g - b)) <= tol.import_grey * max(abs(r), abs(g), abs(b), tol.tiny):
         return r
-    return _adapter(reflectance).validate_python({"rgb": [r, g, b], "space": "linear-rec709"})
+    try:
+        return _adapter(reflectance).validate_python({"rgb": [r, g, b], "space": "linear-rec709"})
+    except ValueError as exc:  # pydantic's ValidationError: a negative or non-finite channel
+        what = "reflectance" if reflectance else "light value"
+        first = [ln.strip() for ln in str(exc).splitlines() if ln.strip()][-1].split(" [type=")[0]
+        raise SceneError("colour", f"rgb ({r:g}, {g:g}, {b:g}) is not a valid {what}: {first}") from None
 
 
 def matching(rgb: Any, exact: Any, reflectance: bool = False) -> Any:

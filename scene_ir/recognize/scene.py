@@ -219,7 +219,7 @@ def _mesh_objects(mesh: SourceMesh, names: _Names, opts: ImportOptions, rep: Imp
     try:
         surf = classify(mesh.material, opts.approximate)
         if mesh.tagged == "sphere_light" and surf.kind != "emitter":  # a scene-ir light of radiance 0
-            surf = Surface("emitter", radiance=0.0, desc="emitter, radiance 0")
+            surf = Surface("emitter", radiance=(0.0, 0.0, 0.0), desc="emitter, radiance 0")
         for n in surf.notes + list(mesh.notes):
             rep.approx(mesh.label, n)
         if surf.kind == "emitter":
@@ -387,12 +387,16 @@ def _light_value(lt: SourceLight, scale: float, rep: ImportReport):
         return None
     for n in lt.notes:
         rep.approx(lt.label, n)
-    rgb = _file_rgb(lt) * scale
-    if lt.colour_value is not None and lt.exact is None:
-        grey = from_rgb(lt.colour)
-        if isinstance(grey, float):  # a blackbody under a grey colour: the spectrum at the light's luminance
-            return scaled_colour(parse(lt.colour_value), lt.value * grey * scale)
-    return matching(rgb, lt.exact)
+    try:
+        rgb = _file_rgb(lt) * scale
+        if lt.colour_value is not None and lt.exact is None:
+            grey = from_rgb(lt.colour)
+            if isinstance(grey, float):  # a blackbody under a grey colour: the spectrum at the light's luminance
+                return scaled_colour(parse(lt.colour_value), lt.value * grey * scale)
+        return matching(rgb, lt.exact)
+    except SceneError as exc:
+        rep.refuse(lt.label, exc.what)
+        return None
 
 
 def _environment(src: SourceScene, opts: ImportOptions, rep: ImportReport):
