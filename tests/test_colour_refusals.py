@@ -16,9 +16,11 @@ from scene_ir.snyder2005 import snyder2005
 from scene_ir_app import cli
 
 GREY_ONLY = {
+    # an RGB cell in a spectral scene: the bake has no RGB-to-spectrum upsampling (the reference has Mitsuba's)
     "preview": (["preview", "{scene}", "-o", "{out}/p"], "the light bake needs a spectrum for every value"),
-    "glb": (["export", "{scene}", "-o", "{out}/x.glb"], "the glTF exporter writes grey scenes only"),
-    "usda": (["export", "{scene}", "-o", "{out}/x.usda"], "the USD exporter writes grey scenes only"),
+    # glTF and USD export colour since issue #29 (tests/test_formats_colour.py); the baked glTF does not yet
+    "baked": (["export", "{scene}", "-o", "{out}/x.glb", "--baked"], "grey scenes only"),
+    "xml": (["export", "{scene}", "-o", "{out}/x.xml"], "the Mitsuba XML writer writes grey scenes only"),
     "site": (["site", "{scene}", "-o", "{out}/site"], "grey scenes only"),
 }
 
