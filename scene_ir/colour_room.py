@@ -27,7 +27,7 @@ from .colour import GRID_NM, _colour, integrate, rgb_to_xyz
 from .ir import Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment, replace
 from .snyder2005 import WALLS, lamps, patches, room_camera
 
-__all__ = ["WALL_COLOURS", "coloured_room", "checker_spectrum"]
+__all__ = ["WALL_COLOURS", "checker_spectrum", "colour_twin", "coloured_room"]
 
 #: Wall name → ColorChecker patch (colour-science's ``SDS_COLOURCHECKERS["BabelColor Average"]`` names).
 WALL_COLOURS = {
@@ -110,3 +110,40 @@ def coloured_room(
         camera=room_camera(width, height),
         render=RenderHints(spp=spp, max_depth=max_depth, seed=0),
     )
+
+
+def colour_twin(scene: Scene, model: Literal["rgb", "spectral"]) -> Scene:
+    """A grey scene written in colour values that mean the same light: the same image, in another variant.
+
+    ``rgb``: every reflectance (check cells too) becomes RGB (v, v, v) and every light the equal-energy white of its
+    luminance in RGB (:func:`scene_ir.colour.light_rgb`). ``spectral``: every light becomes the equal-energy
+    illuminant E at its luminance; reflectances stay numbers (a number is a flat spectrum, and the reference
+    refuses spectra in check cells). For the bench's cost of colour: each renders the grey scene's Y in expectation.
+    """
+    from .colour import is_grey, light_rgb
+
+    def light(v: Any) -> Any:
+        if not is_grey(v):
+            return v
+        if model == "rgb":
+            return {"rgb": [float(c) for c in light_rgb(v)]}
+        return {"illuminant": "E", "luminance": float(v)}
+
+    def refl(v: Any) -> Any:
+        return {"rgb": [float(v)] * 3} if model == "rgb" and is_grey(v) else v
+
+    shapes = []
+    for obj in scene.shapes:
+        mat = obj.material
+        if mat.type == "diffuse":
+            field = {"checks": [[refl(v) for v in row] for row in mat.checks]} if mat.checks else {}
+            mat = replace(mat, **(field or {"reflectance": refl(mat.reflectance)}))
+        else:
+            mat = replace(mat, diffuse_reflectance=refl(mat.diffuse_reflectance))
+        shapes.append(replace(obj, material=mat))
+    lights = []
+    for lt in scene.lights:
+        key = next(k for k in ("radiance", "intensity", "irradiance") if k in type(lt).model_fields)
+        lights.append(replace(lt, **{key: light(getattr(lt, key))}))
+    env = None if scene.environment is None else replace(scene.environment, radiance=light(scene.environment.radiance))
+    return replace(scene, shapes=tuple(shapes), lights=tuple(lights), environment=env, version=2)

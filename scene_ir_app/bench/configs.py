@@ -20,6 +20,7 @@ import resource
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -27,7 +28,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from exporters.mitsuba import MitsubaOptions, MitsubaSession, choose_variant, to_mitsuba_dict
+from exporters.mitsuba.channels import channel_plan
 from exporters.mitsuba.options import GUIDE_TRAINING
+from scene_ir.colour_room import colour_twin
 from scene_ir.ir import Scene
 from scene_ir.scenefile import dumps, loads
 
@@ -140,6 +143,9 @@ class MitsubaConfig:
     options: MitsubaOptions = PUBLISHED
     textures: str = "grid"
     note: str = ""
+    #: "" (the scene as given), or "rgb" / "spectral": the scene's colour twin (the same image in that variant,
+    #: :func:`scene_ir.colour_room.colour_twin`), whose rungs hold the Y of the film's channels.
+    colour: str = ""
 
     @property
     def biased(self) -> bool:
@@ -154,11 +160,23 @@ class MitsubaConfig:
             "textures": self.textures,
             **self.options.to_json(),
             "note": self.note,
+            **({"colour": self.colour} if self.colour else {}),
         }
 
     def session(self, scene: Scene, threads: int, spp: int = 1) -> MitsubaSession:
-        """The configuration's session of ``scene``."""
-        return _session(scene, self.options, threads, self.textures, spp)
+        """The configuration's session of ``scene`` (its colour twin when ``colour`` is set)."""
+        return _session(self.scene_of(scene), self.options, threads, self.textures, spp)
+
+    def scene_of(self, scene: Scene) -> Scene:
+        """What this configuration renders: ``scene``, or its colour twin."""
+        return colour_twin(scene, self.colour) if self.colour else scene
+
+    def _render(self, scene: Scene, session: MitsubaSession) -> Callable[[int, int], np.ndarray] | None:
+        """What renders one batch's luminance: the session's own, or Y of a colour film's channels."""
+        if not self.colour:
+            return None
+        plan = channel_plan(self.scene_of(scene), session.options.variant, self.options.channels)
+        return lambda seed, spp: plan.convert(session.render_image(seed, spp))[..., 0]
 
     def run(self, scene: Scene, job: Job) -> dict[str, Any]:
         """The ladder: each rung ``BATCHES`` batches; with the load and first-render (JIT) times, s."""
@@ -171,7 +189,7 @@ class MitsubaConfig:
             out["jit_s"] = session.warm_up()  # first render: kernel compile (or cache load) + 1 spp
             for rung, spp in enumerate(job.ladder):
                 per = max(1, spp // BATCHES // split)  # splitting: the same number of path continuations
-                b = session.batches(job.seed, per, BATCHES, first=rung * BATCHES)
+                b = session.batches(job.seed, per, BATCHES, first=rung * BATCHES, render=self._render(scene, session))
                 actual = session.sample_count() if self.options.sampler != "independent" else per
                 name = f"rung{rung}.npy"
                 np.save(Path(job.dir) / name, b.stack())  # binary: keeps the harness out of the peak RSS
@@ -348,7 +366,7 @@ class GuidedConfig(MitsubaConfig):
             out["jit_s"] = session.warm_up()
             for rung, spp in enumerate(job.ladder):
                 per = max(1, spp // BATCHES)
-                b = session.batches(job.seed, per, BATCHES, first=rung * BATCHES)
+                b = session.batches(job.seed, per, BATCHES, first=rung * BATCHES, render=self._render(scene, session))
                 name = f"rung{rung}.npy"
                 np.save(Path(job.dir) / name, b.stack())
                 note = f"guide training {out['setup_s']:.1f} s (added to the time to the published error)"
@@ -421,6 +439,18 @@ CONFIGS: list[Config] = [
         "llvm_mono_envw01",
         "independent sampler, environment sampling weight 0.1 (the old -5.9% row used the ldsampler)",
         env_sampling_weight=0.1,
+    ),
+    MitsubaConfig(
+        "env0_rgb_colour",
+        DEFAULT.overridden(variant="llvm_ad_rgb", channels="RGB"),
+        note="the default in llvm_ad_rgb on the scene's RGB twin (the same image): the cost of RGB colour",
+        colour="rgb",
+    ),
+    MitsubaConfig(
+        "env0_spectral_xyz",
+        DEFAULT.overridden(variant="llvm_ad_spectral", channels="XYZ"),
+        note="the default in llvm_ad_spectral + specfilm XYZ on the scene's spectral twin: the cost of spectra",
+        colour="spectral",
     ),
     _mono("env0_power", "default + lamps weighted by power (equal lamps: same as uniform)", light_weights="power"),
     _mono("env0_rr1", "default, Russian roulette from depth 1", rr_depth=1),
