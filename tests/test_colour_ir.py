@@ -196,3 +196,16 @@ def test_coloured_room_forms():
 
     np.testing.assert_allclose(_rgb_reflectance(tuple(map(tuple, flat)))["rgb"], 0.9, rtol=1e-9)
     assert min(roof) > 0.8 and len(checker_spectrum(WALL_COLOURS["floor"])) == 37
+
+
+def test_colour_twin_means_the_same_light():
+    from scene_ir.colour_room import colour_twin
+
+    grey = snyder2005()
+    for model in ("rgb", "spectral"):
+        twin = colour_twin(grey, model)
+        assert twin.colour_model == model and twin.version == 2
+        for a, b in zip(grey.lights, twin.lights, strict=True):
+            assert luminance(b.radiance) == pytest.approx(a.radiance, rel=1e-12)
+        np.testing.assert_allclose(xyz(twin.environment.radiance), xyz(grey.environment.radiance), rtol=1e-12)
+        np.testing.assert_allclose(twin.shapes[0].material.luminance_grid, grey.shapes[0].material.grid, rtol=1e-12)
