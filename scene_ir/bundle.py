@@ -36,7 +36,9 @@ A grey bundle's files and sidecar are exactly as before colour.
 Every output name of a render lives here: a stereo pair's eyes are bundles of their own at
 ``PREFIX.left`` and ``PREFIX.right`` (:func:`eye_prefix`); ``render --comparison-response`` adds
 ``PREFIX.response.exr`` (channels ``C0`` … ``C3``) and ``PREFIX.response.batches.exr`` (channel ``C{k}_B{b}``:
-channel k of batch b; :func:`response_files`, :func:`response_channel`).
+channel k of batch b; :func:`response_files`, :func:`response_channel`). A colour response's channels are
+``C{k}_{m}`` and ``C{k}_{m}_B{b}``, m its component (``R``; ``b03X``: band 3, response X; the sidecar's
+``components``).
 """
 
 from __future__ import annotations
@@ -68,6 +70,7 @@ __all__ = [
     "response_files",
     "response_channel",
     "parse_response_channel",
+    "parse_response_key",
     "sidecar",
     "write_bundle",
     "read_bundle",
@@ -146,6 +149,12 @@ def parse_response_channel(key: str) -> tuple[str, int] | None:
     return None if m is None else (m.group(1), int(m.group(2)))
 
 
+def parse_response_key(key: str) -> tuple[str, str | None, int] | None:
+    """(channel, component or None, batch) of a ``.response.batches.exr`` channel name, or None for another name."""
+    m = re.fullmatch(r"(C\d+)(?:_([A-Za-z0-9]+))?_B(\d+)", key)
+    return None if m is None else (m.group(1), m.group(2), int(m.group(3)))
+
+
 def response_files(output: str | Path, response: Any) -> tuple[dict[str, Any], dict[Path, Any]]:
     """The sidecar record and the path -> writer of a render's comparison response (:attr:`RenderResult.response`).
 
@@ -156,6 +165,20 @@ def response_files(output: str | Path, response: Any) -> tuple[dict[str, Any], d
     record = response.to_json()
     names = list(record["channels"])
     mean = response.mean
+    comps = record.get("components")
+    if comps is not None:  # a colour response: (K, M, H, W) means, (B, K, M, H, W) batches
+        flat = {f"{c}_{m}": mean[k, j] for k, c in enumerate(names) for j, m in enumerate(comps)}
+        per_batch = {
+            response_channel(f"{c}_{m}", b): response.batches[b, k, j]
+            for b in range(len(response.batches))
+            for k, c in enumerate(names)
+            for j, m in enumerate(comps)
+        }
+        writers = {
+            paths["response"]: lambda p: write_exr_channels(p, flat),
+            paths["response_batches"]: lambda p: write_exr_channels(p, per_batch),
+        }
+        return {"comparison_response": {**record, "files": {k: p.name for k, p in paths.items()}}}, writers
     per_batch = {
         response_channel(c, b): response.batches[b, k]
         for b in range(len(response.batches))

@@ -19,8 +19,14 @@ Every other path is ``path``'s, drawing the same random numbers. Each path is on
 so the image is the exact (unbiased) render of the IR's reflected-lighting model.
 
 **Colour** (property ``colour``, set by :func:`exporters.mitsuba.to_mitsuba_dict` for a colour render): the
-path's own spectrum (RGB, or its wavelength samples) is returned instead of its luminance. The comparison
-patch's response is luminance only, so ``patch`` and ``colour`` are refused together.
+path's own spectrum (RGB, or its wavelength samples) is returned instead of its luminance. With a ``patch`` the
+AOVs then follow property ``split`` (:func:`split_names`): ``Y`` C0 … C3 in luminance (the film records Y),
+``RGB`` each bin's R, G, B (an rgb variant multiplies channel-wise, so I_c(ρ) = Σ_k C_{k,c} (ρ_c/ρ0_c)^k holds
+per channel), or ``bands`` (spectral): for N box bands over 360–830 nm (property ``bands``) and the film's
+response functions S_f (property ``srfs``, e.g. ``X,Y,Z``), AOV (k, j, f) estimates ∫ box_j(λ) S_f(λ) C_k(λ) dλ
+as the mean over the path's wavelength samples of box_j·S_f·c_k / p(λ), p the density the sensor sampled λ
+from (the specfilm's summed response, :meth:`pdf_spectrum`): unbiased, and its sum over j is what the specfilm
+records for band f (it divides the ray weight ∫S by S(λ), the same 1/p).
 
 It runs in the JIT variants (llvm_*, cuda_*) only, and is registered lazily by
 :func:`exporters.mitsuba.load` for a dict that names it.
@@ -36,12 +42,25 @@ import mitsuba as mi
 
 from .pathsteps import emission, hit, lum, nee_one, register_integrator, scatter
 
-__all__ = ["INTEGRATOR", "CHANNELS", "register"]
+__all__ = ["INTEGRATOR", "CHANNELS", "SPLITS", "split_names", "register"]
 
 #: The integrator's plugin name.
 INTEGRATOR = "stimuluspath"
 #: AOV names: light of the paths with k = 0, 1, 2 and ≥ 3 diffuse reflections off the comparison patch.
 CHANNELS = ("C0", "C1", "C2", "C3")
+#: How the AOVs split each bin: luminance, per RGB channel, or per (box band, response function).
+SPLITS = ("Y", "RGB", "bands")
+#: Wavelength range of the box bands, nm (Mitsuba's spectral range, :data:`scene_ir.colour.GRID_NM`'s ends).
+BAND_NM = (360.0, 830.0)
+
+
+def split_names(split: str, bands: int = 0, srfs: tuple[str, ...] = ()) -> list[str]:
+    """The AOV names of a ``split``: C0 … C3; C0_R, C0_G, …; or C0_b00X, C0_b00Y, … (bin, band, response)."""
+    if split == "Y":
+        return list(CHANNELS)
+    if split == "RGB":
+        return [f"{c}_{x}" for c in CHANNELS for x in "RGB"]
+    return [f"{c}_b{j:02d}{f}" for c in CHANNELS for j in range(bands) for f in srfs]
 
 
 def add_binned(c: tuple, k: Any, value: Any) -> tuple:
@@ -98,15 +117,19 @@ class StimulusPathMethods:
         self.reflected = props.get("reflected", None)
         self.reflectors = [n for n in str(props.get("reflectors", "")).split(",") if n]
         self.colour = bool(props.get("colour", False))
-        if self.colour and self.patch:
-            raise ValueError(
-                f"{INTEGRATOR}: the comparison patch's response is luminance only: no 'patch' with 'colour'"
-            )
+        self.split = str(props.get("split", "Y"))
+        self.bands = int(props.get("bands", 0))
+        self.srf_names = tuple(n for n in str(props.get("srfs", "")).split(",") if n)
+        if self.split not in SPLITS or (self.split != "Y" and not self.colour):
+            raise ValueError(f"{INTEGRATOR}: 'split' must be one of {SPLITS} ('RGB' and 'bands' with 'colour')")
+        if self.split == "bands" and (self.bands < 1 or not self.srf_names):
+            raise ValueError(f"{INTEGRATOR}: 'split' bands needs 'bands' >= 1 and 'srfs'")
+        self.srfs = [_srf(n) for n in self.srf_names] if self.split == "bands" else []
         if (self.reflected is None) != (not self.reflectors):
             raise ValueError(f"{INTEGRATOR}: give both 'reflected' and 'reflectors', or neither")
 
     def aov_names(self) -> list[str]:
-        return list(CHANNELS) if self.patch else []
+        return split_names(self.split, self.bands, self.srf_names) if self.patch else []
 
     def _patch_ptrs(self, scene: Any) -> list[Any]:
         """The comparison patch in each scene a path can be in (none without ``patch``)."""
@@ -121,6 +144,7 @@ class StimulusPathMethods:
         patch = self._patch_ptrs(scene)
         reflectors = shape_ptrs(scene, self.reflectors)
         ray = mi.Ray3f(ray)
+        wavelengths = ray.wavelengths
         active = mi.Bool(active)
         valid = mi.Bool(False)
         in_alt = mi.Bool(False)  # the path continues in the reflected scene
@@ -147,11 +171,48 @@ class StimulusPathMethods:
             ray, beta, eta, pdf_prev, delta_prev, depth, active = scatter(
                 sampler, si, bsdf, active, beta, eta, depth, self.rr_depth
             )
-        return mi.Spectrum(c[0] + c[1] + c[2] + c[3]), valid, self._aovs(c)
+        return mi.Spectrum(c[0] + c[1] + c[2] + c[3]), valid, self._aovs(c, scene, wavelengths)
 
-    def _aovs(self, c: tuple) -> list[Any]:
-        """The AOV values: C0 … C3 with a ``patch``, none without."""
-        return list(c) if self.patch else []
+    def _aovs(self, c: tuple, scene: Any = None, wavelengths: Any = None) -> list[Any]:
+        """The AOV values with a ``patch`` (none without): C0 … C3, split as ``split`` says."""
+        if not self.patch:
+            return []
+        if self.split == "Y":
+            return [lum(x) for x in c] if self.colour else list(c)
+        if self.split == "RGB":
+            return [x[i] for x in c for i in range(3)]
+        return self._band_aovs(c, scene, wavelengths)
+
+    def _band_aovs(self, c: tuple, scene: Any, wavelengths: Any) -> list[Any]:
+        """AOV (k, j, f): the mean over wavelength samples i of box_j(λ_i)·S_f(λ_i)·c_k[i] / p(λ_i)."""
+        si = dr.zeros(mi.SurfaceInteraction3f)
+        si.wavelengths = wavelengths
+        pdf = scene.sensors()[0].film().sensor_response_function().pdf_spectrum(si)
+        inv = dr.select(pdf > 0, dr.rcp(pdf), 0.0) * (1.0 / dr.size_v(mi.Spectrum))
+        n = dr.size_v(mi.Spectrum)
+        lo, hi = BAND_NM
+        width = (hi - lo) / self.bands
+        band = [dr.clip(mi.Int32(dr.floor((wavelengths[i] - lo) / width)), 0, self.bands - 1) for i in range(n)]
+        weights = [srf.eval(si) * inv for srf in self.srfs]  # S_f(λ_i) / (n p(λ_i)), per sample
+        out = []
+        for x in c:
+            for j in range(self.bands):
+                inside = [b == j for b in band]
+                for w in weights:
+                    terms = [dr.select(inside[i], w[i] * x[i], 0.0) for i in range(n)]
+                    out.append(sum(terms[1:], terms[0]))
+        return out
+
+
+def _srf(name: str) -> Any:
+    """The response function ``name`` (X, Y, Z, L, M, S) as a Mitsuba ``regular`` spectrum (the specfilm's own)."""
+    from scene_ir.colour import cmfs
+
+    from .channels import _BANDS
+    from .spectra import regular
+
+    table, col = _BANDS[name]
+    return mi.load_dict(regular(cmfs(table)[:, col]))
 
 
 def register() -> type:
