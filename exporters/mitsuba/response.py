@@ -153,10 +153,8 @@ def render_response(
         _pad_film(session._dict["sensor"]["film"], len(plan.film_bands))
     with session:
         t_load = time.perf_counter() - t0
-        if record is None:
-
-            def render(s: int, n: int) -> np.ndarray:
-                return session.render_image(s, n)[..., : 1 + k]  # (H, W, 1 + K): Y, then the AOVs
+        if record is None:  # (H, W, 1 + K): Y, then the AOVs
+            render = lambda s, n: session.render_image(s, n)[..., : 1 + k]  # noqa: E731
         else:
             render = _colour_render(session, plan, k * len(record["components"]))
         out, rounds, achieved = _render_loop(scene, session, seed, per_batch, batches, target, progress, render)
@@ -174,13 +172,21 @@ def render_response(
         image = Batches(out.spp_per_batch, list(stack[..., 0]), out.seeds, out.times_s)
         channels = np.moveaxis(stack[..., 1:], -1, 1).astype(np.float32)  # (B, K, H, W)
         return _result(scene, session, image, run, t0), Response(name, albedo0, channels)
+    return _colour_result(scene, session, out, run, t0, plan, Response(name, albedo0, stack, record))
+
+
+def _colour_result(
+    scene: Scene, session: MitsubaSession, out: Batches, run: dict, t0: float, plan: ChannelPlan, raw: Response
+) -> tuple[RenderResult, Response]:
+    """A colour response's result and response from the stacked batches (``raw.batches``: (B, H, W, 1 + C + K·M))."""
+    stack, record = raw.batches, raw.colour
     run["colour_approximations"] = approximations(scene, plan.kind, plan.channels)
     c = 1 + (0 if plan.channels == "Y" else len(plan.names))
     image = Batches(out.spp_per_batch, list(stack[..., :c] if c > 1 else stack[..., 0]), out.seeds, out.times_s)
     aovs = np.moveaxis(stack[..., c:], -1, 1).astype(np.float32)  # (B, K·M, H, W)
-    channels = aovs.reshape(len(aovs), k, len(record["components"]), *aovs.shape[2:])
+    channels = aovs.reshape(len(aovs), len(CHANNEL_NAMES), len(record["components"]), *aovs.shape[2:])
     result = _result(scene, session, image, run, t0, plan)
-    return result, Response(name, albedo0, channels, record)
+    return result, Response(raw.patch, raw.albedo0, channels, record)
 
 
 def _options(
