@@ -216,10 +216,9 @@ def test_our_integrators_render_colour(integrator, env, record):
     assert all(abs(z) < z_threshold(3) for z in zs), zs
 
 
-def test_the_comparison_response_and_denoising_refuse_colour():
+def test_denoising_refuses_colour():
+    """(The comparison response renders colour now: tests/test_comparison_response_colour.py.)"""
     s = furnace(RGBEmission(rgb=(0.2, 0.5, 0.9)))
-    with pytest.raises(SceneError, match="--comparison-response renders grey scenes only"):
-        em.render_response(s, spp=2, batches=2, **QUIET)
     with pytest.raises(SceneError, match="--denoise denoises grey scenes only"):
         em.render_denoised(s, spp=2, **QUIET)
 
