@@ -30,6 +30,23 @@ _FIXTURE_MARKERS = {"threejs_out": "browser", "viewer": "browser", "bench": "bro
 #: bad input of the same kind): marked ``slow`` here, in one table, so that the fast suite keeps one of each
 #: kind and `make test` still runs them all. Node-id prefixes; the representative kept is in the comment.
 SECOND_CASES = (
+    # colour (#25, #29): one representative of each kind stays in test-fast
+    "tests/test_colour_reference.py::test_spectral_white_furnace_per_channel[Y]",  # [X]
+    "tests/test_colour_reference.py::test_spectral_white_furnace_per_channel[Z]",
+    "tests/test_colour_reference.py::test_our_integrators_render_colour[env1",  # [env0-stimuluspath]
+    "tests/hard/test_colour_analytic.py::test_spectral_patch_under_a_point_light[sampled",  # [blackbody]
+    "tests/test_preview_colour.py::test_coloured_room_preview_writes_an_xyz_bundle[rgb]",  # [spectral]
+    "tests/test_preview_colour.py::test_lms_of_a_spectral_scene_has_luminance",  # test_colour_results' LMS
+    "tests/test_formats_colour.py::test_coloured_scenes_round_trip_exactly[rgb-.gltf]",  # [rgb-.glb]
+    "tests/test_formats_colour.py::test_coloured_scenes_round_trip_exactly[spectral-.glb]",  # [spectral-.usda]
+    "tests/test_formats_colour.py::test_coloured_scenes_round_trip_exactly[spectral-.gltf]",
+    "tests/test_formats_colour.py::test_a_foreign_coloured_usd_imports_colour_and_colour_temperature",  # glb's
+    "tests/test_display_colour.py::test_decoded_xyz_matches_intended_in_gamut[gamma1",  # [2.2-10], [2.2-16]
+    "tests/test_display_colour.py::test_bad_colour_display_is_one_line_naming_the_field[1",  # [0-bit_depth]
+    "tests/test_display_colour.py::test_cli_refuses_a_bad_colour_display_in_one_line",  # the one-line units
+    "tests/test_display_colour.py::test_write_display_colour_images_and_gamut_record[8]",  # [16]
+    "tests/test_colour_results.py::test_colour_bundle_round_trip[channels1]",  # [channels0]
+    "tests/test_comparison_response_colour.py::test_bad_reflectance_is_one_line[args",  # test_parse_reflectance
     "tests/test_stereo.py::test_a_single_shifted_camera_in_usd_and_gltf",  # test_gltf_writes_both_eyes_poses...
     "tests/test_stereo.py::test_cli_export_prints_the_stereo_approximation",  # test_usd_eye_cameras_project...
     "tests/test_stereo.py::test_disparity_from_the_id_maps[size4",  # [size0-0.3-6.0]
