@@ -18,8 +18,19 @@ from .radiosity import bake
 __all__ = ["BAKE_FORMAT", "bake_key", "cached_bake"]
 
 
-BAKE_FORMAT = 2  # bump when the bake's arrays or method change: old cache files then miss
-_ARRAYS = ("positions", "normals", "triangles", "albedo", "local", "probes", "direct", "environment", "indirect")
+BAKE_FORMAT = 3  # bump when the bake's arrays or method change: old cache files then miss
+_ARRAYS = (
+    "positions",
+    "normals",
+    "triangles",
+    "albedo",
+    "local",
+    "probes",
+    "direct",
+    "environment",
+    "indirect",
+    "grid",
+)
 
 
 def cached_bake(scene: Scene, cache_dir: str | Path, settings: BakeSettings | None = None) -> tuple[Bake, bool]:

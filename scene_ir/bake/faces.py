@@ -59,6 +59,7 @@ class BakedFace:
     albedo: np.ndarray  # (N,) or (N, C) diffuse reflectance (plastic: its base), or radiance for emitters
     local: np.ndarray | None = None  # (N, 2) rectangle (s, t) of each vertex
     probes: np.ndarray | None = None  # (N, 3) where each vertex's lighting is evaluated
+    grid: tuple[int, int] | None = None  # rectangles: (rows, cols) of the bake grid (:mod:`.resolution`)
     visibility: dict[str, np.ndarray] = field(default_factory=dict)
     direct: np.ndarray | None = None  # (N,) or (N, C) irradiance from the lights
     environment: np.ndarray | None = None  # (N,) or (N, C) irradiance from the environment
@@ -66,6 +67,8 @@ class BakedFace:
 
     def __post_init__(self) -> None:
         self.kind = FaceKind(self.kind)  # call sites pass plain strings; an unknown one raises ValueError
+        if self.grid is not None:  # a cached bake gives an array
+            self.grid = (int(self.grid[0]), int(self.grid[1]))
 
     @property
     def incident(self) -> np.ndarray:

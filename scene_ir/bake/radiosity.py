@@ -1,9 +1,9 @@
 """Interreflection and environment light in the bake: a diffuse radiosity solve on gather patches, and :func:`bake`.
 
-Gather patches (``gather_per_check``² per check, ``sphere_points`` per
+Gather patches (``gather_per_check``² per bake cell, ``sphere_points`` per
 reflecting sphere) each cast ``hemi_samples`` fixed cosine-weighted rays; the
 solve iterates L = base + ρ · mean L(target) to convergence. Patch values are
-interpolated to the vertices within each check cell; cells whose patches
+interpolated to the vertices within each check cell; bake cells whose patches
 disagree by more than ``refine`` get a final gather at their vertices.
 
 A colour scene (:mod:`.channels`: R, G, B or spectral bands) solves one such system per channel: the rays,
@@ -49,8 +49,8 @@ def _gather_points(faces: list[BakedFace], settings: BakeSettings, ch: BakeChann
         slices[fi] = slice(start, start + len(pos[-1]))
         start += len(pos[-1])
     if not pos:
-        return _Samples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(ch.shape(0)), {}, dirs)
-    return _Samples(np.concatenate(pos), np.concatenate(nrm), np.concatenate(rho), slices, dirs)
+        return _Samples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(ch.shape(0)), {}, dirs, faces)
+    return _Samples(np.concatenate(pos), np.concatenate(nrm), np.concatenate(rho), slices, dirs, faces)
 
 
 def _gather_targets(scene: Scene, faces: list[BakedFace], sm: _Samples, settings: BakeSettings) -> np.ndarray:
@@ -188,7 +188,7 @@ def _refine(
         idx = shape_bake(f.obj).refine_vertices(f, inc if grey else inc.mean(axis=1), settings)
         if idx is None or not len(idx):
             continue
-        pts = _Samples(f.probes[idx], f.normals[idx], np.zeros(len(idx)), sm.slices, sm.sphere_dirs)
+        pts = _Samples(f.probes[idx], f.normals[idx], np.zeros(len(idx)), sm.slices, sm.sphere_dirs, faces)
         target = _gather_targets(scene, faces, pts, settings)
         v_env = (target == -1).mean(axis=1)
         f.environment[idx] = math.pi * env * (v_env if grey else v_env[:, None])

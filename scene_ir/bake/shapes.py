@@ -15,7 +15,8 @@ the radiosity solve gives them. A kind nobody registered is refused in one line 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from ..tol import tol
 from . import interp
 from .channels import MONO, BakeChannels
 from .faces import BakedFace, BakeSettings
+from .resolution import check_of, rect_grid
 
 __all__ = ["REFLECTING", "Reflects", "Samples", "ShapeBake", "disk_mesh", "reflects", "shape_bake"]
 
@@ -43,6 +45,7 @@ class Samples:
     rho: np.ndarray
     slices: dict[int, slice]
     sphere_dirs: np.ndarray
+    faces: list[BakedFace] = field(default_factory=list)  # the faces the slices index
 
 
 @dataclass(frozen=True)
@@ -91,7 +94,10 @@ def disk_mesh(settings: BakeSettings) -> tuple[int, int]:
 class ShapeBake:
     """The bake of one shape kind (this base: one face, no gather points, nothing to refine)."""
 
-    def faces(self, obj: Any, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
+    def faces(
+        self, obj: Any, index: int, settings: BakeSettings, ch: BakeChannels = MONO, length: float = math.inf
+    ) -> list[BakedFace]:
+        """The shape's drawable faces; ``length``: the scene's longest bake cell edge (:mod:`.resolution`)."""
         raise NotImplementedError
 
     def gather(
@@ -129,15 +135,15 @@ class ShapeBake:
         return float(obj.radius)
 
 
-def _two_faces(
-    obj: Any, index: int, mesh: Any, local: np.ndarray, probes: np.ndarray, ch: BakeChannels
-) -> list[BakedFace]:
-    """Front and back face of a planar shape's mesh (the back reversed, black unless the material is two-sided)."""
+def _two_faces(obj: Any, index: int, mesh: Any, local: np.ndarray, probes: np.ndarray, ch: BakeChannels,
+               check: np.ndarray, grid: tuple[int, int] | None = None) -> list[BakedFace]:  # fmt: skip
+    """Front and back face of a planar shape's mesh (the back reversed, black unless the material is two-sided);
+    ``check``: each vertex's check cell, ``grid``: a rectangle's bake grid."""
     rf = reflects(obj.material, obj, ch)
-    rho = _cells(rf.albedo)[mesh.cells]
+    rho = _cells(rf.albedo)[check]
     P, n, T = mesh.world, mesh.world_normals, mesh.triangles
-    front = BakedFace(obj, index, rf.front, P, n, T, rho, local, probes)
-    back = BakedFace(obj, index, rf.back, P.copy(), -n, T[:, ::-1].copy(), rho.copy(), local, probes)
+    front = BakedFace(obj, index, rf.front, P, n, T, rho, local, probes, grid=grid)
+    back = BakedFace(obj, index, rf.back, P.copy(), -n, T[:, ::-1].copy(), rho.copy(), local, probes, grid=grid)
     return [front, back]
 
 
@@ -147,7 +153,7 @@ class _Planar(ShapeBake):
     def front(self, obj: Any, d: np.ndarray) -> np.ndarray:
         return d @ obj.frame.normal < 0
 
-    def _patch_index(self, obj: Any, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+    def _patch_index(self, face: BakedFace, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
         raise NotImplementedError
 
     def targets(self, obj: Any, fis: list[int], m: np.ndarray, dflat: np.ndarray, hitp: np.ndarray, sm: Samples,
@@ -155,18 +161,22 @@ class _Planar(ShapeBake):
         """The patch of the face (front or back) each ray reaches."""
         front, back = fis
         from_front = dflat[m] @ obj.frame.normal < 0
-        patch = self._patch_index(obj, hitp[m], settings)
+        patch = self._patch_index(sm.faces[front], hitp[m], settings)
         for fi, sel in ((front, from_front), (back, ~from_front)):
             if fi in sm.slices:
                 target[m[sel]] = sm.slices[fi].start + patch[sel]
 
 
 class RectangleBake(_Planar):
-    """Rectangles: ``subdiv``² sub-quads per check cell (own vertices per cell), ``gather_per_check``² patches."""
+    """Rectangles on their bake grid (:func:`.resolution.rect_grid`: each check cell cut so that no bake cell
+    edge exceeds the scene's bake length): ``subdiv``² sub-quads per bake cell (own vertices per cell),
+    ``gather_per_check``² patches per bake cell; the albedo is the check cell's."""
 
-    def faces(self, obj: Rectangle, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
-        rows, cols = cells = obj.material.cells
-        mesh = obj.mesh(settings.subdiv, cells)
+    def faces(
+        self, obj: Rectangle, index: int, settings: BakeSettings, ch: BakeChannels = MONO, length: float = math.inf
+    ) -> list[BakedFace]:
+        rows, cols = grid = rect_grid(obj, length)
+        mesh = obj.mesh(settings.subdiv, grid)
         st = np.ascontiguousarray(mesh.positions[:, :2])
         i, j = np.divmod(mesh.cells, cols)
         centre = np.stack(
@@ -176,49 +186,54 @@ class RectangleBake(_Planar):
             ],
             axis=-1,
         )
-        # Lighting is probed a hair inside the check cell: a vertex on a seam (a wall
+        # Lighting is probed a hair inside the bake cell: a vertex on a seam (a wall
         # meeting a partition) would otherwise see past the other surface.
         probe = st + tol.probe_inset * (centre - st)
-        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch)
+        check = check_of(mesh.cells, grid, obj.material.cells)
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch, check, grid)
 
     def gather(
         self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
     ) -> tuple[np.ndarray, ...]:
         obj, g = face.obj, settings.gather_per_check
-        st, (R, C) = interp.patch_grid(obj.material.cells, g)
+        st, (R, C) = interp.patch_grid(face.grid, g)
         solve = reflects(obj.material, obj, ch).solve
         if face.kind in REFLECTING:
-            rho = _cells(solve[np.arange(R) // g][:, np.arange(C) // g])
+            rows, cols = obj.material.cells  # patches per check edge: R // rows, C // cols
+            rho = _cells(solve[np.arange(R) // (R // rows)][:, np.arange(C) // (C // cols)])
         else:
             rho = np.zeros(ch.shape(R * C))
         return obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1)), rho
 
-    def _patch_index(self, obj: Rectangle, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
-        _, (R, C) = interp.patch_grid(obj.material.cells, settings.gather_per_check)
-        ii, jj = obj.cell_of(points, R, C)
+    def _patch_index(self, face: BakedFace, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+        _, (R, C) = interp.patch_grid(face.grid, settings.gather_per_check)
+        ii, jj = face.obj.cell_of(points, R, C)
         return ii * C + jj
 
     def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
-        cells = face.obj.material.cells
-        _, (R, C) = interp.patch_grid(cells, settings.gather_per_check)
+        """The bake grid's patch values, bilinear between patch centres within each check cell (not across a
+        check edge, where light may jump; across bake cells of one check, so the seams' vertices agree)."""
+        _, (R, C) = interp.patch_grid(face.grid, settings.gather_per_check)
         st = np.stack(face.obj.local(face.probes), axis=-1)
-        return interp.patch_bilinear(values.reshape(R, C), st, cells)
+        return interp.patch_bilinear(values.reshape(R, C), st, face.obj.material.cells)
 
     def interpolate(
         self, face: BakedFace, values: np.ndarray, points: np.ndarray, settings: BakeSettings
     ) -> np.ndarray:
         st = np.stack(face.obj.local(points), axis=-1)
-        return interp.rect_lookup(values, st, face.obj.material.cells, settings.subdiv)
+        return interp.rect_lookup(values, st, face.grid, settings.subdiv)
 
     def albedo_at(self, face: BakedFace, p: np.ndarray, settings: BakeSettings) -> np.ndarray:
-        """The check under each point (every vertex of a cell holds the cell's albedo)."""
-        return face.albedo[face.obj.check_cells(p) * (settings.subdiv + 1) ** 2]
+        """The check under each point (every vertex of a bake cell holds its check cell's albedo)."""
+        rows, cols = face.grid
+        i, j = face.obj.cell_of(p, rows, cols)
+        return face.albedo[(i * cols + j) * (settings.subdiv + 1) ** 2]
 
     def refine_vertices(self, face: BakedFace, incident: np.ndarray, settings: BakeSettings) -> np.ndarray | None:
-        """Every vertex of the check cells whose gather patches' incident light differs by more than ``refine``."""
+        """Every vertex of the bake cells whose gather patches' incident light differs by more than ``refine``."""
         if face.kind not in REFLECTING:
             return None
-        rows, cols = face.obj.material.cells
+        rows, cols = face.grid
         g = settings.gather_per_check
         blocks = incident.reshape(rows, g, cols, g).transpose(0, 2, 1, 3).reshape(rows * cols, g * g)
         hi = blocks.max(axis=1)
@@ -233,11 +248,13 @@ class RectangleBake(_Planar):
 class DiskBake(_Planar):
     """Disks: :func:`disk_mesh` rings of segments, polar gather patches (:func:`scene_ir.bake.interp.disk_patches`)."""
 
-    def faces(self, obj: Disk, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
+    def faces(
+        self, obj: Disk, index: int, settings: BakeSettings, ch: BakeChannels = MONO, length: float = math.inf
+    ) -> list[BakedFace]:
         mesh = obj.mesh(*disk_mesh(settings))
         st = np.ascontiguousarray(mesh.positions[:, :2])
         probe = st * (1.0 - tol.probe_inset)  # a hair inside the rim
-        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch)
+        return _two_faces(obj, index, mesh, st, obj.world(probe[:, 0], probe[:, 1]), ch, mesh.cells)
 
     def gather(
         self, face: BakedFace, settings: BakeSettings, dirs: np.ndarray, ch: BakeChannels = MONO
@@ -248,9 +265,9 @@ class DiskBake(_Planar):
         pos, nrm = obj.world(st[:, 0], st[:, 1]), np.tile(face.normals[0], (len(st), 1))
         return pos, nrm, np.full(ch.shape(len(st)), rho)
 
-    def _patch_index(self, obj: Disk, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
+    def _patch_index(self, face: BakedFace, points: np.ndarray, settings: BakeSettings) -> np.ndarray:
         _, grid = interp.disk_patches(settings.gather_per_check)
-        return interp.disk_patch_index(np.stack(obj.local(points), axis=-1), grid)
+        return interp.disk_patch_index(np.stack(face.obj.local(points), axis=-1), grid)
 
     def to_vertices(self, face: BakedFace, values: np.ndarray, sm: Samples, settings: BakeSettings) -> np.ndarray:
         _, grid = interp.disk_patches(settings.gather_per_check)
@@ -266,7 +283,9 @@ class DiskBake(_Planar):
 class SphereBake(ShapeBake):
     """Spheres: the UV sphere of ``sphere_segments``, ``sphere_points`` Fibonacci gather points."""
 
-    def faces(self, obj: Sphere, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
+    def faces(
+        self, obj: Sphere, index: int, settings: BakeSettings, ch: BakeChannels = MONO, length: float = math.inf
+    ) -> list[BakedFace]:
         mesh = obj.mesh(settings.sphere_segments)
         rf = reflects(obj.material, obj, ch)
         return [
@@ -301,7 +320,9 @@ class SphereBake(ShapeBake):
 class SphereLightBake(SphereBake):
     """Sphere lights: the UV sphere as an emitter (``albedo`` holds the radiance)."""
 
-    def faces(self, obj: SphereLight, index: int, settings: BakeSettings, ch: BakeChannels = MONO) -> list[BakedFace]:
+    def faces(
+        self, obj: SphereLight, index: int, settings: BakeSettings, ch: BakeChannels = MONO, length: float = math.inf
+    ) -> list[BakedFace]:
         mesh = obj.mesh(settings.sphere_segments)
         radiance = np.full(ch.shape(len(mesh.world)), ch.emission(obj.radiance))
         return [BakedFace(obj, index, "emitter", mesh.world, mesh.normals, mesh.triangles, radiance)]
