@@ -1,8 +1,9 @@
 """The light bake: linear irradiance and outgoing radiance on a tessellation of the IR, with no renderer.
 
 :func:`bake` tessellates every object (rectangles into ``subdiv`` × ``subdiv``
-sub-quads per check cell, each face of a rectangle separately; spheres into UV
-spheres) and computes, per vertex, with the analytic ray caster:
+sub-quads per bake cell, each face of a rectangle separately; spheres into UV
+spheres; a bake cell is a check cell cut so that no edge exceeds 1/12 of the
+scene's size, :mod:`.resolution`) and computes, per vertex, with the analytic ray caster:
 
 * ``visibility[light]``: for a sphere light, the fraction of the light
   sphere's cone the vertex sees unoccluded and above its horizon
@@ -15,9 +16,9 @@ spheres) and computes, per vertex, with the analytic ray caster:
   the cosine-weighted fraction of the hemisphere that escapes the scene;
 * ``indirect``: irradiance from light reflected by other surfaces, from a
   diffuse radiosity solve (all bounces) on gather patches
-  (``gather_per_check``² per check, ``sphere_points`` per sphere).
+  (``gather_per_check``² per bake cell, ``sphere_points`` per sphere).
 
-Where the gather patches of one check cell disagree by more than ``refine``
+Where the gather patches of one bake cell disagree by more than ``refine``
 (30%: an occluder's shadow edge crosses the cell, e.g. a patch standing in
 front of a wall), the vertices of that cell get a final gather instead: the
 solved radiosity seen along ``hemi_samples`` rays from the vertex itself.

@@ -18,13 +18,13 @@ __all__ = ["Bake", "BakeSettings", "BakedFace", "FaceKind"]
 class BakeSettings:
     """Resolution of the bake (the defaults are the preview's, measured in docs/hard_cases.md)."""
 
-    subdiv: int = 4  # sub-quads per check edge (shadow-edge resolution: check size / subdiv)
+    subdiv: int = 4  # sub-quads per bake cell edge (shadow-edge resolution: bake cell size / subdiv)
     light_samples: int = 48  # points on each light's cone for per-vertex visibility
     hemi_samples: int = 96  # cosine-weighted directions for environment visibility and the gather
-    gather_per_check: int = 2  # gather patches per check edge
+    gather_per_check: int = 2  # gather patches per bake cell edge (a bake cell: a check or part of one)
     sphere_segments: tuple[int, int] = (48, 24)  # UV-sphere tessellation (longitude, latitude)
     sphere_points: int = 32  # gather points per sphere
-    # Final gather at the vertices of check cells whose gather patches disagree by more than this
+    # Final gather at the vertices of bake cells whose gather patches disagree by more than this
     # fraction of their largest value (0: never): where an occluder's shadow edge crosses a cell.
     refine: float = 0.3
 

@@ -7,8 +7,10 @@ not depend on the view). Each bake cell then gets what a check cell had before: 
 vertices of their own, ``gather_per_check``² gather patches and its own refinement test. Albedo stays the
 material's own check cell's.
 
-Why 1/16 of the diagonal (docs/colour.md, measured on the Snyder room's geometry with uniform walls): at 1/16
-the walls of the coloured room come within the preview's check-cell accuracy, and the default Snyder room
+Why 1/12 of the diagonal (measured at 128² against 1024-spp references): on the Snyder room's geometry with
+uniform walls (diagonal 12.2, so L = 1.02) the walls read +57% with the check grid alone; at 1/8, 1/12 and 1/16
+the walls read +1.2%, +0.7% and −0.1%, the worst wall +2.3%, +1.2% and −2.2%, the standard patch +4.9%, +2.1% and
++3.0% (RGB; the grey twin alike). 1/12 is the coarsest with every wall within 1.5%, and the default Snyder room
 (diagonal ≈ 12.6, checks of 0.5 and patches of 0.75) keeps its grid, so its bake is bit-identical.
 """
 
