@@ -18,13 +18,13 @@ __all__ = ["Bake", "BakeSettings", "BakedFace", "FaceKind"]
 class BakeSettings:
     """Resolution of the bake (the defaults are the preview's, measured in docs/hard_cases.md)."""
 
-    subdiv: int = 4  # sub-quads per check edge (shadow-edge resolution: check size / subdiv)
+    subdiv: int = 4  # sub-quads per bake cell edge (shadow-edge resolution: bake cell size / subdiv)
     light_samples: int = 48  # points on each light's cone for per-vertex visibility
     hemi_samples: int = 96  # cosine-weighted directions for environment visibility and the gather
-    gather_per_check: int = 2  # gather patches per check edge
+    gather_per_check: int = 2  # gather patches per bake cell edge (a bake cell: a check or part of one)
     sphere_segments: tuple[int, int] = (48, 24)  # UV-sphere tessellation (longitude, latitude)
     sphere_points: int = 32  # gather points per sphere
-    # Final gather at the vertices of check cells whose gather patches disagree by more than this
+    # Final gather at the vertices of bake cells whose gather patches disagree by more than this
     # fraction of their largest value (0: never): where an occluder's shadow edge crosses a cell.
     refine: float = 0.3
 
@@ -59,6 +59,7 @@ class BakedFace:
     albedo: np.ndarray  # (N,) or (N, C) diffuse reflectance (plastic: its base), or radiance for emitters
     local: np.ndarray | None = None  # (N, 2) rectangle (s, t) of each vertex
     probes: np.ndarray | None = None  # (N, 3) where each vertex's lighting is evaluated
+    grid: tuple[int, int] | None = None  # rectangles: (rows, cols) of the bake grid (:mod:`.resolution`)
     visibility: dict[str, np.ndarray] = field(default_factory=dict)
     direct: np.ndarray | None = None  # (N,) or (N, C) irradiance from the lights
     environment: np.ndarray | None = None  # (N,) or (N, C) irradiance from the environment
@@ -66,6 +67,8 @@ class BakedFace:
 
     def __post_init__(self) -> None:
         self.kind = FaceKind(self.kind)  # call sites pass plain strings; an unknown one raises ValueError
+        if self.grid is not None:  # a cached bake gives an array
+            self.grid = (int(self.grid[0]), int(self.grid[1]))
 
     @property
     def incident(self) -> np.ndarray:
