@@ -22,8 +22,10 @@ from scene_ir.scenefile import to_data
 
 from . import (
     cmd_bench,
+    cmd_boyaci2004,
     cmd_compare,
     cmd_comparison,
+    cmd_doerschner2004,
     cmd_export,
     cmd_preview,
     cmd_render,
@@ -47,6 +49,8 @@ def build_parser() -> Parser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     for add in (
         cmd_snyder2005.add_snyder2005,
+        cmd_doerschner2004.add_doerschner2004,
+        cmd_boyaci2004.add_boyaci2004,
         cmd_validate.add_validate,
         cmd_schema.add_schema,
         cmd_render.add_render,

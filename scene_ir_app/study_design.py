@@ -60,7 +60,11 @@ __all__ = [
 ]
 
 #: Builders a design may name: name -> "module:function". Their keyword arguments are the factors.
-BUILDERS = {"snyder2005": "scene_ir.snyder2005:snyder2005"}
+BUILDERS = {
+    "snyder2005": "scene_ir.snyder2005:snyder2005",
+    "doerschner2004": "scene_ir.doerschner2004:doerschner2004",
+    "boyaci2004": "scene_ir.boyaci2004:boyaci2004",
+}
 #: Scene formats a design may export.
 EXPORTS = ("glb", "gltf", "usda", "usdc", "usdz", "xml")
 
