@@ -24,7 +24,7 @@ from scene_ir.recognize import ImportOptions
 from tests.helpers import issues_text, validate_gltf
 from tests.test_import_third_party import _corners, assert_same_camera
 from tests.third_party.common import srgb_codes
-from tests.third_party.threejs_colour import HEX, colour_scene, expected_import, run_colour_jobs
+from tests.third_party.threejs_colour import HEX, colour_scene, expected_import, read_frame, run_colour_jobs
 
 F32 = 2.0**-24  # float32's unit roundoff
 ENV = ImportOptions(environment=0.05)
@@ -174,3 +174,77 @@ def test_three_reads_our_coloured_checks_as_float32_vertex_colours(colour_run):
         np.testing.assert_array_equal(col[t], np.broadcast_to(want, (3, 3)), err_msg=str((i, j)))
         seen.add((i, j))
     assert len(seen) == rows * cols
+
+
+# --------------------------------------------------------------------------- rendered by three.js
+
+SIZE = 128
+
+
+@pytest.fixture(scope="module")
+def render_run(tmp_path_factory):
+    """three.js frames of our glb of the coloured room: direct light only (no environment) and the full room (an
+    AmbientLight of pi * 0.05 for the environment), with the same rooms' Mitsuba (direct) and preview renders."""
+    d = tmp_path_factory.mktemp("threejs_render")
+    direct = coloured_room("rgb", width=SIZE, height=SIZE, ambient_radiance=0.0, max_depth=2, spp=64)
+    full = coloured_room("rgb", width=SIZE, height=SIZE)
+    jobs = []
+    for key, scene, env in (("direct", direct, 0.0), ("full", full, 0.05)):
+        gltf.write(scene, d / f"{key}.glb")
+        opts = {"width": SIZE, "height": SIZE, "environment": env}
+        jobs.append({"kind": "render", "glb": d / f"{key}.glb", "options": opts, "out": d / f"{key}.f32"})
+    rep = run_colour_jobs(jobs)
+    frames = {j: read_frame(d / f"{j}.f32", SIZE, SIZE) for j in ("direct", "full")}
+    return {"direct": direct, "full": full, "frames": frames, "report": rep}
+
+
+def _region_rgb(scene, frame: np.ndarray) -> dict[str, np.ndarray]:
+    """Mean linear RGB of every object region's interior (the camera's id map, 1-pixel margin)."""
+    from scene_ir.raycast import id_map
+    from scene_ir.stats import interior, region_masks
+
+    ids, _ = id_map(scene)
+    masks = region_masks(scene, ids, interior(ids))
+    return {k: frame[:, r.mask].mean(axis=1) for k, r in masks.items() if r.kind == "object" and r.mask.any()}
+
+
+def _xy(rgb: np.ndarray) -> np.ndarray:
+    from scene_ir.colour import rgb_to_xyz
+
+    xyz = rgb_to_xyz("linear-rec709") @ rgb
+    return xyz[:2] / xyz.sum()
+
+
+@pytest.mark.browser
+def test_three_frame_of_our_coloured_room_has_the_references_colour(render_run):
+    """Direct light is what three.js's model computes exactly (no interreflection): against Mitsuba at max depth 2
+    without environment, every lit wall and patch region keeps its chromaticity (within 0.001 in x, y; measured
+    below 1e-4), and its level within 5% per channel (measured +0.2% to +3.3%: shadow maps and point lights for
+    sphere lights). The full room is printed against the
+    preview: three.js has no interreflection, and its AmbientLight lights what the room hides."""
+    import exporters.mitsuba as em
+    from exporters.preview import render_preview
+
+    rep = render_run["report"]
+    assert [e for e in rep["console"] if e["type"] in ("error", "pageerror")] == [], rep["console"]
+    scene = render_run["direct"]
+    opts = em.MitsubaOptions(channels="RGB", max_depth=2, rfilter="box")
+    ref = em.render_reference(scene, spp=64, batches=4, options=opts).colour
+    three, mine = _region_rgb(scene, render_run["frames"]["direct"]), _region_rgb(scene, ref)
+    lit = [k for k, v in mine.items() if v[1] > 1e-3]
+    assert {"floor", "back", "left", "right", "standard"} <= set(lit)
+    lines = []
+    for k in lit:
+        rel, dxy = three[k] / mine[k] - 1, np.abs(_xy(three[k]) - _xy(mine[k])).max()
+        lines.append(f"{k}: RGB {' '.join(f'{x:+.3f}' for x in rel)}, xy {dxy:.1e}")
+        assert dxy <= 0.001 and np.abs(rel).max() < 0.05, lines[-1]
+    pv = render_preview(render_run["full"], channels="RGB")
+    full, prev = (
+        _region_rgb(render_run["full"], render_run["frames"]["full"]),
+        _region_rgb(render_run["full"], pv.colour),
+    )
+    lines.append(
+        "full room, three.js / preview - 1 per channel: "
+        + "; ".join(f"{k} {' '.join(f'{x:+.2f}' for x in full[k] / prev[k] - 1)}" for k in prev if prev[k][1] > 1e-3)
+    )
+    print("three.js frame of our coloured room vs Mitsuba direct light:\n  " + "\n  ".join(lines))
