@@ -219,3 +219,31 @@ def test_tiny_reference_render_gives_the_patch_a_chromaticity(tmp_path, capsys, 
     x, y = region["chromaticity"]["x"], region["chromaticity"]["y"]
     assert 0.2 < x[0] < 0.5 and 0.2 < y[0] < 0.5 and x[1] is not None and x[1] >= 0
     assert region["channels"]["Y"][0] > 0
+
+
+@pytest.mark.dask
+@pytest.mark.slow
+def test_a_colour_study_with_the_response_and_a_colour_display(tmp_path):
+    """End to end: two doerschner2004 conditions at 24², both eyes, the comparison response per channel and a
+    10-bit colour display: every eye's bundle and response, colour drive images, and clipped pixels counted."""
+    design = tmp_path / "d.toml"
+    design.write_text(
+        '[study]\nname = "d_tiny"\nbuilder = "doerschner2004"\n[factors]\norientation = [-60.0, 60.0]\n'
+        '[fixed]\ncube_colour = "orange"\nwidth = 24\nheight = 24\ninterocular = 0.065\nscreen_distance = 3.5\n'
+        "[outputs]\nreference = { spp = 32, batches = 4, comparison_response = true }\n"
+    )
+    out = tmp_path / "out"
+    display = Path(__file__).resolve().parents[1] / "examples" / "display_rec709_10bit.json"
+    assert main(["study", str(design), "-o", str(out), "--display", str(display)]) == 0
+    record = json.loads((out / "display.json").read_text())
+    assert record["display"]["kind"] == "colour" and len(record["conditions"]) == 2
+    for cond in record["conditions"].values():
+        for eye in ("left", "right"):
+            gamut = cond[eye]["out_of_gamut"]
+            below, above = gamut["below_0"], gamut["above_1"]
+            assert gamut["pixels"] == 24 * 24 and max(below, above) <= gamut["out_of_gamut"] <= below + above
+    for folder in (out / "conditions").iterdir():
+        for eye in ("left", "right"):
+            side = json.loads((folder / f"ref.{eye}.json").read_text())
+            assert side["channels"] == ["X", "Y", "Z"] and (folder / f"ref.{eye}.response.exr").is_file()
+            assert side["regions"]["test_patch"]["chromaticity"]["x"][0] > 0.3
