@@ -39,6 +39,7 @@ from .errors import SceneError
 from .irbase import _TYPE_TAGS, IRModel
 
 __all__ = [
+    "CHANNEL_SETS",
     "COLOUR_MODELS",
     "GRID_NM",
     "SPACES",
@@ -51,13 +52,16 @@ __all__ = [
     "RGBReflectance",
     "SampledEmission",
     "SampledReflectance",
+    "check_channels",
     "colour_model",
+    "default_channels",
     "colour_values",
     "is_grey",
     "light_rgb",
     "luminance",
     "require_grey",
     "spectrum_on_grid",
+    "white",
     "xyz",
 ]
 
@@ -361,6 +365,33 @@ def xyz(value: Any) -> np.ndarray:
     if is_grey(value):
         return float(value) * integrate(np.ones_like(GRID_NM))
     return value.xyz()
+
+
+#: Channel sets a render, the preview and the viewer give (``--channels``) → their channels' names: luminance,
+#: CIE 1931 XYZ, Stockman & Sharpe 2° cones, linear Rec. 709.
+CHANNEL_SETS = {"Y": ("Y",), "XYZ": ("X", "Y", "Z"), "LMS": ("L", "M", "S"), "RGB": ("R", "G", "B")}
+
+
+def default_channels(model: str) -> str:
+    """``Y`` for a grey scene (colour model ``mono``), ``XYZ`` for a colour one."""
+    return "Y" if model == "mono" else "XYZ"
+
+
+def check_channels(channels: str) -> str:
+    """``channels`` if it names a channel set, else a one-line error."""
+    if channels not in CHANNEL_SETS:
+        raise SceneError("channels", f"unknown channel set {channels!r}; choose one of {', '.join(CHANNEL_SETS)}")
+    return channels
+
+
+@functools.cache
+def white(channels: str) -> np.ndarray:
+    """The equal-energy white of luminance 1 (a flat spectrum of 1) in ``XYZ``, ``RGB`` (Rec. 709) or ``LMS``."""
+    flat = np.ones_like(GRID_NM)
+    if channels == "LMS":
+        return integrate(flat, "lms")
+    xyz = integrate(flat, "xyz")
+    return np.linalg.solve(rgb_to_xyz("linear-rec709"), xyz) if channels == "RGB" else xyz
 
 
 def light_rgb(value: Any, space: str = "linear-rec709") -> np.ndarray:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .colour import _RGB, GRID_NM, Emission, Reflectance, integrate, is_grey, rgb_to_xyz, scene_colour_model
+from .colour import _RGB, Emission, Reflectance, is_grey, rgb_to_xyz, scene_colour_model, white
 from .errors import SceneError
 from .records import Approximation
 from .tol import tol
@@ -41,12 +41,6 @@ __all__ = [
 ]
 
 
-@functools.cache
-def _white() -> np.ndarray:
-    """Linear Rec. 709 RGB of the equal-energy white of Y = 1 (reflectance spectra are divided by it)."""
-    return np.linalg.solve(rgb_to_xyz("linear-rec709"), integrate(np.ones_like(GRID_NM)))
-
-
 def rec709(value: Any, reflectance: bool = False) -> np.ndarray:
     """(3,) linear Rec. 709 RGB of a colour value, before clipping (module docstring)."""
     if is_grey(value):
@@ -54,7 +48,7 @@ def rec709(value: Any, reflectance: bool = False) -> np.ndarray:
     if isinstance(value, _RGB):
         return np.asarray(value.in_space("linear-rec709"), dtype=np.float64)
     rgb = np.linalg.solve(rgb_to_xyz("linear-rec709"), value.xyz())
-    return rgb / _white() if reflectance else rgb
+    return rgb / white("RGB") if reflectance else rgb
 
 
 def written_rgb(value: Any, reflectance: bool = False) -> np.ndarray:

@@ -23,7 +23,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .camera import RenderHints
-from .colour import GRID_NM, _colour, integrate, rgb_to_xyz
+from .colour import GRID_NM, _colour, integrate, rgb_to_xyz, white
 from .ir import Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment, replace
 from .snyder2005 import WALLS, lamps, patches, room_camera
 
@@ -54,9 +54,7 @@ def checker_spectrum(name: str) -> tuple[tuple[float, float], ...]:
 def _rgb_reflectance(spectrum: tuple[tuple[float, float], ...]) -> dict[str, Any]:
     """The RGB an RGB renderer is given for a reflectance spectrum (module docstring), clipped to [0, 1]."""
     nm, v = np.asarray(spectrum, dtype=np.float64).T
-    m = np.linalg.inv(rgb_to_xyz("linear-rec709"))
-    white = m @ integrate(np.ones_like(GRID_NM))
-    rgb = (m @ integrate(np.interp(GRID_NM, nm, v))) / white
+    rgb = np.linalg.solve(rgb_to_xyz("linear-rec709"), integrate(np.interp(GRID_NM, nm, v))) / white("RGB")
     return {"rgb": [float(c) for c in np.clip(rgb, 0.0, 1.0)]}
 
 

@@ -24,30 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import GRID_NM, cmfs, integrate, rgb_to_xyz, y_integral
+from scene_ir.colour import CHANNEL_SETS, check_channels, cmfs, default_channels, rgb_to_xyz, white, y_integral
 from scene_ir.errors import SceneError
 
 from .spectra import KINDS, needed_kind, regular, variant_kind
 
 __all__ = ["CHANNEL_SETS", "default_channels", "check_channels", "ChannelPlan", "channel_plan"]
 
-#: Channel set name -> its channels' names.
-CHANNEL_SETS = {"Y": ("Y",), "XYZ": ("X", "Y", "Z"), "LMS": ("L", "M", "S"), "RGB": ("R", "G", "B")}
 #: Response function of each band a specfilm can record: (cmfs name, column).
 _BANDS = {"X": ("xyz", 0), "Y": ("xyz", 1), "Z": ("xyz", 2), "L": ("lms", 0), "M": ("lms", 1), "S": ("lms", 2)}
 _REC709 = "linear-rec709"
-
-
-def default_channels(model: str) -> str:
-    """``Y`` for a grey scene (colour model ``mono``), ``XYZ`` for a colour one."""
-    return "Y" if model == "mono" else "XYZ"
-
-
-def check_channels(channels: str) -> str:
-    """``channels`` if it names a channel set, else a one-line error."""
-    if channels not in CHANNEL_SETS:
-        raise SceneError("channels", f"unknown channel set {channels!r}; choose one of {', '.join(CHANNEL_SETS)}")
-    return channels
 
 
 @dataclass(frozen=True)
@@ -104,7 +90,7 @@ class ChannelPlan:
             f = f / y_integral()
         if self.film_bands == ("Y",):
             y = f[..., 0]
-            out = y[..., None] * _white(self.channels) if self.channels != "Y" else None
+            out = y[..., None] * white(self.channels) if self.channels != "Y" else None
         elif self.film_bands == ("R", "G", "B"):
             xyz = f @ rgb_to_xyz(_REC709).T
             y, out = xyz[..., 1], {"RGB": f, "XYZ": xyz}.get(self.channels)
@@ -125,12 +111,3 @@ def channel_plan(scene: Any, variant: str | None, channels: str | None) -> Chann
     chans = check_channels(channels or default_channels(model))
     kind = needed_kind(model, chans) if variant in (None, "auto") else variant_kind(variant)
     return ChannelPlan(kind, model, chans)
-
-
-def _white(channels: str) -> np.ndarray:
-    """The equal-energy white (a flat spectrum of 1) in ``channels``: its Y is 1."""
-    flat = np.ones_like(GRID_NM)
-    if channels == "LMS":
-        return integrate(flat, "lms")
-    xyz = integrate(flat, "xyz")
-    return np.linalg.solve(rgb_to_xyz(_REC709), xyz) if channels == "RGB" else xyz

@@ -20,27 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from ..colour import colour_values, is_grey, spectrum_on_grid
+from ..colour import CHANNEL_SETS, check_channels, colour_values, default_channels, is_grey, spectrum_on_grid, white
 from ..errors import SceneError
 from .bands import SPECTRAL_BANDS, band_means, band_weights
 
 __all__ = ["CHANNEL_SETS", "MONO", "BakeChannels", "bake_channels", "output_channels", "white"]
 
 _REC709 = "linear-rec709"
-#: Output channel sets (as ``render --channels``): their channel names.
-CHANNEL_SETS = {"Y": ("Y",), "XYZ": ("X", "Y", "Z"), "RGB": ("R", "G", "B"), "LMS": ("L", "M", "S")}
-
-
-@functools.cache
-def white(channels: str) -> np.ndarray:
-    """The equal-energy white of luminance 1 (a flat spectrum of 1) in ``XYZ``, ``RGB`` (Rec. 709) or ``LMS``."""
-    from ..colour import GRID_NM, integrate, rgb_to_xyz
-
-    flat = np.ones_like(GRID_NM)
-    if channels == "LMS":
-        return integrate(flat, "lms")
-    xyz = integrate(flat, "xyz")
-    return np.linalg.solve(rgb_to_xyz(_REC709), xyz) if channels == "RGB" else xyz
 
 
 @dataclass(frozen=True)
@@ -149,9 +135,7 @@ def output_channels(scene: Any, channels: str | None, tier: str) -> str:
         In one line, for an unknown set, for ``LMS`` of an RGB scene (cone responses need spectra, which an RGB
         scene does not have) and for an RGB value in a spectral scene (:func:`bake_channels`).
     """
-    chans = channels or ("Y" if scene.colour_model == "mono" else "XYZ")
-    if chans not in CHANNEL_SETS:
-        raise SceneError("channels", f"unknown channel set {chans!r}; choose one of {', '.join(CHANNEL_SETS)}")
+    chans = check_channels(channels or default_channels(scene.colour_model))
     if chans == "LMS" and scene.colour_model == "rgb":
         raise SceneError("channels", f"{tier} cannot give LMS of an RGB scene: cone responses need spectra (use XYZ)")
     bake_channels(scene)
