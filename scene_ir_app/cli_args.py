@@ -128,3 +128,24 @@ def viewer_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("--height", type=positive_int)
     s.add_argument("--cache", help="folder of light bakes (default $SCENE_IR_CACHE or ~/.cache/scene-ir)")
     s.add_argument("--no-cache", action="store_true", help="bake every time, keep nothing")
+
+
+def write_scene(path: str | Path, scene: Any) -> Path:
+    """Write a builder's scene file atomically (all or nothing); returns its path."""
+    from scene_ir.outputs import atomic_outputs
+    from scene_ir.scenefile import dumps
+
+    out = Path(path)
+    with atomic_outputs() as outs:
+        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+    return out
+
+
+def rig_text(scene: Any) -> str:
+    """``''``, or ``', stereo pair: interocular E, screen distance Z'`` for a scene with a stereo rig."""
+    rig = scene.camera.stereo
+    return (
+        ""
+        if rig is None
+        else f", stereo pair: interocular {rig.interocular:g}, screen distance {rig.screen_distance:g}"
+    )

@@ -4,12 +4,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from scene_ir.outputs import atomic_outputs
-from scene_ir.scenefile import dumps
-
-from .cli_args import number, positive_int
+from .cli_args import number, positive_int, rig_text, write_scene
 
 __all__ = ["cmd_boyaci2004", "add_boyaci2004"]
 
@@ -25,19 +21,11 @@ def cmd_boyaci2004(args: argparse.Namespace) -> int:
             "screen_distance": SCREEN_DISTANCE if args.screen_distance is None else args.screen_distance,
         }
     scene = boyaci2004(orientation=args.orientation, width=args.width, height=args.height, spp=args.spp, **rig)
-    out = Path(args.output)
-    with atomic_outputs() as outs:
-        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
-    stereo = scene.camera.stereo
+    out = write_scene(args.output, scene)
     print(
         f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} light and a diffuse sky, "
         f"{scene.colour_model}, test patch at {args.orientation:g} deg, "
-        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
-        + (
-            ", one camera"
-            if stereo is None
-            else f", stereo pair: interocular {stereo.interocular:g}, screen distance {stereo.screen_distance:g}"
-        )
+        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp" + (rig_text(scene) or ", one camera")
     )
     return 0
 

@@ -3,12 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from scene_ir.outputs import atomic_outputs
-from scene_ir.scenefile import dumps
-
-from .cli_args import number, positive_int
+from .cli_args import number, positive_int, rig_text, write_scene
 
 __all__ = ["cmd_doerschner2004", "add_doerschner2004"]
 
@@ -25,19 +21,11 @@ def cmd_doerschner2004(args: argparse.Namespace) -> int:
         interocular=args.interocular,
         screen_distance=args.screen_distance,
     )
-    out = Path(args.output)
-    with atomic_outputs() as outs:
-        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
-    rig = scene.camera.stereo
+    out = write_scene(args.output, scene)
     print(
         f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} light, {scene.colour_model}, "
         f"test patch at {args.orientation:g} deg beside a {args.cube_colour!r} cube, "
-        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
-        + (
-            ""
-            if rig is None
-            else f", stereo pair: interocular {rig.interocular:g}, screen distance {rig.screen_distance:g}"
-        )
+        f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp" + rig_text(scene)
     )
     return 0
 

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
-
-from scene_ir.outputs import atomic_outputs
-from scene_ir.scenefile import dumps
 
 from .cli_args import (
     nonneg_int,
     number,
     positive_int,
+    rig_text,
+    write_scene,
 )
 
 
@@ -30,27 +28,15 @@ def cmd_snyder2005(args: argparse.Namespace) -> int:
         interocular=args.interocular,
         screen_distance=args.screen_distance,
     )
-    out = Path(args.output)
-    with atomic_outputs() as outs:
-        outs.write(out, lambda p: p.write_text(dumps(scene), encoding="utf-8"))
+    out = write_scene(args.output, scene)
     alt = scene.reflected_lighting
     print(
         f"wrote {out}: {len(scene.shapes)} shapes, {len(scene.lights)} lights, "
         f"{scene.camera.width}x{scene.camera.height}, {scene.render.spp} spp"
-        + _rig_text(scene)
+        + rig_text(scene)
         + ("" if alt is None else f"; {alt.label}: {len(alt.objects)} spheres reflect {len(alt.lights)} other lamps")
     )
     return 0
-
-
-def _rig_text(scene) -> str:
-    """``''``, or ``', stereo pair: interocular E, screen distance Z'`` for a rig."""
-    rig = scene.camera.stereo
-    return (
-        ""
-        if rig is None
-        else f", stereo pair: interocular {rig.interocular:g}, screen distance {rig.screen_distance:g}"
-    )
 
 
 def add_snyder2005(sub) -> None:

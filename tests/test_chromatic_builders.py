@@ -182,7 +182,7 @@ def test_shipped_design_is_orientations_by_both_eyes(name):
         scene = builder_function(name)(**design.fixed, **c["factors"])
         assert scene.camera.stereo is not None and scene.colour_model == "spectral"
         assert _angle(_patch(scene).normal) == pytest.approx(c["factors"]["orientation"])
-    assert not design.outputs.reference.comparison_response  # refused for colour today (its docstring says so)
+    assert design.outputs.reference.comparison_response  # the response per channel (docs/colour.md)
 
 
 def test_dry_runs_list_the_conditions_and_write_nothing(tmp_path, capsys, monkeypatch):
