@@ -155,21 +155,52 @@ def test_units_point_light_intensity(room):
     assert mats["light_left"]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] == 3.0
     from pxr import UsdGeom, UsdLux, UsdShade
 
-    # USD: the lamp is an emissive black sphere mesh (what a path tracer reads as the IR's opaque emitting
-    # sphere; Blender turns a UsdLux.SphereLight into an unoccluded soft-falloff point light, +6..12% on walls)
+    # USD: each lamp is one UsdLux.SphereLight of radius r and radiance L (normalize off), so that viewers
+    # lighting only from UsdLux lights light the room, and no emissive mesh that a path tracer would add to it
     stage = usd.to_usd(room)
-    prim = stage.GetPrimAtPath("/World/light_left")
-    assert prim.IsA(UsdGeom.Mesh) and prim.GetCustomDataByKey("scene_ir:type") == "sphere_light"
-    assert not any(
-        p.HasAPI(UsdLux.LightAPI) and p.IsA(UsdLux.SphereLight) and p.GetName().startswith("light")
+    lamps = [
+        p
         for p in stage.Traverse()
-    )
-    ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
-    assert tuple(ops[0].Get()) == room.get("light_left").center and tuple(ops[1].Get()) == (0.625,) * 3
-    sh = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()[0].ComputeSurfaceSource()[0]
-    assert tuple(sh.GetInput("emissiveColor").Get()) == (3.0, 3.0, 3.0)
-    assert tuple(sh.GetInput("diffuseColor").Get()) == (0.0, 0.0, 0.0) and sh.GetInput("ior").Get() == 1.0
+        if p.IsA(UsdLux.SphereLight) and not UsdLux.SphereLight(p).GetTreatAsPointAttr().Get()
+    ]
+    assert [p.GetName() for p in lamps] == [lt.name for lt in room.lights]
+    for prim, ir in zip(lamps, room.lights, strict=True):
+        lt = UsdLux.SphereLight(prim)
+        assert lt.GetRadiusAttr().Get() == ir.radius and lt.GetIntensityAttr().Get() == ir.radiance
+        assert tuple(lt.GetColorAttr().Get()) == (1.0, 1.0, 1.0) and lt.GetNormalizeAttr().Get() is False
+        ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
+        assert len(ops) == 1 and tuple(ops[0].Get()) == ir.center
+        assert prim.GetCustomDataByKey("scene_ir:type") == "sphere_light"
+    for prim in stage.Traverse():  # nothing emits but the lights: no emissive double of a lamp
+        assert not (prim.IsA(UsdGeom.Mesh) and prim.GetCustomDataByKey("scene_ir:type") == "sphere_light")
+        if prim.IsA(UsdShade.Shader) and UsdShade.Shader(prim).GetInput("emissiveColor"):
+            assert tuple(UsdShade.Shader(prim).GetInput("emissiveColor").Get()) == (0.0, 0.0, 0.0)
     assert usd.validate(stage) == []
+
+
+def test_usd_coloured_sphere_light_round_trips(tmp_path):
+    """A coloured lamp of a radius float32 cannot hold: intensity = the largest channel, colour = RGB / it,
+    and the file reads back to the same IR (exact radius and value from customData)."""
+    from pxr import UsdLux
+
+    from scene_ir import Camera, Diffuse, Rectangle, Scene, SphereLight
+    from scene_ir.colour import RGBEmission
+    from scene_ir.colour_io import light_split, written_rgb
+
+    lamp = SphereLight(name="lamp", center=(0.1, 0.7, -0.3), radius=0.3, radiance=RGBEmission(rgb=(2.0, 1.0, 0.5)))
+    floor = Rectangle(name="floor", center=(0, -1, 0), u=(2, 0, 0), v=(0, 0, -2), material=Diffuse(reflectance=0.5))
+    cam = Camera(origin=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), fov_deg=40, width=16, height=16)
+    scene = Scene(shapes=(floor,), lights=(lamp,), camera=cam, version=2)
+    stage = usd.to_usd(scene)
+    lt = UsdLux.SphereLight(stage.GetPrimAtPath("/World/lamp"))
+    value, colour = light_split(written_rgb(lamp.radiance))
+    assert lt.GetIntensityAttr().Get() == pytest.approx(value, rel=1e-7)
+    assert tuple(lt.GetColorAttr().Get()) == pytest.approx(tuple(colour), rel=1e-7)
+    assert lt.GetRadiusAttr().Get() != 0.3 and lt.GetRadiusAttr().Get() == pytest.approx(0.3, rel=1e-7)
+    assert usd.validate(stage) == []
+    usd.write(scene, tmp_path / "lamp.usda")
+    back = usd.read(tmp_path / "lamp.usda")
+    assert back.lights == scene.lights
 
 
 def test_sphere_light_equals_point_light_irradiance():

@@ -1,5 +1,6 @@
 """Compare 64 x 64 Cycles luminance images (render_cycles.py's .npy) with a
-Mitsuba 3 reference of the same scene, region by region. Run with the
+Mitsuba 3 reference of the same scene, region by region (SIZE=128 in the
+environment for 128 x 128). Run with the
 project's environment:
 
     .venv/bin/python docs/blender/compare_mitsuba.py SCENE.json OUTDIR [A.npy B.npy ...]
@@ -26,7 +27,8 @@ os.makedirs(outdir, exist_ok=True)
 ref_path = os.path.join(outdir, "mitsuba.npy")
 ids_path = os.path.join(outdir, "ids.npy")
 scene = load(scene_path)
-scene = replace(scene, camera=replace(scene.camera, width=64, height=64))
+size = int(os.environ.get("SIZE", "64"))  # SIZE=128 for 128 x 128 (one reference per OUTDIR and size)
+scene = replace(scene, camera=replace(scene.camera, width=size, height=size))
 names = [o.name for o in scene.objects]
 roles = {o.name: o.role for o in scene.objects}
 if not os.path.exists(ref_path):

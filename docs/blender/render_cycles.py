@@ -8,7 +8,10 @@ luminance, top row first, the layout of scene_ir.raycast.id_map).
 Environment variables: WORLD=0.05 gives the pre-made world that radiance
 (default 0: glTF has no environment, and USD's DomeLight replaces it);
 SOFT_FALLOFF_OFF=1 turns "Soft Falloff" off on every imported light;
-SEED=n sets Cycles' seed (default 0).
+LIGHT_RADIUS=r sets every light's radius to r (soft falloff off; for
+the native room of build_room.py --blend); ENGINE=EEVEE renders with EEVEE,
+ray tracing on, SPP samples, instead of Cycles (needs OpenGL/EGL);
+SEED=n sets Cycles' seed (default 0); SIZE=n renders n x n (default 64).
 
 Settings: box filter 1 px, no adaptive sampling, no denoising, no clamping,
 no glossy filter, 128 bounces of every kind, 2 threads, Standard view
@@ -26,7 +29,7 @@ import numpy as np
 path, out = sys.argv[1], sys.argv[2]
 spp = int(sys.argv[3]) if len(sys.argv) > 3 else 64
 opts = json.loads(sys.argv[4]) if len(sys.argv) > 4 else {}
-size = 64
+size = int(os.environ.get("SIZE", "64"))
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
 sc = bpy.context.scene
@@ -45,6 +48,11 @@ if os.environ.get("SOFT_FALLOFF_OFF"):
     for o in sc.objects:
         if o.type == "LIGHT":
             o.data.use_soft_falloff = False
+if os.environ.get("LIGHT_RADIUS"):
+    for o in sc.objects:
+        if o.type == "LIGHT":
+            o.data.shadow_soft_size = float(os.environ["LIGHT_RADIUS"])
+            o.data.use_soft_falloff = False
 sc.camera = [o for o in sc.objects if o.type == "CAMERA"][0]
 r = sc.render
 r.engine = "CYCLES"
@@ -62,6 +70,11 @@ c.max_bounces = c.diffuse_bounces = c.glossy_bounces = 128
 c.transmission_bounces = c.transparent_max_bounces = 128
 c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
 c.blur_glossy = 0.0
+if os.environ.get("ENGINE") == "EEVEE":
+    r.engine = "BLENDER_EEVEE"
+    sc.eevee.taa_render_samples = spp
+    sc.eevee.use_raytracing = True
+    r.filter_size = 0.0
 r.threads_mode = "FIXED"
 r.threads = 2
 sc.view_settings.view_transform = "Standard"

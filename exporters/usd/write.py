@@ -15,14 +15,11 @@ Exactness:
   ``scene_ir:disk``; the fan's area is short of πr² (recorded).
 * What a shape, material or light becomes is registered per IR kind (:func:`scene_ir.kinds.dispatch`); an
   unregistered kind is refused in one line naming the object, its kind and the USD export.
-* Sphere lights are emissive sphere meshes (the unit UV sphere under the exact
-  translate and scale; UsdPreviewSurface black, no specular, ``emissiveColor``
-  = radiance), tagged ``scene_ir:type = "sphere_light"``: an opaque black
-  sphere that emits, as the IR's lamp is. Blender's importer turns a
-  ``UsdLux.SphereLight`` into a soft-falloff point light that nothing occludes
-  (walls 6–12% too bright in Cycles); this form reads within +0.4% there
-  (docs/blender/README.md). The uniform environment is a ``DomeLight`` without
-  a texture, colour (1, 1, 1) authored.
+* Sphere lights are ``UsdLux.SphereLight`` of the lamp's radius and radiance (normalize and treatAsPoint off,
+  intensity × colour as in :mod:`.colours`) under a double translate, r and L exact in customData, so that
+  viewers lighting only from UsdLux lights (Storm, RealityKit, EEVEE) light the room. No emissive mesh (path
+  tracers would count the lamp twice), no black occluder (Blender's importer cannot be told that shadow rays
+  ignore it; docs/blender/README.md). The uniform environment is a ``DomeLight``, no texture, colour 1 authored.
 * Point lights are ``UsdLux.SphereLight`` with ``treatAsPoint`` true, radius 0,
   normalize on and intensity 4·I (normalized, a sphere light's radiance is
   intensity/(4πr²), so its intensity per steradian πr²·L is intensity/4 at any
@@ -145,11 +142,12 @@ def _sphere_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
         Approximation(
             "sphere-lights",
             "sphere lights",
-            "emissive sphere meshes (the UV sphere mesh above; UsdPreviewSurface black, no "
-            "specular, emissiveColor = radiance, float32; the exact value in customData), not UsdLux lights",
-            "path tracers that light with emissive geometry read them as the IR's opaque emitting "
-            "spheres (Blender 5.0 Cycles: walls +0.4% against the Mitsuba reference); rasterizers that light "
-            "only with UsdLux lights (Storm) show no light from them",
+            "UsdLux.SphereLight of the lamp's radius (float32), intensity x color = radiance, normalize and "
+            "treatAsPoint off (the exact values in customData); no emissive mesh and no black occluder",
+            "a UsdLux light is not geometry: light coming back to the lamp passes through it instead of being "
+            "absorbed. Blender 5.0 imports a soft-falloff point light of radius r: Cycles reads the walls about "
+            "+10% against the Mitsuba reference, EEVEE as its own native room (docs/blender/README.md); Storm, "
+            "RealityKit and other UsdLux viewers light the room from it",
         )
     ]
 
@@ -349,7 +347,7 @@ def _(obj: Rectangle, stage: Any, pn: str) -> tuple[Any, str]:
     return mesh.GetPrim(), "displayColor"
 
 
-def _sphere_mesh(stage: Any, path: str, obj: Sphere | SphereLight) -> Any:
+def _sphere_mesh(stage: Any, path: str, obj: Sphere) -> Any:
     """The shape's unit UV-sphere mesh under an exact double translate (centre) and scale (radius)."""
     Gf, _, _, UsdGeom, _, _, Vt = _pxr()
     m = obj.mesh(SPHERE_SEGMENTS)
@@ -423,21 +421,22 @@ def _(mat: Plastic, obj: Any, stage: Any, pn: str, prim: Any, varname: str | Non
 
 @_light.register
 def _(light: SphereLight, stage: Any, path: str) -> None:
-    """An emissive, black, non-specular sphere mesh: emissiveColor = radiance (float32; exact in customData)."""
-    _, _, _, _, _, UsdShade, _ = _pxr()
-    sph = _sphere_mesh(stage, path, light)
-    emissive = surface_colour(light.radiance)
-    look = _surface(
-        stage, f"/World/Looks/{path.rsplit('/', 1)[1]}", None, diffuse=0.0, roughness=1.0, emissive=emissive
-    )
-    UsdShade.MaterialBindingAPI.Apply(sph.GetPrim()).Bind(look)
-    prim = sph.GetPrim()
+    """A SphereLight of radius r and radiance L (normalize off) under a double translate; r, L exact in customData."""
+    Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
+    lt = UsdLux.SphereLight.Define(stage, path)
+    r = float(light.radius)
+    lt.CreateTreatAsPointAttr(False)
+    lt.CreateRadiusAttr(r)
+    lt.CreateExtentAttr([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)])
+    value, colour = lux_value(lt, light.radiance)
+    lt.CreateIntensityAttr(value)
+    lt.CreateNormalizeAttr(False)
+    lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
+    prim = lt.GetPrim()
+    prim.SetCustomDataByKey("scene_ir:radius", r)
     if is_grey(light.radiance):
         prim.SetCustomDataByKey("scene_ir:radiance", float(light.radiance))
-    else:
-        exact(prim, "value", light.radiance)
-    prim.SetCustomDataByKey("scene_ir:type", light.type)
-    _tag(prim, light)
+    _lux_common(lt, light, colour)
 
 
 @_light.register
@@ -471,7 +470,7 @@ def _(light: DirectionalLight, stage: Any, path: str) -> None:
     _lux_common(lt, light, colour)
 
 
-def _lux_common(lt: Any, light: PointLight | DirectionalLight, colour: list[float] | None = None) -> None:
+def _lux_common(lt: Any, light: SphereLight | PointLight | DirectionalLight, colour: list[float] | None = None) -> None:
     """What every UsdLux light gets: exposure 0, white (or its colour), its kind and name in customData."""
     Gf, *_ = _pxr()
     lt.CreateExposureAttr(0.0)
