@@ -155,7 +155,7 @@ def test_units_point_light_intensity(room):
     assert mats["light_left"]["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"] == 3.0
     from pxr import UsdGeom, UsdLux, UsdShade
 
-    # USD: each lamp is one UsdLux.SphereLight of radius r and radiance L (normalize off), so that viewers
+    # USD: each lamp is one normalized UsdLux.SphereLight of radius r and radiance L, so that viewers
     # lighting only from UsdLux lights light the room, and no emissive mesh that a path tracer would add to it
     stage = usd.to_usd(room)
     lamps = [
@@ -166,8 +166,10 @@ def test_units_point_light_intensity(room):
     assert [p.GetName() for p in lamps] == [lt.name for lt in room.lights]
     for prim, ir in zip(lamps, room.lights, strict=True):
         lt = UsdLux.SphereLight(prim)
-        assert lt.GetRadiusAttr().Get() == ir.radius and lt.GetIntensityAttr().Get() == ir.radiance
-        assert tuple(lt.GetColorAttr().Get()) == (1.0, 1.0, 1.0) and lt.GetNormalizeAttr().Get() is False
+        area = 4 * math.pi * ir.radius**2
+        assert lt.GetRadiusAttr().Get() == ir.radius
+        assert lt.GetIntensityAttr().Get() == pytest.approx(area * ir.radiance, rel=1e-7)
+        assert tuple(lt.GetColorAttr().Get()) == (1.0, 1.0, 1.0) and lt.GetNormalizeAttr().Get() is True
         ops = UsdGeom.Xformable(prim).GetOrderedXformOps()
         assert len(ops) == 1 and tuple(ops[0].Get()) == ir.center
         assert prim.GetCustomDataByKey("scene_ir:type") == "sphere_light"
@@ -194,7 +196,7 @@ def test_usd_coloured_sphere_light_round_trips(tmp_path):
     stage = usd.to_usd(scene)
     lt = UsdLux.SphereLight(stage.GetPrimAtPath("/World/lamp"))
     value, colour = light_split(written_rgb(lamp.radiance))
-    assert lt.GetIntensityAttr().Get() == pytest.approx(value, rel=1e-7)
+    assert lt.GetIntensityAttr().Get() == pytest.approx(4 * math.pi * 0.3**2 * value, rel=1e-7)
     assert tuple(lt.GetColorAttr().Get()) == pytest.approx(tuple(colour), rel=1e-7)
     assert lt.GetRadiusAttr().Get() != 0.3 and lt.GetRadiusAttr().Get() == pytest.approx(0.3, rel=1e-7)
     assert usd.validate(stage) == []

@@ -305,11 +305,14 @@ def _sphere_light(st: _Stage, prim: Any, base: dict[str, Any], value: float) -> 
                 refusal="a zero-radius SphereLight without normalize emits nothing (UsdLux)",
             )
         return SourceLight(**base, kind="point", value=j * st.k**2, position=tuple(m[:3, 3]), notes=notes)
-    L = value / (4 * math.pi * r_stage**2) if normalize else value
     notes = base.pop("notes", ())
     exact = prim.GetCustomDataByKey("scene_ir:radius")  # scene-ir's float64 radius (inputs:radius is float32)
     if st.k == 1.0 and isinstance(exact, (int, float)) and math.isclose(float(exact), r_stage, rel_tol=1e-6):
         r_stage = float(exact)
+    L = value / (4 * math.pi * r_stage**2) if normalize else value
+    exact = prim.GetCustomDataByKey("scene_ir:radiance")
+    if isinstance(exact, (int, float)) and math.isclose(float(exact), L, rel_tol=1e-6):
+        L = float(exact)
     if prim.GetCustomDataByKey("scene_ir:type") != "sphere_light":
         notes += (
             "a UsdLux SphereLight is not geometry; the IR's sphere light is also an opaque black sphere that "

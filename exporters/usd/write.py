@@ -15,8 +15,8 @@ Exactness:
   ``scene_ir:disk``; the fan's area is short of πr² (recorded).
 * What a shape, material or light becomes is registered per IR kind (:func:`scene_ir.kinds.dispatch`); an
   unregistered kind is refused in one line naming the object, its kind and the USD export.
-* Sphere lights are ``UsdLux.SphereLight`` of the lamp's radius and radiance (normalize and treatAsPoint off,
-  intensity × colour as in :mod:`.colours`) under a double translate, r and L exact in customData, so that
+* Sphere lights are ``UsdLux.SphereLight`` of the lamp's radius, normalize on, intensity 4πr²·L (× colour as
+  in :mod:`.colours`), treatAsPoint off under a double translate, r and L exact in customData, so that
   viewers lighting only from UsdLux lights (Storm, RealityKit, EEVEE) light the room. No emissive mesh (path
   tracers would count the lamp twice), no black occluder (Blender's importer cannot be told that shadow rays
   ignore it; docs/blender/README.md). The uniform environment is a ``DomeLight``, no texture, colour 1 authored.
@@ -142,8 +142,8 @@ def _sphere_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
         Approximation(
             "sphere-lights",
             "sphere lights",
-            "UsdLux.SphereLight of the lamp's radius (float32), intensity x color = radiance, normalize and "
-            "treatAsPoint off (the exact values in customData); no emissive mesh and no black occluder",
+            "UsdLux.SphereLight of the lamp's radius (float32), normalize on, intensity x color = 4 pi r^2 x "
+            "radiance, treatAsPoint off (the exact values in customData); no emissive mesh and no black occluder",
             "a UsdLux light is not geometry: light coming back to the lamp passes through it instead of being "
             "absorbed. Blender 5.0 imports a soft-falloff point light of radius r: Cycles reads the walls about "
             "+10% against the Mitsuba reference, EEVEE as its own native room (docs/blender/README.md); Storm, "
@@ -421,7 +421,7 @@ def _(mat: Plastic, obj: Any, stage: Any, pn: str, prim: Any, varname: str | Non
 
 @_light.register
 def _(light: SphereLight, stage: Any, path: str) -> None:
-    """A SphereLight of radius r and radiance L (normalize off) under a double translate; r, L exact in customData."""
+    """A normalized SphereLight of radius r, intensity 4πr²·L, under a double translate; r, L exact in customData."""
     Gf, _, _, UsdGeom, UsdLux, _, _ = _pxr()
     lt = UsdLux.SphereLight.Define(stage, path)
     r = float(light.radius)
@@ -429,8 +429,8 @@ def _(light: SphereLight, stage: Any, path: str) -> None:
     lt.CreateRadiusAttr(r)
     lt.CreateExtentAttr([Gf.Vec3f(-r, -r, -r), Gf.Vec3f(r, r, r)])
     value, colour = lux_value(lt, light.radiance)
-    lt.CreateIntensityAttr(value)
-    lt.CreateNormalizeAttr(False)
+    lt.CreateIntensityAttr(4.0 * math.pi * r * r * value)  # normalized: radiance = intensity / (4 pi r^2)
+    lt.CreateNormalizeAttr(True)  # Blender imports it as its own normalized light (EEVEE: the native room)
     lt.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*light.center))
     prim = lt.GetPrim()
     prim.SetCustomDataByKey("scene_ir:radius", r)
