@@ -36,6 +36,8 @@ if not os.path.exists(ref_path):
     np.save(ids_path, ids)
     np.save(ref_path, render_reference(scene, spp=1024, rfilter="box", threads=2).luminance)
 ids, ref = np.load(ids_path), np.load(ref_path)
+if os.environ.get("AGAINST"):  # AGAINST=X.npy: relative to that image instead (e.g. EEVEE's native room)
+    ref = np.load(os.environ["AGAINST"])
 
 inner = np.ones_like(ids, bool)
 for shift in [(1, 0), (-1, 0), (0, 1), (0, -1)]:
@@ -53,7 +55,10 @@ groups = {
 }
 masks = {g: inner & np.isin(ids, [names.index(n) + 1 for n in ns]) for g, ns in groups.items()}
 print(f"{'image':34s}", " ".join(f"{g:>15s}" for g in groups))
-print(f"{'mitsuba 1024 spp (reference)':34s}", " ".join(f"{ref[m].mean():15.5f}" for m in masks.values()))
+print(
+    f"{os.environ.get('AGAINST', 'mitsuba 1024 spp (reference)')[-34:]:34s}",
+    " ".join(f"{ref[m].mean():15.5f}" for m in masks.values()),
+)
 for f in images:
     im = np.load(f)
     rel = [100 * (im[m].mean() / ref[m].mean() - 1) for m in masks.values()]

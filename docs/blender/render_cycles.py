@@ -8,8 +8,8 @@ luminance, top row first, the layout of scene_ir.raycast.id_map).
 Environment variables: WORLD=0.05 gives the pre-made world that radiance
 (default 0: glTF has no environment, and USD's DomeLight replaces it);
 SOFT_FALLOFF_OFF=1 turns "Soft Falloff" off on every imported light;
-LIGHT_RADIUS=r sets every light's radius to r (soft falloff off; for
-the native room of build_room.py --blend); ENGINE=EEVEE renders with EEVEE,
+LIGHT_RADIUS=r sets every light's radius to r (soft falloff off, on with
+SOFT_FALLOFF_ON=1; for the native room of build_room.py --blend); ENGINE=EEVEE renders with EEVEE,
 ray tracing on, SPP samples, instead of Cycles (needs OpenGL/EGL);
 SEED=n sets Cycles' seed (default 0); SIZE=n renders n x n (default 64).
 
@@ -52,7 +52,7 @@ if os.environ.get("LIGHT_RADIUS"):
     for o in sc.objects:
         if o.type == "LIGHT":
             o.data.shadow_soft_size = float(os.environ["LIGHT_RADIUS"])
-            o.data.use_soft_falloff = False
+            o.data.use_soft_falloff = bool(os.environ.get("SOFT_FALLOFF_ON"))
 sc.camera = [o for o in sc.objects if o.type == "CAMERA"][0]
 r = sc.render
 r.engine = "CYCLES"

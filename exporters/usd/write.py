@@ -145,9 +145,9 @@ def _sphere_lights(scene: Scene, objs: list[Any]) -> list[Approximation]:
             "UsdLux.SphereLight of the lamp's radius (float32), normalize on, intensity x color = 4 pi r^2 x "
             "radiance, treatAsPoint off (the exact values in customData); no emissive mesh and no black occluder",
             "a UsdLux light is not geometry: light coming back to the lamp passes through it instead of being "
-            "absorbed. Blender 5.0 imports a soft-falloff point light of radius r: Cycles reads the walls about "
-            "+10% against the Mitsuba reference, EEVEE as its own native room (docs/blender/README.md); Storm, "
-            "RealityKit and other UsdLux viewers light the room from it",
+            "absorbed. Blender 5.0 imports a normalized soft-falloff point light of radius r: Cycles reads the walls "
+            "+10% against the Mitsuba reference, EEVEE every wall and patch within 4% of EEVEE on the native "
+            "Blender room (docs/blender/README.md); Storm, RealityKit and other UsdLux viewers light from it",
         )
     ]
 
