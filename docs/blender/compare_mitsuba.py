@@ -1,5 +1,6 @@
 """Compare 64 x 64 Cycles luminance images (render_cycles.py's .npy) with a
-Mitsuba 3 reference of the same scene, region by region. Run with the
+Mitsuba 3 reference of the same scene, region by region (SIZE=128 in the
+environment for 128 x 128). Run with the
 project's environment:
 
     .venv/bin/python docs/blender/compare_mitsuba.py SCENE.json OUTDIR [A.npy B.npy ...]
@@ -26,7 +27,8 @@ os.makedirs(outdir, exist_ok=True)
 ref_path = os.path.join(outdir, "mitsuba.npy")
 ids_path = os.path.join(outdir, "ids.npy")
 scene = load(scene_path)
-scene = replace(scene, camera=replace(scene.camera, width=64, height=64))
+size = int(os.environ.get("SIZE", "64"))  # SIZE=128 for 128 x 128 (one reference per OUTDIR and size)
+scene = replace(scene, camera=replace(scene.camera, width=size, height=size))
 names = [o.name for o in scene.objects]
 roles = {o.name: o.role for o in scene.objects}
 if not os.path.exists(ref_path):
@@ -34,6 +36,8 @@ if not os.path.exists(ref_path):
     np.save(ids_path, ids)
     np.save(ref_path, render_reference(scene, spp=1024, rfilter="box", threads=2).luminance)
 ids, ref = np.load(ids_path), np.load(ref_path)
+if os.environ.get("AGAINST"):  # AGAINST=X.npy: relative to that image instead (e.g. EEVEE's native room)
+    ref = np.load(os.environ["AGAINST"])
 
 inner = np.ones_like(ids, bool)
 for shift in [(1, 0), (-1, 0), (0, 1), (0, -1)]:
@@ -51,7 +55,10 @@ groups = {
 }
 masks = {g: inner & np.isin(ids, [names.index(n) + 1 for n in ns]) for g, ns in groups.items()}
 print(f"{'image':34s}", " ".join(f"{g:>15s}" for g in groups))
-print(f"{'mitsuba 1024 spp (reference)':34s}", " ".join(f"{ref[m].mean():15.5f}" for m in masks.values()))
+print(
+    f"{os.environ.get('AGAINST', 'mitsuba 1024 spp (reference)')[-34:]:34s}",
+    " ".join(f"{ref[m].mean():15.5f}" for m in masks.values()),
+)
 for f in images:
     im = np.load(f)
     rel = [100 * (im[m].mean() / ref[m].mean() - 1) for m in masks.values()]
