@@ -9,6 +9,11 @@ file. Change a field: bump :data:`VIEWER_CONTRACT_VERSION` and ``CONTRACT_VERSIO
 
 Units: lengths in scene units, radiance in the scene's radiance units, angles nowhere (the page gets
 clip planes and window shifts, not fields of view).
+
+Colour scenes add to version 1, and grey files are exactly as they were: a colour ``viewer.json`` has a
+``colour`` entry (:class:`ViewerColour`) and its lamps' radiance and the environment are linear Rec. 709
+[R, G, B] instead of numbers; a colour bake's ``extras.scene_ir.baked`` has a ``colour`` entry
+(:class:`BakedColour`) and its ``_RADIANCE`` attribute is VEC3 (R, G, B) instead of SCALAR.
 """
 
 from __future__ import annotations
@@ -23,9 +28,11 @@ __all__ = [
     "MODE_NAMES",
     "SCHEMA_FILE",
     "VIEWER_CONTRACT_VERSION",
+    "BakedColour",
     "BakedDocumentExtras",
     "FaceExtras",
     "FaceKind",
+    "ViewerColour",
     "ViewerConfig",
     "contract_schema",
 ]
@@ -39,6 +46,8 @@ SCHEMA_FILE = "viewer-contract.schema.json"
 Mode = Literal["mono", "left", "right", "side-by-side", "cross-eyed", "anaglyph"]
 MODE_NAMES: tuple[str, ...] = Mode.__args__  # type: ignore[attr-defined]
 Vec3 = tuple[float, float, float]
+#: A radiance: a number (grey scene) or linear Rec. 709 [R, G, B] (colour scene).
+Radiance = float | Vec3
 
 
 class _Strict(BaseModel):
@@ -56,11 +65,12 @@ class ViewGeometry(_Strict):
 
 
 class Lamp(_Strict):
-    """A sphere light the mirror spheres trace exactly: centre, radius (scene units) and radiance."""
+    """A sphere light the mirror spheres trace exactly: centre, radius (scene units) and radiance (a number, or
+    linear Rec. 709 [R, G, B] in a colour scene)."""
 
     center: Vec3
     radius: float = Field(ge=0)
-    radiance: float
+    radiance: Radiance
 
 
 class Reflected(_Strict):
@@ -101,6 +111,21 @@ class ApproximationEntry(_Strict):
         return out
 
 
+class ViewerColour(_Strict):
+    """A colour scene's ``viewer.json`` entry: the page draws, reads out and snapshots these channels (linear,
+    scene units) and shows them on the canvas as display sRGB. ``model`` is the scene's colour model, and
+    ``bake_channels`` how many channels its bake solved (3 for RGB, the bands of a spectral scene)."""
+
+    model: Literal["rgb", "spectral"]
+    bake_channels: int = Field(gt=0)
+    channels: tuple[Literal["R"], Literal["G"], Literal["B"]]
+    space: Literal["linear-rec709"]
+
+
+class BakedColour(ViewerColour):
+    """A colour bake's ``extras.scene_ir.baked.colour``: what the VEC3 ``_RADIANCE`` attribute holds."""
+
+
 class ViewerConfig(_Strict):
     """``viewer.json``: everything the page is told besides the glb (sizes in pixels, lengths in scene units)."""
 
@@ -111,7 +136,7 @@ class ViewerConfig(_Strict):
     camera_target: Vec3
     cube_size: int = Field(gt=0)  # texels per cube-map face
     bounces: int = Field(ge=0)  # mirror bounces between spheres
-    environment: float  # uniform environment radiance (0: none)
+    environment: Radiance  # uniform environment radiance (0: none)
     views: dict[str, ViewGeometry]
     snapshot_views: list[str]
     modes: list[Mode]
@@ -120,6 +145,14 @@ class ViewerConfig(_Strict):
     reflected: Reflected | None
     approximations: list[ApproximationEntry]
     reference: Reference | None
+    colour: ViewerColour | None = None  # colour scenes only: left out of the file for grey ones
+
+    @model_serializer(mode="wrap")
+    def _drop_grey(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        out = handler(self)
+        if out.get("colour") is None:
+            out.pop("colour", None)
+        return out
 
 
 class PlasticExtras(_Strict):

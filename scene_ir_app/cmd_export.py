@@ -30,9 +30,7 @@ def cmd_export(args: argparse.Namespace) -> int:
             )
         from exporters.gltf import write_baked
         from scene_ir.bake import cached_bake
-        from scene_ir.colour import require_grey
 
-        require_grey(scene, "the baked glTF", "writes")  # before baking: the bake itself draws colour
         approx = write_baked(scene, out, cached_bake(scene, default_cache_dir())[0])
     else:
         import exporters

@@ -69,6 +69,7 @@ def _snapshot(args: argparse.Namespace) -> int:
         cache_dir=None if args.no_cache else (args.cache or default_cache_dir()),
         reference=reference_of(args.ref, scene) if args.ref else None,
         port=args.port,
+        channels=args.channels,
     )
     results = tier("viewer").render_views(scene, options)
     _write_bundles(paths or {None: first}, results, scene, args.scene)
@@ -102,6 +103,13 @@ def _write_bundles(paths: dict, results: dict, scene: Scene, scene_file: str) ->
     from scene_ir.bundle import sidecar
     from scene_ir.images import write_exr, write_ids_png, write_png
 
+    if any(r.colour is not None for r in results.values()):  # colour channels: every eye through write_bundle
+        from scene_ir.outputs import atomic_outputs
+
+        with atomic_outputs() as outs:
+            for key, r in results.items():
+                write_bundle(paths[key], r, scene, scene_file, outs=outs)
+        return
     (first, *others) = results
     extra: dict = {}
     for key in others:
@@ -127,4 +135,10 @@ def add_view(sub) -> None:
         "write it as a render bundle (PREFIX.exr, ...; for a stereo rig PREFIX.left.* and PREFIX.right.*) and exit",
     )
     s.add_argument("--frames", type=positive_int, default=20, help="frames to time for --snapshot")
+    s.add_argument(
+        "--channels",
+        choices=("Y", "XYZ", "RGB", "LMS"),
+        help="channels --snapshot writes: Y (luminance), XYZ (CIE 1931) or RGB (linear Rec. 709); default Y for a "
+        "grey scene, XYZ for a colour one (the page draws linear Rec. 709 R, G, B: LMS is refused in one line)",
+    )
     s.set_defaults(func=cmd_view)

@@ -62,12 +62,16 @@ class ViewerOptions:
         A reference render shown beside the viewer's (for a stereo pair, eye -> render), or None.
     port
         Port on 127.0.0.1 of the page's server (0: a free one).
+    channels
+        ``Y``, ``XYZ`` or ``RGB`` (:func:`scene_ir_app.view.snapshot_channels`; None: ``Y`` for grey, ``XYZ`` for
+        colour).
     """
 
     frames: int = 20
     cache_dir: str | Path | None = None
     reference: RenderResult | dict[str, RenderResult] | None = None
     port: int = 0
+    channels: str | None = None
 
 
 class Tier:
@@ -181,15 +185,16 @@ class ViewerTier(Tier):
         from scene_ir_app import view
 
         o = self.options(options)
+        view.snapshot_channels(scene, o.channels)  # a channel set the page cannot give: before any bake
         b, alt, meta = view.bakes(scene, o.cache_dir)
         server = view.serve(view.site_files(scene, b, o.reference, alt), o.port)
         rep = view.snapshot_served(server, frames=o.frames)
         if rep["error"]:
             raise SceneError("viewer", rep["error"])
         if scene.camera.stereo is None:
-            return {None: view.snapshot_result(scene, b, rep, meta, reflected_bake=alt)}
+            return {None: view.snapshot_result(scene, b, rep, meta, reflected_bake=alt, channels=o.channels)}
         meta = {**meta, "frames_timed_mode": rep["info"].get("mode")}
-        return {e: view.snapshot_result(scene, b, rep, meta, e, alt) for e in EYES}
+        return {e: view.snapshot_result(scene, b, rep, meta, e, alt, o.channels) for e in EYES}
 
 
 #: Every tier by name.

@@ -6,7 +6,6 @@ import argparse
 from typing import Any
 
 from scene_ir.bundle import eye_prefix, prefix_of, read_bundle
-from scene_ir.colour import require_grey
 from scene_ir.ir import EYES, Scene
 from scene_ir.scenefile import load
 
@@ -21,7 +20,7 @@ def viewer_files(args: argparse.Namespace) -> tuple[Scene, Any, Any, dict[str, A
     from scene_ir_app import view
 
     scene = resized(load(args.scene), args)
-    require_grey(scene, "the viewer", "draws")  # before baking: the bake itself draws colour
+    view.check_supported(scene)  # before baking and before reading a reference
     ref = reference_of(args.ref, scene) if args.ref else None
     b, alt, meta = view.bakes(scene, None if args.no_cache else (args.cache or default_cache_dir()))
     return scene, b, alt, view.site_files(scene, b, ref, alt), meta

@@ -18,10 +18,11 @@ from scene_ir_app import cli
 GREY_ONLY = {
     # an RGB cell in a spectral scene: the bake has no RGB-to-spectrum upsampling (the reference has Mitsuba's)
     "preview": (["preview", "{scene}", "-o", "{out}/p"], "the light bake needs a spectrum for every value"),
-    # glTF and USD export colour since issue #29 (tests/test_formats_colour.py); the baked glTF does not yet
-    "baked": (["export", "{scene}", "-o", "{out}/x.glb", "--baked"], "grey scenes only"),
+    # glTF, USD, the baked glTF and the viewer draw colour since issue #29 (tests/test_formats_colour.py,
+    # tests/test_viewer_colour.py); like the preview, they bake, and the bake needs spectra in a spectral scene
+    "baked": (["export", "{scene}", "-o", "{out}/x.glb", "--baked"], "the light bake needs a spectrum for every value"),
     "xml": (["export", "{scene}", "-o", "{out}/x.xml"], "the Mitsuba XML writer writes grey scenes only"),
-    "site": (["site", "{scene}", "-o", "{out}/site"], "grey scenes only"),
+    "site": (["site", "{scene}", "-o", "{out}/site"], "the light bake needs a spectrum for every value"),
 }
 
 

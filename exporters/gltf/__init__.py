@@ -7,7 +7,7 @@
 * :mod:`.read`: the thin reader under :mod:`scene_ir.recognize`.
 """
 
-from .baked import baked_approximations, sheet_offset, to_gltf_baked, write_baked
+from .baked import baked_approximations, baked_rgb, light_rgb_of, sheet_offset, to_gltf_baked, write_baked
 from .common import SPHERE_SEGMENTS
 from .container import accessor, decode, encode_glb, encode_gltf
 from .read import from_gltf, import_gltf, read, source_of
@@ -17,6 +17,8 @@ __all__ = [
     "SPHERE_SEGMENTS",
     "approximations",
     "baked_approximations",
+    "baked_rgb",
+    "light_rgb_of",
     "accessor",
     "decode",
     "encode_glb",

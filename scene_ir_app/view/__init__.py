@@ -23,7 +23,7 @@ page's stereo modes (:data:`MODES`).
 
 from __future__ import annotations
 
-from .browser import SnapshotMeta, chromium_path, snapshot, snapshot_result, snapshot_served
+from .browser import SnapshotMeta, chromium_path, snapshot, snapshot_channels, snapshot_result, snapshot_served
 from .common import (
     BOUNCES,
     CUBE_SIZE,
@@ -34,6 +34,7 @@ from .common import (
     STEREO_DEFAULT_MODE,
     THREE_FILES,
     bakes,
+    check_supported,
     main_room,
     view_names,
 )
@@ -54,6 +55,7 @@ __all__ = [
     "SnapshotMeta",
     "approximations",
     "bakes",
+    "check_supported",
     "chromium_path",
     "main_room",
     "page_files",
@@ -61,6 +63,7 @@ __all__ = [
     "serve_in_thread",
     "site_files",
     "snapshot",
+    "snapshot_channels",
     "snapshot_result",
     "snapshot_served",
     "url_of",

@@ -17,10 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from scene_ir.bake.channels import CHANNEL_SETS
 from scene_ir.errors import SceneError
 from scene_ir.ir import Scene
 from scene_ir.records import JsonRecord
 from scene_ir.result import RenderResult
+from scene_ir.stats import channel_region_stats
 
 from .common import NODE_TOOLS
 from .record import approximations
@@ -42,7 +44,8 @@ def snapshot(url: str, frames: int = 20, timeout_s: float = 120.0, extra_args: l
     """Load the viewer at ``url`` in headless Chromium; returns the page's snapshot and report.
 
     Keys: ``views`` (view name -> (H, W) float32 luminance at the scene's camera: ``mono``, or ``left`` and
-    ``right`` for a stereo rig), ``luminance`` (the mono frame, for a single camera), ``anaglyph`` (stereo
+    ``right`` for a stereo rig; a colour page's are (H, W, 3) linear Rec. 709 R, G, B, named in ``channels``),
+    ``luminance`` (the mono frame, for a single camera), ``anaglyph`` (stereo
     only: (H, W, 3) float32, the anaglyph composite in linear RGB), ``frame_ms`` (per-frame times in the
     page's display mode), ``console`` (every console message and page error as {type, text}), ``info``
     (three.js revision, float target, load time, display mode), ``error`` (the page's own error message, or
@@ -68,7 +71,10 @@ def snapshot(url: str, frames: int = 20, timeout_s: float = 120.0, extra_args: l
     shot = rep.pop("snapshot", None)
     if shot:
         h, w = shot["height"], shot["width"]
-        rep["views"] = {k: _floats(v, (h, w)) for k, v in shot["views"].items()}
+        shape = (h, w) if "channels" not in shot else (h, w, len(shot["channels"]))
+        rep["views"] = {k: _floats(v, shape) for k, v in shot["views"].items()}
+        if "channels" in shot:
+            rep["channels"] = tuple(shot["channels"])
         if "mono" in rep["views"]:
             rep["luminance"] = rep["views"]["mono"]
         if shot.get("anaglyph_base64"):
@@ -188,24 +194,54 @@ def snapshot_result(
     meta: dict[str, Any],
     eye: str | None = None,
     reflected_bake: Any | None = None,
+    channels: str | None = None,
 ) -> RenderResult:
     """One view of the snapshot as a :class:`RenderResult` (ids from the IR's ray caster at the same camera).
 
     ``eye``: None for a single camera, ``'left'`` or ``'right'`` for one eye of a stereo rig (its ids and
     regions are that eye's). ``meta``: the caller's fields for the sidecar (:attr:`SnapshotMeta.extra`).
+    ``channels``: ``Y``, ``XYZ`` or ``RGB`` (:func:`snapshot_channels`; None: ``Y`` grey, ``XYZ`` colour).
     """
     from scene_ir.raycast import id_map
     from scene_ir.stats import legend, region_stats
     from scene_ir.views import eye_scene
 
+    chans = snapshot_channels(scene, channels)
     seen = scene if eye is None else eye_scene(scene, eye)
-    lum = rep["views"]["mono" if eye is None else eye]
+    frame = rep["views"]["mono" if eye is None else eye]
     ids, _ = id_map(seen)
-    return RenderResult(
-        lum,
-        ids,
-        region_stats(seen, ids, lum),
-        legend(seen),
-        SnapshotMeta.of(seen, rep, meta if eye is None else {"eye": eye, **meta}),
-        approximations=approximations(scene, bake, reflected_bake),
-    )
+    info = SnapshotMeta.of(seen, rep, meta if eye is None else {"eye": eye, **meta})
+    approx = approximations(scene, bake, reflected_bake, chans)
+    if frame.ndim == 2 and chans == "Y":  # a grey page in Y: the result it always was
+        return RenderResult(frame, ids, region_stats(seen, ids, frame), legend(seen), info, approximations=approx)
+    lum, colour = _frame_channels(frame, chans)
+    names = CHANNEL_SETS[chans]
+    if colour is None:
+        return RenderResult(lum, ids, region_stats(seen, ids, lum), legend(seen), info, approximations=approx)
+    regions = channel_region_stats(seen, ids, colour[None], names, luminance=None if "Y" in names else lum[None])
+    return RenderResult(lum, ids, regions, legend(seen), info, approximations=approx, channels=names, colour=colour)
+
+
+def snapshot_channels(scene: Scene, channels: str | None) -> str:
+    """The channel set a snapshot writes: ``channels``, or ``Y`` for a grey scene and ``XYZ`` for a colour one.
+
+    Raises
+    ------
+    SceneError
+        In one line for LMS: the page draws linear Rec. 709 R, G, B, and cone responses need spectra.
+    """
+    from scene_ir.bake.channels import output_channels
+
+    if channels == "LMS":
+        raise SceneError("--channels", "the viewer cannot give LMS: it draws linear Rec. 709 R, G, B (use XYZ or RGB)")
+    return output_channels(scene, channels, "the viewer")
+
+
+def _frame_channels(frame: np.ndarray, chans: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """(luminance (H, W), colour (C, H, W) or None) float32 of a page frame: (H, W) grey or (H, W, 3) RGB."""
+    from scene_ir.bake import MONO, BakeChannels
+
+    shape = frame.shape[:2]
+    if frame.ndim == 2:  # a grey page: Y times the equal-energy white (exact)
+        return MONO.image(frame.reshape(-1), chans, shape)
+    return BakeChannels("rgb", 3).image(frame.reshape(-1, 3), chans, shape)

@@ -72,9 +72,23 @@ def _(mat: Plastic, obj: Any) -> None:
 
 
 def check_supported(scene: Scene) -> None:
-    """Refuse, in one line and before any bake, what the page cannot draw: plastic rectangles and disks."""
+    """Refuse, in one line and before any bake, what the page cannot draw: plastic rectangles and disks, and
+    reflected lighting whose two rooms differ in colour model (one grey, one coloured: the page draws one kind).
+
+    An RGB value in a spectral scene is refused by the bake (:func:`scene_ir.bake.bake_channels`).
+    """
     for obj in scene.shapes:
         _coat(obj.material, obj)
+    if scene.reflected_lighting is not None:
+        from scene_ir.views import reflected_scene
+
+        own, alt = main_room(scene).colour_model, reflected_scene(scene).colour_model
+        if (own == "mono") != (alt == "mono"):
+            raise SceneError(
+                scene.reflected_lighting.label,
+                f"{TIER} draws both rooms of reflected lighting in one colour model, but the scene's own room is "
+                f"{own} and the reflected one {alt} (give both rooms' lights in colour, or both grey)",
+            )
 
 
 def bakes(scene: Scene, cache_dir: str | Path | None) -> tuple[Any, Any | None, dict[str, Any]]:

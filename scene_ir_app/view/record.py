@@ -13,13 +13,29 @@ from .common import BOUNCES, CUBE_SIZE, main_room
 RECORD = ApproximationRecord("the viewer")
 
 
-def approximations(scene: Scene, bake: Any, reflected_bake: Any | None = None) -> list[Approximation]:
-    """What the viewer shows differently from the path-traced reference: the bake's record, plus the page's."""
+def approximations(
+    scene: Scene, bake: Any, reflected_bake: Any | None = None, channels: str | None = None
+) -> list[Approximation]:
+    """What the viewer shows differently from the path-traced reference: the bake's record, plus the page's.
+
+    ``channels``: the snapshot's channel set (None or ``Y``: nothing more; a grey scene in XYZ or RGB adds
+    what those channels are).
+    """
     from exporters.gltf import baked_approximations
 
     room = main_room(scene)
     out = [a for a in baked_approximations(room, bake) if a.key != "plastic-coat"]  # the page shows the coat
-    return out + RECORD(scene, room, bake)
+    out += RECORD(scene, room, bake)
+    if scene.colour_model == "mono" and channels not in (None, "Y"):
+        out.append(
+            Approximation(
+                "colour-grey",
+                f"grey scene as {channels}",
+                f"every value is a flat spectrum, so each pixel's {channels} is its Y times the equal-energy white's",
+                "none beyond float rounding",
+            )
+        )
+    return out
 
 
 @RECORD.entry()
@@ -41,6 +57,24 @@ def _page(scene: Scene, room: Scene, bake: Any) -> list[Approximation]:
             "one sample at each pixel centre, no reconstruction filter (the reference uses Mitsuba's Gaussian)",
             "edge pixels differ; region interiors do not",
         ),
+    ]
+
+
+@RECORD.entry(scene=lambda s: s.colour_model != "mono")
+def _colour_page(scene: Scene, room: Scene, bake: Any) -> list[Approximation]:
+    """How the page draws and reads out colour."""
+    return [
+        Approximation(
+            "colour-page",
+            "colour (viewer)",
+            "the page draws the bake's per-vertex linear Rec. 709 R, G, B (a spectral scene's from its bands' XYZ, "
+            "see above) into float32 targets; the coat's Fresnel factor, the cube maps, the lamps traced in the "
+            "sphere reflections (their radiance as RGB uniforms) and the environment are per channel; the canvas "
+            "shows them as display sRGB (linear Rec. 709 encoded, each channel clipped to [0, 1], no tone map); "
+            "the read-out and the snapshot read the float R, G, B; XYZ and Y from them by the Rec. 709 matrix; the "
+            "anaglyph is each eye's Y",
+            "those of the bake above; the reference read-out and the flip (F) show the reference's Y only",
+        )
     ]
 
 

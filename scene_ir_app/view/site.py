@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from scene_ir.colour import require_grey
 from scene_ir.errors import SceneError
 from scene_ir.ir import EYES, Scene
 from scene_ir.result import RenderResult
@@ -75,12 +74,25 @@ def _references(scene: Scene, reference: RenderResult | dict[str, RenderResult] 
     return refs
 
 
-def _lamps(lights: Any) -> list[dict[str, Any]]:
+def _lamps(lights: Any, channels: Any) -> list[dict[str, Any]]:
     """The sphere lights the page's mirror spheres trace exactly: centre, radius (scene units), radiance (the lights
-    with a surface; point and directional lights have none to see)."""
+    with a surface; point and directional lights have none to see). A colour bake's ``channels`` give the
+    radiance as linear Rec. 709 [R, G, B], as the bake draws the lamp's surface."""
+    from exporters.gltf import light_rgb_of
+
     return [
-        {"center": list(lt.center), "radius": lt.radius, "radiance": lt.radiance} for lt in lights if lt.has_surface
+        {"center": list(lt.center), "radius": lt.radius, "radiance": light_rgb_of(channels, lt.radiance)}
+        for lt in lights
+        if lt.has_surface
     ]
+
+
+def _colour(bake: Any) -> dict[str, Any] | None:
+    """``viewer.json``'s ``colour`` entry of a colour bake (None for grey): what the page's channels are."""
+    ch = bake.channels
+    if ch.grey:
+        return None
+    return {"model": ch.model, "bake_channels": ch.n, "channels": ["R", "G", "B"], "space": "linear-rec709"}
 
 
 def _reference_files(refs: dict[str, RenderResult]) -> tuple[dict[str, bytes], dict[str, Any] | None]:
@@ -105,7 +117,6 @@ def viewer_config(
     """``viewer.json`` of ``scene``: sizes, camera target, sphere settings, views, modes, lamps, the reflected
     room (None without reflected lighting), the approximations record and ``reference`` (the entry from
     :func:`_reference_files`, or None)."""
-    require_grey(scene, "the viewer", "draws")
     cam = scene.camera
     alt = scene.reflected_lighting
     stereo = cam.stereo is not None
@@ -115,7 +126,7 @@ def viewer_config(
             "glb": "reflected.glb",
             "name": alt.name,
             "objects": list(alt.objects),
-            "lamps": _lamps(alt.lights),
+            "lamps": _lamps(alt.lights, reflected_bake.channels),
         }
     return ViewerConfig(
         contract_version=VIEWER_CONTRACT_VERSION,
@@ -125,16 +136,26 @@ def viewer_config(
         camera_target=cam.target,
         cube_size=CUBE_SIZE,
         bounces=BOUNCES,
-        environment=scene.environment.radiance if scene.environment is not None else 0.0,
+        environment=_environment(scene, bake),
         views=_views_config(scene),
         snapshot_views=list(view_names(scene)),
         modes=list(MODES) if stereo else ["mono"],
         default_mode=STEREO_DEFAULT_MODE if stereo else "mono",
-        lamps=_lamps(scene.lights),
+        lamps=_lamps(scene.lights, bake.channels),
         reflected=reflected,
         approximations=[a.to_json() for a in approximations(scene, bake, reflected_bake)],
         reference=reference,
+        colour=_colour(bake),
     )
+
+
+def _environment(scene: Scene, bake: Any) -> float | list[float]:
+    """The uniform environment's radiance as the page draws it (0 without one; colour: linear Rec. 709 RGB)."""
+    from exporters.gltf import light_rgb_of
+
+    if scene.environment is None:
+        return 0.0 if bake.channels.grey else [0.0, 0.0, 0.0]
+    return light_rgb_of(bake.channels, scene.environment.radiance)
 
 
 def site_files(
@@ -151,7 +172,6 @@ def site_files(
     :func:`bakes`) is required when the scene has reflected lighting; it becomes ``reflected.glb``.
     ``viewer.json`` is the :func:`viewer_config`; the contract's schema is written beside it.
     """
-    require_grey(scene, "the viewer", "draws")
     from exporters.gltf import encode_glb, to_gltf_baked
     from scene_ir.views import reflected_scene
 

@@ -4,7 +4,7 @@
 import * as THREE from "three";
 import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
 import { checkBakedGltf } from "./contract.js";
-import { BLIT_FS, BLIT_VS, COMPOSE_FS, FLAT_FS, FLAT_VS, PLASTIC_FS } from "./shaders.js";
+import { BLIT_FS, BLIT_VS, COMPOSE_FS, FLAT_FS, FLAT_VS, PLASTIC_FS, colourDefines } from "./shaders.js";
 import { $, fail } from "./state.js";
 
 // Display modes: the views each one draws, and how they are laid out (see COMPOSE_FS). Side-by-side is
@@ -22,8 +22,12 @@ export const MODES = {
 // this took single spheres from −6.6…+10.4% to −1.1…+10.0% of the reference, for about 2.5× the frame time.
 export const STILL_SUB = 3;
 
-function materialsFor(root, cubeSize, lamps = []) {
-  const flat = new THREE.ShaderMaterial({ vertexShader: FLAT_VS, fragmentShader: FLAT_FS });
+// A lamp's radiance as its uniform: a number (grey), or linear Rec. 709 R, G, B (colour).
+const lampValue = (r) => (Array.isArray(r) ? new THREE.Vector3(...r) : r);
+
+function materialsFor(root, cubeSize, lamps = [], colour = null) {
+  const defines = colourDefines(colour);
+  const flat = new THREE.ShaderMaterial({ vertexShader: FLAT_VS, fragmentShader: FLAT_FS, defines });
   const spheres = [];
   root.traverse((obj) => {
     if (!obj.isMesh) return;
@@ -37,10 +41,10 @@ function materialsFor(root, cubeSize, lamps = []) {
     const material = new THREE.ShaderMaterial({
       vertexShader: FLAT_VS,
       fragmentShader: PLASTIC_FS,
-      defines: { N_LAMPS: lamps.length },
+      defines: { ...defines, N_LAMPS: lamps.length },
       uniforms: {
         lamps: { value: (lamps.length ? lamps : [{ center: [0, 0, 0], radius: 0 }]).map((l) => new THREE.Vector4(...l.center, l.radius)) },
-        lampRadiance: { value: (lamps.length ? lamps : [{ radiance: 0 }]).map((l) => l.radiance) },
+        lampRadiance: { value: (lamps.length ? lamps : [{ radiance: colour ? [0, 0, 0] : 0 }]).map((l) => lampValue(l.radiance)) },
         env: { value: null },
         useEnv: { value: 0 },
         eta: { value: pl.eta },
@@ -107,7 +111,7 @@ export async function loadRooms(renderer, config, schema) {
   const gltf = await loader.loadAsync(config.glb);
   checkBakedGltf(gltf, config.glb, schema);
   const world = gltf.scene;
-  const own = materialsFor(world, config.cube_size, config.lamps ?? []);
+  const own = materialsFor(world, config.cube_size, config.lamps ?? [], config.colour);
   const glCam = gltf.cameras[0];
   glCam.updateMatrixWorld(true);
   const objects = new Set(config.reflected?.objects ?? []);
@@ -118,7 +122,7 @@ export async function loadRooms(renderer, config, schema) {
   }
   const alt = await loader.loadAsync(config.reflected.glb);
   checkBakedGltf(alt, config.reflected.glb, schema);
-  const altSpheres = materialsFor(alt.scene, config.cube_size, config.reflected.lamps ?? []);
+  const altSpheres = materialsFor(alt.scene, config.cube_size, config.reflected.lamps ?? [], config.colour);
   assignLayers(alt.scene, objects, false);
   world.add(alt.scene);
   // Cube maps only where an eye ray can meet them: own spheres outside `objects` (which reflect all of
@@ -159,9 +163,9 @@ export function setupRenderer(S) {
   S.targets = Object.fromEntries(Object.keys(S.viewConf).map((v) => [v, floatTarget(W, H, type)]));
   S.composite = floatTarget(W, H, type);
   Object.assign(S, { canvas, gl, renderer, exact, px: exact ? new Float32Array(4) : new Uint16Array(4) });
-  // Rays that hit nothing see the uniform environment (alpha 0: no surface, see FLAT_FS).
+  // Rays that hit nothing see the uniform environment (alpha 0: no surface, see FLAT_FS); colour: its linear RGB.
   const env = S.config.environment;
-  renderer.setClearColor(new THREE.Color(env, env, env), 0);
+  renderer.setClearColor(Array.isArray(env) ? new THREE.Color(...env) : new THREE.Color(env, env, env), 0);
   return true;
 }
 
@@ -194,7 +198,7 @@ function placeView(S, name) {
 // The display passes: the mode's composition into S.composite, and its sRGB copy to the canvas.
 export function setupComposition(S) {
   S.composeMat = new THREE.ShaderMaterial({
-    vertexShader: BLIT_VS, fragmentShader: COMPOSE_FS, uniforms: { a: { value: null }, b: { value: null }, arrangement: { value: 0 } },
+    vertexShader: BLIT_VS, fragmentShader: COMPOSE_FS, defines: colourDefines(S.config.colour), uniforms: { a: { value: null }, b: { value: null }, arrangement: { value: 0 } },
   });
   const blitMat = new THREE.ShaderMaterial({ vertexShader: BLIT_VS, fragmentShader: BLIT_FS, uniforms: { image: { value: S.composite.texture } } });
   const quad = (material) => { const q = new THREE.Scene(); q.add(new THREE.Mesh(new THREE.PlaneGeometry(2, 2), material)); return q; };
@@ -244,11 +248,15 @@ export function draw(S, sub = STILL_SUB) {
   S.onFrame();
 }
 
-// One view's pixel (x, y) (row 0 at the top), linear luminance.
+// One view's pixel (x, y) (row 0 at the top): linear luminance (grey), or linear Rec. 709 [R, G, B] (colour).
 export function liveAt(S, view, x, y) {
   S.renderer.readRenderTargetPixels(S.targets[view], x, S.H - 1 - y, 1, 1, S.px);
-  return S.exact ? S.px[0] : THREE.DataUtils.fromHalfFloat(S.px[0]);
+  const value = (c) => (S.exact ? S.px[c] : THREE.DataUtils.fromHalfFloat(S.px[c]));
+  return S.config.colour ? [0, 1, 2].map(value) : value(0);
 }
+
+// The channels of one view's float target: 1 (grey luminance) or 3 (linear Rec. 709 R, G, B).
+export const viewChannels = (S) => (S.config.colour ? 3 : 1);
 
 // A float target read back, row 0 at the top, with its first `channels` channels.
 export function readTarget(S, t, channels = 1) {

@@ -1,11 +1,16 @@
 // The viewer's GLSL: the baked room (FLAT_*), the plastic spheres' coat (PLASTIC_FS), and the display
 // passes (BLIT_VS with COMPOSE_FS for the display mode, BLIT_FS for the sRGB copy to the canvas).
+// A colour scene compiles them with COLOUR defined (colourDefines): the baked radiance, the lamps and the
+// cube maps are then linear Rec. 709 R, G, B, shaded channel by channel; VAL is the type of one radiance
+// (float grey, vec3 colour) and CH the texture channels it reads (r, rgb). A grey scene's shaders do the
+// operations they always did.
+export const colourDefines = (colour) => (colour ? { COLOUR: 1, VAL: "vec3", CH: "rgb" } : { VAL: "float", CH: "r" });
 // One vertex shader for every mesh: the baked radiance and the world position, per vertex.
 // Alpha carries 1/distance from the camera (0 where nothing is hit: the clear value), so that a
 // cube map rendered from a sphere's centre also knows where each texel's surface lies.
 export const FLAT_VS = `
-attribute float _radiance;
-varying float vL;
+attribute VAL _radiance;
+varying VAL vL;
 varying vec3 vWorld;
 void main() {
   vL = _radiance;
@@ -14,7 +19,7 @@ void main() {
   gl_Position = projectionMatrix * viewMatrix * w;
 }`;
 export const FLAT_FS = `
-varying float vL;
+varying VAL vL;
 varying vec3 vWorld;
 void main() { gl_FragColor = vec4(vec3(vL), 1.0 / length(vWorld - cameraPosition)); }`;
 
@@ -30,8 +35,8 @@ uniform float radius;
 uniform int sub;  // eye rays per pixel edge: 1 while the camera moves, STILL_SUB at rest
 // The room's sphere lights, traced exactly (the cube maps leave them out): centre and radius (world), radiance.
 uniform vec4 lamps[N_LAMPS > 0 ? N_LAMPS : 1];
-uniform float lampRadiance[N_LAMPS > 0 ? N_LAMPS : 1];
-varying float vL;  // the base under the coat (FLAT_VS)
+uniform VAL lampRadiance[N_LAMPS > 0 ? N_LAMPS : 1];
+varying VAL vL;  // the base under the coat (FLAT_VS)
 varying vec3 vWorld;
 float fresnel(float c, float eta) {
   float s2 = (1.0 - c * c) / (eta * eta);
@@ -42,7 +47,7 @@ float fresnel(float c, float eta) {
   return 0.5 * (rs * rs + rp * rp);
 }
 // Light leaving the true sphere along the eye ray d (false when d misses it): F(θ)·L(reflected) + (1 − F)·base.
-bool shadeRay(vec3 d, out float value, out vec3 p) {
+bool shadeRay(vec3 d, out VAL value, out vec3 p) {
   vec3 oc = cameraPosition - center;
   float b = dot(oc, d);
   float disc = b * b - dot(oc, oc) + radius * radius;
@@ -63,14 +68,14 @@ bool shadeRay(vec3 d, out float value, out vec3 p) {
     tRoom = -b2 + sqrt(max(b2 * b2 - dot(o, o) + dist * dist, 0.0));
     x = o + tRoom * r;
   }
-  float seen = textureCube(env, x).r;
+  VAL seen = textureCube(env, x).CH;
   // A sphere light in front of that surface is seen instead; from inside one (a light overlapping this
   // sphere) the ray meets its inside, which emits nothing.
   for (int i = 0; i < N_LAMPS; i++) {
     vec3 lc = lamps[i].xyz - p;
     float bl = dot(lc, r);
     float cl = dot(lc, lc) - lamps[i].w * lamps[i].w;
-    if (cl < 0.0) { seen = 0.0; break; }
+    if (cl < 0.0) { seen = VAL(0.0); break; }
     float dl = bl * bl - cl;
     if (bl > 0.0 && dl >= 0.0 && bl - sqrt(dl) < tRoom) { tRoom = bl - sqrt(dl); seen = lampRadiance[i]; }
   }
@@ -82,10 +87,11 @@ bool shadeRay(vec3 d, out float value, out vec3 p) {
 void main() {
   vec3 d0 = normalize(vWorld - cameraPosition);
   vec3 ddx = dFdx(d0), ddy = dFdy(d0);
-  float sum = 0.0, hits = 0.0, value;
+  VAL sum = VAL(0.0), value;
+  float hits = 0.0;
   vec3 p, p0;
   shadeRay(d0, value, p0);
-  float fallback = value;
+  VAL fallback = value;
   for (int i = 0; i < (sub > 1 ? sub : 0); i++)
     for (int j = 0; j < sub; j++) {
       vec2 o = (vec2(float(i), float(j)) + 0.5) / float(sub) - 0.5;
@@ -97,23 +103,29 @@ void main() {
 export const BLIT_VS = `
 varying vec2 vUv;
 void main() { vUv = uv; gl_Position = vec4(position.xy, 0.0, 1.0); }`;
-// The display mode, in linear units: one view as grey (layout 0), two views side by side (1: a on the
-// left half, b on the right; the target is twice as wide), or the anaglyph (2: red = a, green = blue = b).
-// Views are sampled at texel centres with nearest filtering, so every value is copied exactly.
+// The display mode, in linear units: one view (layout 0), two views side by side (1: a on the left half,
+// b on the right; the target is twice as wide), or the anaglyph (2: red = a, green = blue = b, each view's
+// luminance: in colour Y of its linear Rec. 709 RGB). Views are sampled at texel centres with nearest
+// filtering, so every value is copied exactly.
 export const COMPOSE_FS = `
 uniform sampler2D a;
 uniform sampler2D b;
 uniform int arrangement;
 varying vec2 vUv;
+#ifdef COLOUR
+float lum(vec4 t) { return dot(t.rgb, vec3(0.2126729, 0.7151522, 0.0721750)); }
+#else
+float lum(vec4 t) { return t.r; }
+#endif
 void main() {
   vec3 c;
   if (arrangement == 1) {
     float u = 2.0 * vUv.x;
-    c = vec3(u < 1.0 ? texture2D(a, vec2(u, vUv.y)).r : texture2D(b, vec2(u - 1.0, vUv.y)).r);
+    c = vec3(u < 1.0 ? texture2D(a, vec2(u, vUv.y)).CH : texture2D(b, vec2(u - 1.0, vUv.y)).CH);
   } else if (arrangement == 2) {
-    c = vec3(texture2D(a, vUv).r, texture2D(b, vUv).r, texture2D(b, vUv).r);
+    c = vec3(lum(texture2D(a, vUv)), lum(texture2D(b, vUv)), lum(texture2D(b, vUv)));
   } else {
-    c = vec3(texture2D(a, vUv).r);
+    c = vec3(texture2D(a, vUv).CH);
   }
   gl_FragColor = vec4(c, 1.0);
 }`;

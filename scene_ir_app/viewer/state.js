@@ -51,10 +51,25 @@ export function newState(config) {
   };
 }
 
-function referenceTexture(lum, w, h) {
+// The reference's luminance as a texture (rows bottom-up); a colour page samples R, G, B, so it gets Y in all
+// three (the reference is flipped to in grey).
+function referenceTexture(lum, w, h, colour) {
+  if (colour) return greyRgbaTexture(lum, w, h);
   const flipped = new Float32Array(w * h); // DataTexture rows run bottom-up
   for (let y = 0; y < h; y++) flipped.set(lum.subarray((h - 1 - y) * w, (h - y) * w), y * w);
   const t = new THREE.DataTexture(flipped, w, h, THREE.RedFormat, THREE.FloatType);
+  t.needsUpdate = true;
+  return t;
+}
+
+function greyRgbaTexture(lum, w, h) {
+  const rgba = new Float32Array(w * h * 4);
+  for (let y = 0; y < h; y++)
+    for (let x = 0; x < w; x++) {
+      const v = lum[(h - 1 - y) * w + x];
+      rgba.set([v, v, v, 1], (y * w + x) * 4);
+    }
+  const t = new THREE.DataTexture(rgba, w, h, THREE.RGBAFormat, THREE.FloatType);
   t.needsUpdate = true;
   return t;
 }
@@ -67,6 +82,6 @@ export async function loadReferences(S) {
   for (const [name, files] of Object.entries(reference.views)) {
     const lum = decodeFloats(await (await fetchOk(files.luminance)).arrayBuffer());
     const se = decodeFloats(await (await fetchOk(files.stderr)).arrayBuffer());
-    S.ref[name] = { lum, se, texture: referenceTexture(lum, S.W, S.H) };
+    S.ref[name] = { lum, se, texture: referenceTexture(lum, S.W, S.H, S.config.colour) };
   }
 }

@@ -3,10 +3,11 @@
 // fail) holds the page's error, a contract mismatch included (then also `contract_error`).
 import * as THREE from "three";
 import { CONTRACT_VERSION } from "./contract.js";
-import { MODES, STILL_SUB, draw, readTarget, renderView, resetPose, setMode } from "./passes.js";
+import { MODES, STILL_SUB, draw, readTarget, renderView, resetPose, setMode, viewChannels } from "./passes.js";
 import { api, toBase64 } from "./state.js";
 
-// Every view of the scene (mono, or both eyes) at the IR pose; for a rig also the anaglyph composite
+// Every view of the scene (mono, or both eyes) at the IR pose, each in its channels (grey: luminance;
+// colour: linear Rec. 709 R, G, B interleaved, named in `channels`); for a rig also the anaglyph composite
 // (linear RGB). The page's own mode is drawn again afterwards.
 function snapshot(S) {
   const wasRef = S.showRef;
@@ -14,10 +15,11 @@ function snapshot(S) {
   S.showRef = false;
   resetPose(S);
   const shot = { width: S.W, height: S.H, float: S.exact ? "float32" : "float16", views: {} };
+  if (S.config.colour) shot.channels = S.config.colour.channels;
   S.lastSnapshot = {};
   for (const v of S.config.snapshot_views ?? ["mono"]) {
     renderView(S, v);
-    S.lastSnapshot[v] = readTarget(S, S.targets[v]);
+    S.lastSnapshot[v] = readTarget(S, S.targets[v], viewChannels(S));
     shot.views[v] = toBase64(S.lastSnapshot[v]);
   }
   if (S.modes.includes("anaglyph")) {
@@ -48,7 +50,7 @@ function frameTimes(S, n, sub = STILL_SUB) {
 function sinceSnapshot(S) {
   let most = 0;
   for (const v of new Set(MODES[S.mode].views)) {
-    const cur = readTarget(S, S.targets[v]);
+    const cur = readTarget(S, S.targets[v], viewChannels(S));
     const last = S.lastSnapshot[v];
     for (let i = 0; i < cur.length; i++) most = Math.max(most, Math.abs(cur[i] - last[i]));
   }

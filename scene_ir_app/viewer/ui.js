@@ -18,20 +18,32 @@ function refLine(S, v, x, y) {
   if (!ref[v]) return `reference: none for the ${v} view (the reference has ${Object.keys(ref).join(" and ")})`;
   if (!S.atPose) return "reference: shown only at the scene's camera (press R)";
   const i = y * S.W + x;
-  return `reference: ${ref[v].lum[i].toPrecision(5)} ± ${ref[v].se[i].toPrecision(2)} (1 SE)`;
+  const what = S.config.colour ? "Y " : "";
+  return `reference: ${what}${ref[v].lum[i].toPrecision(5)} ± ${ref[v].se[i].toPrecision(2)} (1 SE)`;
+}
+
+// Rec. 709's luminance row (colour-science's matrix for linear Rec. 709 to XYZ).
+const Y709 = [0.2126729, 0.7151522, 0.072175];
+
+// The read-out of one live value: luminance (grey), or linear Rec. 709 R, G, B and their Y (colour).
+function liveText(value) {
+  if (!Array.isArray(value)) return `${value.toPrecision(5)} (linear luminance)`;
+  const y = value.reduce((s, c, i) => s + c * Y709[i], 0);
+  return `R ${value[0].toPrecision(5)} G ${value[1].toPrecision(5)} B ${value[2].toPrecision(5)} (linear Rec. 709), Y ${y.toPrecision(5)}`;
 }
 
 export function readout(S) {
   $("mode").textContent = S.showRef && S.ref ? "reference" : "live";
   if (!S.cursor) {
     const what = S.mode === "mono" ? "" : ` · ${S.mode}`;
-    $("hud").textContent = `${S.W}×${S.H}${what} · ${S.atPose ? "at the scene's camera" : "camera moved (R resets)"} · hover for luminance`;
+    const value = S.config.colour ? "R, G, B and Y" : "luminance";
+    $("hud").textContent = `${S.W}×${S.H}${what} · ${S.atPose ? "at the scene's camera" : "camera moved (R resets)"} · hover for ${value}`;
     return;
   }
   const lines = [];
   for (const [v, x, y] of under(S, ...S.cursor)) {
     const who = v === "mono" ? "" : `${v} eye, `;
-    lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveAt(S, v, x, y).toPrecision(5)} (linear luminance)`);
+    lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveText(liveAt(S, v, x, y))}`);
     lines.push(refLine(S, v, x, y));
   }
   $("hud").textContent = lines.join("\n");
