@@ -114,12 +114,14 @@ class ApproximationEntry(_Strict):
 class ViewerColour(_Strict):
     """A colour scene's ``viewer.json`` entry: the page draws, reads out and snapshots these channels (linear,
     scene units) and shows them on the canvas as display sRGB. ``model`` is the scene's colour model, and
-    ``bake_channels`` how many channels its bake solved (3 for RGB, the bands of a spectral scene)."""
+    ``bake_channels`` how many channels its bake solved (3 for RGB, the bands of a spectral scene), ``luminance``
+    Y per unit of R, G and B (the Y row of colour-science's Rec. 709 matrix, ``scene_ir.colour.rgb_to_xyz``)."""
 
     model: Literal["rgb", "spectral"]
     bake_channels: int = Field(gt=0)
     channels: tuple[Literal["R"], Literal["G"], Literal["B"]]
     space: Literal["linear-rec709"]
+    luminance: Vec3
 
 
 class BakedColour(ViewerColour):

@@ -241,7 +241,21 @@ def test_cli_snapshot_writes_xyz_that_compare_reads_per_channel(tmp_path):
     r = run_cli("compare", tmp_path / "prev.exr", tmp_path / "view.exr", "--scene", path, "-o", tmp_path / "cmp")
     assert r.returncode == 0, r.stderr
     cmp = json.loads((tmp_path / "cmp.json").read_text())
-    assert "X" in json.dumps(cmp) and "colour" in cmp
+    assert set(cmp["regions"]["back"]["channels"]) == {"X", "Y", "Z"} and "colour" in cmp
     r = run_cli("view", path, "--snapshot", tmp_path / "rgb", "--frames", "2", "--channels", "RGB")
     assert r.returncode == 0, r.stderr
     assert read_bundle(tmp_path / "rgb.exr").channels == ("R", "G", "B")
+
+
+@pytest.mark.browser
+def test_colour_stereo_pair_reads_each_eye_in_rgb_and_the_anaglyph_is_each_eyes_y():
+    pair = _in_rgb(snyder2005(width=48, height=48, interocular=0.3, screen_distance=6.0))
+    b, _ = cached_bake(pair, _cache())
+    rep = view.snapshot_served(view.serve(view.site_files(pair, b)), frames=2)
+    assert rep["error"] is None and rep["console"] == [], rep
+    assert rep["channels"] == ("R", "G", "B") and rep["views"]["left"].shape == (48, 48, 3)
+    y = {e: rep["views"][e].astype(np.float64) @ rgb_to_xyz("linear-rec709")[1] for e in ("left", "right")}
+    assert np.abs(y["left"] - y["right"]).max() > 0.01  # the eyes differ, so the check below can fail
+    for c, eye in enumerate(("left", "right", "right")):
+        np.testing.assert_allclose(rep["anaglyph"][..., c], y[eye], atol=1e-6)
+    assert " G " in rep["probe"]["modes"]["anaglyph"]["hud"]  # the read-out is per channel in every mode

@@ -7,7 +7,7 @@
 * :mod:`.read`: the thin reader under :mod:`scene_ir.recognize`.
 """
 
-from .baked import baked_approximations, baked_rgb, light_rgb_of, sheet_offset, to_gltf_baked, write_baked
+from .baked import baked_approximations, baked_rgb, colour_entry, light_rgb_of, sheet_offset, to_gltf_baked, write_baked
 from .common import SPHERE_SEGMENTS
 from .container import accessor, decode, encode_glb, encode_gltf
 from .read import from_gltf, import_gltf, read, source_of
@@ -18,6 +18,7 @@ __all__ = [
     "approximations",
     "baked_approximations",
     "baked_rgb",
+    "colour_entry",
     "light_rgb_of",
     "accessor",
     "decode",

@@ -28,7 +28,7 @@ from .common import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SPHERE_SEGMENTS
 from .container import encode_glb, encode_gltf
 from .write import _Builder, camera_approximations
 
-__all__ = ["baked_approximations", "baked_rgb", "light_rgb_of", "to_gltf_baked", "write_baked"]
+__all__ = ["baked_approximations", "baked_rgb", "colour_entry", "light_rgb_of", "to_gltf_baked", "write_baked"]
 
 
 def baked_rgb(channels: Any, values: Any) -> np.ndarray:
@@ -252,12 +252,21 @@ def _colour_extras(channels: Any) -> dict[str, Any]:
     return {
         "quantity": "outgoing radiance, linear Rec. 709 R, G, B, scene units: exact in the _RADIANCE attribute "
         "(VEC3), clamped to [0, 1] in COLOR_0",
-        "colour": {
-            "model": channels.model,
-            "bake_channels": channels.n,
-            "channels": ["R", "G", "B"],
-            "space": "linear-rec709",
-        },
+        "colour": colour_entry(channels),
+    }
+
+
+def colour_entry(channels: Any) -> dict[str, Any]:
+    """What a colour bake's channels are (:class:`scene_ir.viewer_contract.ViewerColour`): the scene's model, the
+    bake's channel count, R, G, B in linear Rec. 709, and Y per unit of each (colour-science's matrix)."""
+    from scene_ir.colour import rgb_to_xyz
+
+    return {
+        "model": channels.model,
+        "bake_channels": channels.n,
+        "channels": ["R", "G", "B"],
+        "space": "linear-rec709",
+        "luminance": [float(c) for c in rgb_to_xyz("linear-rec709")[1]],
     }
 
 

@@ -92,7 +92,9 @@ def _colour(bake: Any) -> dict[str, Any] | None:
     ch = bake.channels
     if ch.grey:
         return None
-    return {"model": ch.model, "bake_channels": ch.n, "channels": ["R", "G", "B"], "space": "linear-rec709"}
+    from exporters.gltf import colour_entry
+
+    return colour_entry(ch)
 
 
 def _reference_files(refs: dict[str, RenderResult]) -> tuple[dict[str, bytes], dict[str, Any] | None]:

@@ -198,7 +198,8 @@ function placeView(S, name) {
 // The display passes: the mode's composition into S.composite, and its sRGB copy to the canvas.
 export function setupComposition(S) {
   S.composeMat = new THREE.ShaderMaterial({
-    vertexShader: BLIT_VS, fragmentShader: COMPOSE_FS, defines: colourDefines(S.config.colour), uniforms: { a: { value: null }, b: { value: null }, arrangement: { value: 0 } },
+    vertexShader: BLIT_VS, fragmentShader: COMPOSE_FS, defines: colourDefines(S.config.colour),
+    uniforms: { a: { value: null }, b: { value: null }, arrangement: { value: 0 }, yRow: { value: new THREE.Vector3(...(S.config.colour?.luminance ?? [1, 0, 0])) } },
   });
   const blitMat = new THREE.ShaderMaterial({ vertexShader: BLIT_VS, fragmentShader: BLIT_FS, uniforms: { image: { value: S.composite.texture } } });
   const quad = (material) => { const q = new THREE.Scene(); q.add(new THREE.Mesh(new THREE.PlaneGeometry(2, 2), material)); return q; };

@@ -113,7 +113,8 @@ uniform sampler2D b;
 uniform int arrangement;
 varying vec2 vUv;
 #ifdef COLOUR
-float lum(vec4 t) { return dot(t.rgb, vec3(0.2126729, 0.7151522, 0.0721750)); }
+uniform vec3 yRow;  // Y per unit R, G, B (viewer.json's colour.luminance)
+float lum(vec4 t) { return dot(t.rgb, yRow); }
 #else
 float lum(vec4 t) { return t.r; }
 #endif

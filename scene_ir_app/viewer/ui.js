@@ -22,13 +22,11 @@ function refLine(S, v, x, y) {
   return `reference: ${what}${ref[v].lum[i].toPrecision(5)} ± ${ref[v].se[i].toPrecision(2)} (1 SE)`;
 }
 
-// Rec. 709's luminance row (colour-science's matrix for linear Rec. 709 to XYZ).
-const Y709 = [0.2126729, 0.7151522, 0.072175];
-
-// The read-out of one live value: luminance (grey), or linear Rec. 709 R, G, B and their Y (colour).
-function liveText(value) {
+// The read-out of one live value: luminance (grey), or linear Rec. 709 R, G, B and their Y (colour: `yRow`,
+// viewer.json's colour.luminance).
+function liveText(value, yRow) {
   if (!Array.isArray(value)) return `${value.toPrecision(5)} (linear luminance)`;
-  const y = value.reduce((s, c, i) => s + c * Y709[i], 0);
+  const y = value.reduce((s, c, i) => s + c * yRow[i], 0);
   return `R ${value[0].toPrecision(5)} G ${value[1].toPrecision(5)} B ${value[2].toPrecision(5)} (linear Rec. 709), Y ${y.toPrecision(5)}`;
 }
 
@@ -43,7 +41,7 @@ export function readout(S) {
   const lines = [];
   for (const [v, x, y] of under(S, ...S.cursor)) {
     const who = v === "mono" ? "" : `${v} eye, `;
-    lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveText(liveAt(S, v, x, y))}`);
+    lines.push(`${who}pixel (${x}, ${y})  viewer: ${liveText(liveAt(S, v, x, y), S.config.colour?.luminance)}`);
     lines.push(refLine(S, v, x, y));
   }
   $("hud").textContent = lines.join("\n");
