@@ -28,6 +28,7 @@ from scene_ir.response import RESPONSE_BANDS, comparison_patch, patch_value, val
 from scene_ir.result import RenderResult
 from scene_ir.stats import Batches
 
+from .bins import BAND_NM, split_names
 from .channels import ChannelPlan, channel_plan
 from .limits import warn_limits
 from .options import MitsubaOptions, TargetSE
@@ -35,7 +36,6 @@ from .reference import _render_loop, _result, _stderr
 from .scene import STIMULUS_INTEGRATOR
 from .session import MitsubaSession
 from .spectra import approximations
-from .stimulus import BAND_NM, split_names
 from .variant import resolve_variant
 
 __all__ = ["Response", "render_response", "CHANNEL_NAMES"]
