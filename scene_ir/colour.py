@@ -432,10 +432,33 @@ def _values_in(value: Any, label: str, path: str, where: str) -> Iterator[tuple[
             yield from _values_in(item, label, f"{path}[{i}]", where)
 
 
+def values_model(values: Any) -> str:
+    """The least of :data:`COLOUR_MODELS` that holds every value of an iterable of colour values (fast for numbers)."""
+    best = "mono"
+    for v in values:
+        if type(v) is not float and isinstance(v, _Colour):
+            if v.model == "spectral":
+                return "spectral"
+            best = "rgb"
+    return best
+
+
+def widest(models: Any) -> str:
+    """The widest of some colour models ('mono' < 'rgb' < 'spectral')."""
+    return max(models, key=COLOUR_MODELS.index, default="mono")
+
+
 def scene_colour_model(scene: Any) -> str:
-    """The least of :data:`COLOUR_MODELS` that holds every value of ``scene``: mono for a grey scene."""
-    models = {v.model for _, _, v in colour_values(scene)}
-    return "spectral" if "spectral" in models else "rgb" if models else "mono"
+    """The least of :data:`COLOUR_MODELS` that holds every value of ``scene``: mono for a grey scene.
+
+    From each object's own ``colour_model`` (materials, lights, the environment, the reflected lighting), which
+    each computes once: a scene is built often (re-framing, ``replace``), and walking every check cell each time
+    was most of its cost."""
+    alt = scene.reflected_lighting
+    parts = [s.material for s in scene.shapes] + list(scene.lights) + [scene.environment]
+    if alt is not None:
+        parts += list(alt.lights) + [alt.environment]
+    return widest(p.colour_model for p in parts if p is not None)
 
 
 def require_grey(scene: Any, tier: str, does: str = "draws") -> None:

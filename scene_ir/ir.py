@@ -33,7 +33,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from .camera import EYES, Camera, RenderHints, StereoRig
-from .colour import Reflectance, colour_values, is_grey, luminance, scene_colour_model
+from .colour import Reflectance, colour_model, colour_values, is_grey, luminance, scene_colour_model, values_model
 from .errors import SceneError
 from .irbase import (
     COLOUR_VERSION,
@@ -148,7 +148,12 @@ class Diffuse(IRModel):
     @property
     def is_grey(self) -> bool:
         """True when every albedo is a plain number."""
-        return next(colour_values(self), None) is None
+        return self.colour_model == "mono"
+
+    @cached
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its albedos need (:func:`scene_ir.colour.values_model`)."""
+        return values_model(x for row in self.values for x in row)
 
     @cached
     def grid(self) -> np.ndarray:
@@ -222,6 +227,11 @@ class Plastic(IRModel):
     #: The coat reflects like a mirror: small lamps show in it.
     specular: ClassVar[bool] = True
     cells: ClassVar[tuple[int, int]] = (1, 1)
+
+    @cached
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its base albedo needs."""
+        return colour_model(self.diffuse_reflectance)
 
     @property
     def eta(self) -> float:

@@ -13,7 +13,7 @@ from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
-from .colour import Emission, is_grey, scaled_colour
+from .colour import Emission, colour_model, is_grey, scaled_colour
 from .irbase import IRModel, Role, Vec3, _Named, _norm, moved_point, replace
 from .surfaces import SphereGeometry
 
@@ -35,6 +35,11 @@ class SphereLight(_Named, SphereGeometry):
     radiance: Emission = Field(
         description="emitted radiance: a number (grey), RGB or a spectrum scaled to its luminance"
     )
+
+    @property
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its ``radiance`` needs."""
+        return colour_model(self.radiance)
 
     @model_validator(mode="after")
     def _check(self) -> SphereLight:
@@ -73,6 +78,11 @@ class PointLight(_Named):
         description="radiant intensity: a number (grey), RGB or a spectrum scaled to its luminance"
     )
 
+    @property
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its ``intensity`` needs."""
+        return colour_model(self.intensity)
+
     @model_validator(mode="after")
     def _check(self) -> PointLight:
         grey = is_grey(self.intensity)
@@ -108,6 +118,11 @@ class DirectionalLight(_Named):
     irradiance: Emission = Field(
         description="irradiance on a surface facing the light: a number (grey), RGB or a spectrum"
     )
+
+    @property
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its ``irradiance`` needs."""
+        return colour_model(self.irradiance)
 
     @model_validator(mode="after")
     def _check(self) -> DirectionalLight:
@@ -156,6 +171,11 @@ class UniformEnvironment(IRModel):
     _kind: ClassVar[str] = "environment"
     type: Literal["uniform"] = "uniform"
     radiance: Emission = Field(description="radiance from every direction: a number (grey), RGB or a spectrum")
+
+    @property
+    def colour_model(self) -> str:
+        """'mono', 'rgb' or 'spectral': what its ``radiance`` needs."""
+        return colour_model(self.radiance)
 
     @model_validator(mode="after")
     def _check(self) -> UniformEnvironment:
