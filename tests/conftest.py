@@ -35,7 +35,7 @@ SECOND_CASES = (
     "tests/test_colour_reference.py::test_spectral_white_furnace_per_channel[Z]",
     "tests/test_colour_reference.py::test_our_integrators_render_colour[env1",  # [env0-stimuluspath]
     "tests/hard/test_colour_analytic.py::test_spectral_patch_under_a_point_light[sampled",  # [blackbody]
-    "tests/test_preview_colour.py::test_coloured_room_preview_writes_an_xyz_bundle[rgb]",  # [spectral]
+    "tests/test_preview_colour.py::test_coloured_room_preview_writes_an_xyz_bundle[rgb]",  # read_bundle tests
     "tests/test_preview_colour.py::test_lms_of_a_spectral_scene_has_luminance",  # test_colour_results' LMS
     "tests/test_formats_colour.py::test_coloured_scenes_round_trip_exactly[rgb-.gltf]",  # [rgb-.glb]
     "tests/test_formats_colour.py::test_coloured_scenes_round_trip_exactly[spectral-.glb]",  # [spectral-.usda]
@@ -47,6 +47,14 @@ SECOND_CASES = (
     "tests/test_display_colour.py::test_write_display_colour_images_and_gamut_record[8]",  # [16]
     "tests/test_colour_results.py::test_colour_bundle_round_trip[channels1]",  # [channels0]
     "tests/test_comparison_response_colour.py::test_bad_reflectance_is_one_line[args",  # test_parse_reflectance
+    "tests/test_chromatic_builders.py::test_dry_runs_list_the_conditions_and_write_nothing",  # test_study's dry run
+    "tests/test_viewer_colour.py::test_schema_validates_colour_and_grey_viewer_json",  # test_viewer_contract's
+    "tests/test_viewer_colour.py::test_cli_export_baked_writes_colour",  # the baked glb test below
+    "tests/test_viewer_colour.py::test_colour_baked_glb_is_valid_and_carries_the_exact_rgb[spectral]",  # [rgb]
+    "tests/test_viewer_colour.py::test_viewer_refuses_lms_and_mixed_colour_rooms_in_one_line",  # preview's refusal
+    "tests/test_preview_colour.py::test_coloured_room_preview_writes_an_xyz_bundle[spectral]",  # flat spectral
+    "tests/test_preview_colour.py::test_colour_bake_cache_round_trip",  # test_bake's cache round trip
+    "tests/test_colour_results.py::test_cli_compare_of_two_colour_bundles_prints_delta_e",  # the render CLI's
     "tests/test_stereo.py::test_a_single_shifted_camera_in_usd_and_gltf",  # test_gltf_writes_both_eyes_poses...
     "tests/test_stereo.py::test_cli_export_prints_the_stereo_approximation",  # test_usd_eye_cameras_project...
     "tests/test_stereo.py::test_disparity_from_the_id_maps[size4",  # [size0-0.3-6.0]
