@@ -99,6 +99,8 @@ def _show(c: tuple[float, float, float]) -> str:
 def _plastic(base: tuple[float, float, float], ior: float, exact: dict[str, float], notes: list[str]) -> Surface:
     """A smooth coat of relative index ``ior`` (the medium outside: scene-ir's own ext_ior, else 1)."""
     ext = float(exact.get("ext_ior", 1.0))
+    if not (math.isfinite(ext) and ext >= 1.0):  # one bad number, one line (int_ior follows from it)
+        raise Refused(f"scene-ir's record gives an ext_ior of {ext:g}; an index of refraction must be >= 1")
     desc = f"plastic (smooth dielectric, ior {ior * ext:.6g}/{ext:.6g})"
     return Surface("plastic", factor=base, int_ior=ior * ext, ext_ior=ext, desc=desc, notes=notes)
 
