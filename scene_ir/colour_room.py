@@ -23,7 +23,8 @@ from typing import Any, Literal
 import numpy as np
 
 from .camera import RenderHints
-from .colour import GRID_NM, _colour, integrate, rgb_to_xyz, white
+from .colour import SampledReflectance, _colour, light_rgb
+from .colour_io import rec709
 from .ir import Diffuse, Rectangle, Scene, SphereLight, UniformEnvironment, replace
 from .snyder2005 import WALLS, lamps, patches, room_camera
 
@@ -53,8 +54,7 @@ def checker_spectrum(name: str) -> tuple[tuple[float, float], ...]:
 
 def _rgb_reflectance(spectrum: tuple[tuple[float, float], ...]) -> dict[str, Any]:
     """The RGB an RGB renderer is given for a reflectance spectrum (module docstring), clipped to [0, 1]."""
-    nm, v = np.asarray(spectrum, dtype=np.float64).T
-    rgb = np.linalg.solve(rgb_to_xyz("linear-rec709"), integrate(np.interp(GRID_NM, nm, v))) / white("RGB")
+    rgb = rec709(SampledReflectance(spectrum=spectrum), reflectance=True)
     return {"rgb": [float(c) for c in np.clip(rgb, 0.0, 1.0)]}
 
 
@@ -62,8 +62,8 @@ def _light(form: str, kelvin: float | None, luminance: float) -> dict[str, Any]:
     spec = {"blackbody": kelvin, "luminance": luminance} if kelvin else {"illuminant": "E", "luminance": luminance}
     if form == "spectral":
         return spec
-    xyz = SphereLight(name="x", center=(0, 0, 0), radius=1, radiance=spec).radiance.xyz()
-    return {"rgb": [float(c) for c in np.linalg.solve(rgb_to_xyz("linear-rec709"), xyz)]}
+    value = SphereLight(name="x", center=(0, 0, 0), radius=1, radiance=spec).radiance
+    return {"rgb": [float(c) for c in light_rgb(value)]}
 
 
 def coloured_room(
